@@ -1,0 +1,56 @@
+"""Measurements on hopper trajectories: apex heights, energy drift, a summary."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..simulate import Trajectory
+from .system import Hopper
+
+
+def apex_heights(hopper: Hopper, traj: Trajectory) -> list[float]:
+    """The apex heights reached in flight, exactly: ``z + zdot^2 / (2 g)`` on each
+    flight phase in which ``zdot`` goes from positive to non-positive."""
+    g = float(traj.params[hopper.system.param_names.index("g")])
+    flight = np.array([not hopper.contact(int(m)) for m in traj.mode])
+    z, zd = traj.state("z"), traj.state("zdot")
+    out = []
+    i, n = 0, len(traj.t)
+    while i < n:
+        if not flight[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and flight[j + 1]:
+            j += 1
+        rising = np.flatnonzero(zd[i:j + 1] > 0)
+        if rising.size and zd[j] <= 0:
+            k = i + int(rising[0])
+            out.append(float(z[k] + zd[k] ** 2 / (2 * g)))
+        i = j + 1
+    return out
+
+
+def energy_drift(hopper: Hopper, traj: Trajectory) -> float:
+    """``max |E(t) - E(0)| / |E(0)|`` of the mechanical energy (springs included)."""
+    e = hopper.energy(traj.x, traj.mode, traj.params)
+    return float(np.max(np.abs(e - e[0])) / abs(e[0]))
+
+
+def summarize(hopper: Hopper, traj: Trajectory) -> dict:
+    """The JSON summary of ``symhop simulate``."""
+    names = hopper.system.state_names
+    return {
+        "status": traj.status.value,
+        "message": traj.message,
+        "t_final": float(traj.t[-1]),
+        "n_events": len(traj.events),
+        "modes_visited": traj.modes_visited,
+        "labels_visited": sorted({hopper.label(int(m)) for m in traj.mode}),
+        "apex_heights": apex_heights(hopper, traj),
+        "final_state": {n: float(v) for n, v in zip(names, traj.final_state)},
+        "energy_drift": energy_drift(hopper, traj),
+        "controller": hopper.controller.name,
+        "kinematics": hopper.model.kinematics,
+        "step": traj.step,
+    }

@@ -1,0 +1,144 @@
+"""The hopper assembled as a :class:`~symhop.hybrid.HybridSystem`.
+
+Modes are (contact set, branch) pairs: 16 contact subsets, times ``2**n`` branches for
+a law with ``n`` switches.  Guards, all in the falling-through-zero convention:
+
+* touchdown of leg ``i`` (in the air): ``g = z_i - z0`` (its actuator is at rest);
+* lift-off of leg ``i`` (in contact): ``g = c_i = z0 + u_i(x) - z_i`` with the
+  mode's feedback substituted;
+* a switch of the law: ``g = b * sigma(x)`` for branch ``b``.
+
+Constraints stop a run when the physics leaves the model's validity: the body
+below the ground, a leg compressed past ``c_max``, an actuator past its stroke.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from itertools import product
+from typing import cast
+
+import casadi as ca
+import numpy as np
+
+from ..hybrid import Constraint, Guard, HybridSystem, Mode
+from .controllers import Controller, NoController
+from .model import (
+    INPUT_NAMES,
+    LEGS,
+    STATE_NAMES,
+    Contact,
+    HopperModel,
+    all_contacts,
+    contact_name,
+    mode_label,
+)
+from .params import PARAM_NAMES, HopperParams
+
+
+def mode_name(contact: Contact, branch: tuple[int, ...], switch_names: tuple[str, ...]) -> str:
+    name = contact_name(contact)
+    for s, b in zip(switch_names, branch):
+        name += f"|{s}{'+' if b > 0 else '-'}"
+    return name
+
+
+@dataclass(frozen=True)
+class Hopper:
+    """The hopper: parameters, controller, symbolic model and hybrid system."""
+
+    params: HopperParams
+    controller: Controller
+    model: HopperModel
+    system: HybridSystem
+
+    def contact(self, mode_index: int) -> Contact:
+        return cast(Contact, self.system.modes[mode_index].info["contact"])
+
+    def label(self, mode_index: int) -> int:
+        """The paper's selector label (1-8; 9-16 for unnamed subsets) of a mode."""
+        return cast(int, self.system.modes[mode_index].info["label"])
+
+    def initial_state(self, height: float, theta0: float = 0.0, phi0: float = 0.0,
+                      zdot0: float = 0.0) -> np.ndarray:
+        return np.array([height, theta0, phi0, zdot0, 0.0, 0.0])
+
+    def energy_function(self, mode_index: int) -> ca.Function:
+        """Mechanical energy ``E(x, p)`` [J] of a mode, its feedback substituted."""
+        return cast(ca.Function, self.system.modes[mode_index].info["energy"])
+
+    def energy(self, x: np.ndarray, modes: np.ndarray, p: np.ndarray | None = None) -> np.ndarray:
+        """Mechanical energy of each sample of a trajectory."""
+        p = self.system.params if p is None else p
+        out = np.empty(len(modes))
+        for m in np.unique(modes):
+            idx = np.flatnonzero(modes == m)
+            f = self.energy_function(int(m)).map(idx.size)
+            out[idx] = np.asarray(f(x[idx].T, p)).ravel()
+        return out
+
+
+def build_hopper(params: HopperParams | None = None, controller: Controller | None = None,
+                 kinematics: str = "small") -> Hopper:
+    """Build the closed-loop hopper as a hybrid system."""
+    params = HopperParams() if params is None else params
+    law_of: Controller = NoController() if controller is None else controller
+    model = HopperModel(kinematics)
+    x, u, p = model.x, model.u, model.p
+    switches = law_of.switches(model)
+    switch_names = tuple(s.name for s in switches)
+    branches = list(product((1, -1), repeat=len(switches)))
+    active = not isinstance(law_of, NoController)
+    modes, guards = [], []
+    for index, (contact, branch) in enumerate(product(all_contacts(), branches)):
+        name = mode_name(contact, branch, switch_names)
+        fid = f"mode{index}"  # CasADi function names must be identifiers
+        law = law_of.law(model, contact, branch)
+        feedback = ca.Function(f"{fid}_u", [x, p], [law], ["x", "p"], ["u"])
+        flow = ca.Function(f"{fid}_f", [x, u, p], [model.flow(contact)], ["x", "u", "p"], ["xdot"])
+        domain, constraints = [], [
+            Constraint("body_above_ground", ca.Function("zpos", [x, p], [model.s("z")]),
+                       "the body went below the ground (z <= 0)")]
+        for leg in LEGS:
+            c = model.compression(leg, law)
+            if leg in contact:
+                domain.append(ca.Function(f"{fid}_in_{leg}", [x, p], [c]))
+                guards.append(Guard(f"{name}:liftoff:{leg}", name,
+                                    mode_name(contact - {leg}, branch, switch_names),
+                                    ca.Function(f"{fid}_lo_{leg}", [x, p], [c]),
+                                    f"liftoff:{leg}"))
+                constraints.append(Constraint(
+                    f"compression_{leg}",
+                    ca.Function(f"{fid}_cmax_{leg}", [x, p], [model.par("c_max") - c]),
+                    f"leg {leg} compressed past c_max (the spring bottoms out)"))
+                if active:
+                    ui = law[LEGS.index(leg)]
+                    for sgn, word in ((1, "upper"), (-1, "lower")):
+                        constraints.append(Constraint(
+                            f"stroke_{word}_{leg}",
+                            ca.Function(f"{fid}_st{word}_{leg}", [x, p],
+                                        [model.par("u_max") - sgn * ui]),
+                            f"actuator {leg} commanded past its stroke |u| <= u_max"))
+            else:
+                domain.append(ca.Function(f"{fid}_out_{leg}", [x, p], [-c]))
+                guards.append(Guard(f"{name}:touchdown:{leg}", name,
+                                    mode_name(contact | {leg}, branch, switch_names),
+                                    ca.Function(f"{fid}_td_{leg}", [x, p], [-c]),
+                                    f"touchdown:{leg}"))
+        for j, sw in enumerate(switches):
+            g = branch[j] * sw.function
+            flipped = tuple(-b if i == j else b for i, b in enumerate(branch))
+            domain.append(ca.Function(f"{fid}_sw_{sw.name}", [x, p], [g]))
+            guards.append(Guard(f"{name}:switch:{sw.name}", name,
+                                mode_name(contact, flipped, switch_names),
+                                ca.Function(f"{fid}_swg_{sw.name}", [x, p], [g]),
+                                f"switch:{sw.name}"))
+        energy = ca.Function(f"{fid}_E", [x, p], [model.energy(contact, law)], ["x", "p"], ["E"])
+        modes.append(Mode(name, flow, tuple(domain), feedback, tuple(constraints),
+                          {"contact": contact, "branch": branch, "label": mode_label(contact),
+                           "energy": energy}))
+    system = HybridSystem(
+        f"hopper_{law_of.name}_{kinematics}", STATE_NAMES, INPUT_NAMES, PARAM_NAMES,
+        tuple(modes), tuple(guards), params.vector(),
+    )
+    return Hopper(params, law_of, model, system)
