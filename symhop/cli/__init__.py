@@ -1,18 +1,27 @@
 """The ``symhop`` command line: it parses arguments and calls library functions.
 
 Each sub-command is a small module of this package with ``register(subparsers)``
-that adds its parser and sets ``func``; :data:`COMMANDS` lists them.
+that adds its parser and sets ``func``; the modules are discovered, so adding a
+command is adding a file.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import pkgutil
 import sys
 from typing import NoReturn, Sequence
 
-#: Sub-command modules, in the order ``symhop --help`` lists them.
-COMMANDS: tuple[str, ...] = ("simulate", "report")
+
+def command_modules() -> list[str]:
+    """Names of the modules of this package that define a sub-command."""
+    names = []
+    for info in pkgutil.iter_modules(__path__):
+        module = importlib.import_module(f"{__name__}.{info.name}")
+        if hasattr(module, "register"):
+            names.append(info.name)
+    return sorted(names)
 
 
 class UsageError(Exception):
@@ -28,8 +37,8 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="symhop", description=__doc__.splitlines()[0] if __doc__ else None)
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for name in COMMANDS:
-        importlib.import_module(f"{__name__}.{name.replace('-', '_')}").register(sub)
+    for name in command_modules():
+        importlib.import_module(f"{__name__}.{name}").register(sub)
     return parser
 
 

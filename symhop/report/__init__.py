@@ -1,7 +1,8 @@
 """``symhop report``: regenerate ``reports/`` from scratch, deterministically.
 
 The report is a list of sections; each is a module of this package with
-``build(out_dir: Path, progress) -> Section``.  :data:`SECTIONS` orders them.  Figures
+``ORDER: int`` and ``build(out_dir: Path, progress) -> Section``; the modules are
+discovered (adding a section is adding a file) and read in ``ORDER``.  Figures
 are written atomically by :func:`symhop.plots.save_figure`; the ``README.md`` that
 joins the sections is written atomically here, last.
 """
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import pkgutil
 import sys
 import tempfile
 import time
@@ -17,8 +19,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
-#: Section modules, in reading order.
-SECTIONS: tuple[str, ...] = ("core",)
+
+
+def section_names() -> tuple[str, ...]:
+    """The section modules of this package, in reading order."""
+    found = []
+    for info in pkgutil.iter_modules(__path__):
+        module = importlib.import_module(f"{__name__}.{info.name}")
+        if hasattr(module, "build"):
+            found.append((getattr(module, "ORDER", 100), info.name))
+    return tuple(name for _, name in sorted(found))
 
 
 @dataclass
@@ -51,9 +61,10 @@ def _stderr_progress(message: str) -> None:
 
 
 def build_report(out_dir: str | os.PathLike[str] = "reports",
-                 sections: tuple[str, ...] = SECTIONS,
+                 sections: tuple[str, ...] | None = None,
                  progress: Progress = _stderr_progress) -> Path:
     """Build every section into ``out_dir`` and join them in ``out_dir/README.md``."""
+    sections = section_names() if sections is None else sections
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     parts = []

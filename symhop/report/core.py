@@ -10,6 +10,8 @@ from ..plots import plot_trajectory
 from ..simulate import simulate
 from . import Progress, Section
 
+ORDER = 10
+
 
 def build(out: Path, progress: Progress) -> Section:
     params = HopperParams()
