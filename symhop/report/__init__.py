@@ -20,7 +20,6 @@ from pathlib import Path
 from typing import Callable
 
 
-
 def section_names() -> tuple[str, ...]:
     """The section modules of this package, in reading order."""
     found = []
