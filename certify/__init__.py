@@ -1,0 +1,11 @@
+"""Symbolic checks and certificates for symhop hybrid systems."""
+
+from .symbolic import (  # noqa: F401
+    ConversionError,
+    as_poly,
+    exact_rational,
+    function_to_sympy,
+    is_identically_zero,
+    poly_coefficients,
+    to_sympy,
+)
