@@ -1,0 +1,187 @@
+"""Fixed points of the return map (periodic orbits) and their Floquet multipliers.
+
+Newton's method on ``P(y) - y = 0`` in the section chart, with the exact Jacobian
+``A`` of :mod:`certify.orbit.returnmap`: ``y <- y - (A - I)^+ (P(y) - y)`` (a least
+squares step, so a continuum of cycles, where ``A - I`` is singular, is handled: the
+step is the shortest one).
+
+Multipliers.  The monodromy matrix ``M`` (``n x n``) of a periodic orbit has the
+*trivial* multiplier 1 with eigenvector ``f(x*)``: a shift along the orbit returns
+to itself.  The section removes it: the ``n - 1`` eigenvalues of ``A`` are the
+nontrivial multipliers.  The trivial one is identified as the eigenvalue of ``M`` left
+over once those of ``A`` are matched.  Its distance to 1 is a check of the numerics,
+but a weak one when 1 is a double eigenvalue (a continuum of cycles makes ``M`` a
+Jordan block, whose eigenvalues are only accurate to ``sqrt(eps)``); the sharper check
+reported is ``|M f(x*) - f(x*)| / |f(x*)|``.
+
+Verdict, with ``rho`` the largest ``|lambda|`` of the nontrivial multipliers and a
+tolerance ``tol``: ``rho < 1 - tol`` asymptotically (orbitally) stable; ``rho > 1 + tol``
+unstable; otherwise neutral (a multiplier on the unit circle: linearisation decides
+nothing, e.g. a continuum of cycles).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .returnmap import MapPoint, ReturnMap, ReturnMapError
+
+STABLE = "asymptotically stable"
+NEUTRAL = "neutral"
+UNSTABLE = "unstable"
+NOT_DIFFERENTIABLE = "not differentiable"
+
+
+@dataclass(frozen=True)
+class FixedPoint:
+    """A periodic orbit through the section and its multipliers (results as data)."""
+
+    converged: bool
+    message: str
+    x: np.ndarray  # full state on the section
+    y: np.ndarray  # chart coordinates
+    residual: float  # |P(y) - y|
+    iterations: int
+    period: float  # [s]
+    modes: list[str]  # mode sequence of one cycle
+    event_times: list[float]
+    jacobian: np.ndarray  # A, (n-1) x (n-1)
+    monodromy: np.ndarray  # M, n x n
+    multipliers: np.ndarray  # nontrivial, sorted by decreasing modulus
+    trivial: complex  # the eigenvalue of M left over (close to 1)
+    flow_invariance: float  # |M f(x*) - f(x*)| / |f(x*)|: M must fix the flow direction
+    spectral_radius: float
+    verdict: str
+    tolerance: float
+    differentiable: bool
+    reasons: list[str] = field(default_factory=list)
+    piece_radii: list[float] = field(default_factory=list)
+    state_names: tuple[str, ...] = ()
+    chart_names: tuple[str, ...] = ()
+    point: MapPoint | None = None
+
+    def as_dict(self) -> dict:
+        """A JSON-ready summary."""
+        def cplx(z: complex) -> list[float]:
+            return [float(np.real(z)), float(np.imag(z))]
+
+        return {
+            "converged": self.converged, "message": self.message,
+            "state": {n: float(v) for n, v in zip(self.state_names, self.x)},
+            "residual": self.residual, "iterations": self.iterations, "period": self.period,
+            "modes": self.modes, "event_times": self.event_times,
+            "chart": list(self.chart_names),
+            "multipliers": [cplx(z) for z in self.multipliers],
+            "multiplier_moduli": [float(abs(z)) for z in self.multipliers],
+            "trivial_multiplier": cplx(self.trivial),
+            "trivial_error": float(abs(self.trivial - 1.0)),
+            "flow_invariance": self.flow_invariance,
+            "spectral_radius": self.spectral_radius, "verdict": self.verdict,
+            "tolerance": self.tolerance, "differentiable": self.differentiable,
+            "reasons": self.reasons, "piece_spectral_radii": self.piece_radii,
+            "jacobian": self.jacobian.tolist(),
+        }
+
+
+def classify(radius: float, tol: float) -> str:
+    """The verdict for spectral radius ``radius`` with tolerance ``tol`` (module docstring)."""
+    if radius < 1.0 - tol:
+        return STABLE
+    if radius > 1.0 + tol:
+        return UNSTABLE
+    return NEUTRAL
+
+
+def _trivial(monodromy: np.ndarray, nontrivial: np.ndarray) -> complex:
+    left = list(np.linalg.eigvals(monodromy))
+    for z in nontrivial:
+        k = int(np.argmin([abs(w - z) for w in left]))
+        left.pop(k)
+    return complex(left[0])
+
+
+def find_fixed_point(rmap: ReturnMap, x_guess: np.ndarray, *, mode: str | None = None,
+                     tol: float = 1e-10, max_iter: int = 30,
+                     stability_tol: float = 1e-6) -> FixedPoint:
+    """Newton on the return map from ``x_guess`` (a point near the section).
+
+    Parameters
+    ----------
+    rmap : ReturnMap
+    x_guess : array, shape (nx,)
+        Initial guess; it is put on the section by the chart.
+    mode : str, optional
+        Mode of the starting points (default: the system's ``mode_of``).
+    tol : float
+        Stop when ``|P(y) - y|_inf <= tol * max(1, |y|_inf)``.
+    max_iter : int
+    stability_tol : float
+        Tolerance of the verdict (see :func:`classify`); it should exceed the
+        accuracy of the multipliers (the FD cross-check and the trivial multiplier's
+        distance to 1 measure it).
+    """
+    if max_iter < 1:
+        raise ValueError(f"max_iter must be >= 1, got {max_iter}")
+    if not tol > 0:
+        raise ValueError(f"tol must be > 0, got {tol}")
+    y = rmap.coords(np.asarray(x_guess, dtype=float))
+    converged, message, it = False, "", 0
+    point = rmap.evaluate(y, mode=mode)
+    for it in range(max_iter + 1):
+        r = point.y1 - y
+        res = float(np.max(np.abs(r)))
+        if res <= tol * max(1.0, float(np.max(np.abs(y)))):
+            converged, message = True, f"|P(y) - y| = {res:.2e} after {it} Newton steps"
+            break
+        if it == max_iter:
+            message = f"no convergence in {max_iter} Newton steps (|P(y) - y| = {res:.2e})"
+            break
+        assert point.jacobian is not None
+        J = point.jacobian - np.eye(y.size)
+        dy = np.linalg.lstsq(J, -r, rcond=1e-12)[0]
+        step = 1.0
+        while True:
+            try:
+                trial = rmap.evaluate(y + step * dy, mode=mode)
+                if np.max(np.abs(trial.y1 - y - step * dy)) < res or step < 1e-3:
+                    break
+            except ReturnMapError:
+                if step < 1e-3:
+                    raise
+            step *= 0.5
+        y, point = y + step * dy, trial
+    A = point.jacobian
+    M = point.passage.monodromy
+    assert A is not None and M is not None
+    lam = np.linalg.eigvals(A)
+    lam = lam[np.argsort(-np.abs(lam), kind="stable")]
+    radius = float(np.max(np.abs(lam))) if lam.size else 0.0
+    differentiable = point.passage.differentiable
+    radii: list[float] = []
+    if differentiable:
+        verdict = classify(radius, stability_tol)
+    else:
+        try:
+            radii = sorted(float(np.max(np.abs(np.linalg.eigvals(P))))
+                           for P in point.jacobian_pieces())
+        except ReturnMapError:
+            radii = []
+        verdict = NOT_DIFFERENTIABLE
+    if not converged:
+        verdict = f"no fixed point found ({message})"
+    x = rmap.lift(y)
+    f0 = point.passage.flow0
+    assert f0 is not None
+    invariance = float(np.linalg.norm(M @ f0 - f0)) / max(float(np.linalg.norm(f0)), 1e-300)
+    names = rmap.system.state_names
+    j = rmap.eliminate
+    return FixedPoint(
+        converged, message, x, y, float(np.max(np.abs(point.y1 - y))), it,
+        float(point.passage.time), point.passage.modes,
+        [float(e.time) for e in point.passage.events],
+        A, M, lam, _trivial(M, lam), invariance, radius, verdict, stability_tol, differentiable,
+        point.passage.reasons, radii, names, tuple(n for i, n in enumerate(names) if i != j),
+        point,
+    )

@@ -1,0 +1,528 @@
+"""The return map of a hybrid system on a Poincare section, with its exact Jacobian.
+
+A *section* is ``{x : s(x, p) = 0}`` crossed in a given direction, optionally only in
+some modes (the apex of a hopper: ``zdot`` falls through 0 in flight).  From a point
+``x0`` on the section the flow is followed, mode by mode, through every guard event,
+until it crosses the section again at ``x1 = P(x0)`` after the return time ``T``.
+
+The Jacobian is assembled from exact pieces (no finite differences):
+
+* in each mode, the state-transition matrix ``Phi`` of the fixed-step RK8 flow map
+  (:mod:`certify.orbit.integrator`);
+* at each event with guard ``g``, reset ``R``, pre-event flow ``f-`` at ``x-`` and
+  post-event flow ``f+`` at ``x+ = R(x-)``, the saltation matrix
+
+  .. math:: S = DR + \\frac{(f^+ - DR\\, f^-)\\, Dg}{Dg\\, f^-};
+
+* at the section, the projection ``Pi = I - f ds / (ds f)`` that accounts for the
+  change of the return time.
+
+The monodromy matrix is ``M = Phi_k S_k ... S_1 Phi_0`` and ``DP = Pi M`` (``n x n``,
+with ``DP f(x0) = 0`` at a fixed point).  In the chart ``y`` = all states but one
+(``x_j``, with ``ds/dx_j != 0``, is recovered from ``s = 0``) the map's Jacobian is
+``A = C DP B``, ``C`` dropping row ``j`` and ``B = dx/dy`` on the section.
+
+Simultaneous events (a bag of ``k`` guards crossing at one instant, as when the four
+legs of a level hopper touch down together) are taken as ``k`` events in a row through
+the intermediate modes; each of the ``k!`` orders gives a saltation product.  If they
+all agree the map is differentiable there; if not it is only piecewise differentiable
+and every distinct product is kept (:attr:`Passage.pieces`).  If a guard of the bag is
+not at zero in an intermediate mode the perturbed flows change mode sequence for a
+finite time, and the map is flagged not differentiable with the reason.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+from typing import Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from symhop.hybrid import Guard, HybridSystem
+
+from .integrator import ModeStepper, build_stepper, col
+
+
+class ReturnMapError(ValueError):
+    """The return map is undefined at this point; the message says why."""
+
+
+@dataclass(frozen=True)
+class Section:
+    """A Poincare section ``s(x, p) = 0`` crossed in ``direction`` in ``modes``.
+
+    Parameters
+    ----------
+    function : casadi.Function
+        ``s(x, p) -> scalar``.
+    direction : {"falling", "rising"}
+        ``"falling"``: crossed when ``s`` decreases through 0 (the guard convention).
+    modes : tuple of str or None
+        Names of the modes in which a crossing counts; ``None`` means every mode.
+    name : str
+    """
+
+    function: ca.Function
+    direction: str = "falling"
+    modes: tuple[str, ...] | None = None
+    name: str = "section"
+
+    def __post_init__(self) -> None:
+        if self.direction not in ("falling", "rising"):
+            raise ValueError(f"direction must be 'falling' or 'rising', got {self.direction!r}")
+
+    def oriented(self, system: HybridSystem) -> ca.Function:
+        """``sigma(x, p)``: ``s`` or ``-s``, so that the crossing is sigma falling through 0."""
+        x = ca.SX.sym("x", system.nx)
+        p = ca.SX.sym("p", system.npar)
+        sign = 1.0 if self.direction == "falling" else -1.0
+        return ca.Function("section_sigma", [x, p], [sign * self.function(x, p)])
+
+
+def state_section(system: HybridSystem, state: str, value: float = 0.0,
+                  direction: str = "falling", modes: Sequence[str] | None = None) -> Section:
+    """The section ``x[state] = value`` (for instance the apex: ``zdot = 0`` falling)."""
+    if state not in system.state_names:
+        raise ValueError(f"state must be one of {', '.join(system.state_names)}, got {state!r}")
+    x = ca.SX.sym("x", system.nx)
+    p = ca.SX.sym("p", system.npar)
+    s = x[system.state_names.index(state)] - value
+    return Section(ca.Function("section", [x, p], [s]), direction,
+                   None if modes is None else tuple(modes), f"{state}={value:g}")
+
+
+@dataclass(frozen=True)
+class EventRecord:
+    """One (bag of) event(s) met on the way back to the section."""
+
+    time: float
+    source: str
+    target: str
+    guards: tuple[str, ...]
+    saltations: tuple[np.ndarray, ...]  # distinct saltation products over the orders
+    orders: int  # orders of the bag that were chained
+    smooth: bool
+    reason: str = ""
+
+
+@dataclass
+class Passage:
+    """The flow from ``x0`` on the section to its next crossing ``x1``."""
+
+    x0: np.ndarray
+    x1: np.ndarray
+    time: float
+    modes: list[str]
+    events: list[EventRecord]
+    monodromy: np.ndarray | None  # M, the nominal product
+    dP: np.ndarray | None  # Pi M
+    factors: list[list[np.ndarray]] = field(default_factory=list)
+    projection: np.ndarray | None = None
+    flow0: np.ndarray | None = None  # f(x0) in the starting mode
+
+    @property
+    def differentiable(self) -> bool:
+        return all(e.smooth and len(e.saltations) == 1 for e in self.events)
+
+    @property
+    def reasons(self) -> list[str]:
+        out = []
+        for e in self.events:
+            if not e.smooth:
+                out.append(f"t = {e.time:.6g} s: {e.reason}")
+            elif len(e.saltations) > 1:
+                out.append(f"t = {e.time:.6g} s: {len(e.saltations)} distinct saltation "
+                           f"products over the {e.orders} orders of {', '.join(e.guards)}")
+        return out
+
+    def pieces(self, limit: int = 4096) -> list[np.ndarray]:
+        """Every distinct ``Pi M`` over the choices of saltation product (at most ``limit``)."""
+        if self.projection is None:
+            raise ReturnMapError("the passage was computed without the Jacobian")
+        count = math.prod(len(c) for c in self.factors)
+        if count > limit:
+            raise ReturnMapError(f"{count} pieces exceed the limit {limit}")
+        out: list[np.ndarray] = []
+        for combo in itertools.product(*self.factors):
+            m = np.eye(self.x0.size)
+            for factor in combo:
+                m = factor @ m
+            d = self.projection @ m
+            if not any(np.allclose(d, q, rtol=1e-9, atol=1e-12) for q in out):
+                out.append(d)
+        return out
+
+
+@dataclass(frozen=True)
+class MapPoint:
+    """The return map at ``y`` in chart coordinates, with its Jacobian ``A``."""
+
+    y0: np.ndarray
+    y1: np.ndarray
+    passage: Passage
+    jacobian: np.ndarray | None  # A = C Pi M B
+    chart_B: np.ndarray
+    chart_C: np.ndarray
+
+    def jacobian_pieces(self) -> list[np.ndarray]:
+        return [self.chart_C @ d @ self.chart_B for d in self.passage.pieces()]
+
+
+class ReturnMap:
+    """The return map of ``system`` on ``section`` (see the module docstring).
+
+    Parameters
+    ----------
+    system : HybridSystem
+    section : Section
+    params : mapping or array, optional
+        Parameter overrides by name, or the full vector.
+    step : float
+        Fixed RK8 step [s], as in :func:`symhop.simulate.simulate` (default 5e-4).
+    t_max : float
+        Give up when the section is not reached within ``t_max`` s.
+    eliminate : str, optional
+        The state recovered from ``s = 0`` in the chart; by default the one with the
+        largest ``|ds/dx_j|`` at the first point evaluated.
+    event_tol : float
+        Guards at zero within ``event_tol`` s of travel are simultaneous (as the simulator).
+    max_events : int
+        Give up after this many events in one passage.
+    """
+
+    def __init__(self, system: HybridSystem, section: Section, *,
+                 params: Mapping[str, float] | np.ndarray | None = None, step: float = 5e-4,
+                 t_max: float = 60.0, eliminate: str | None = None, event_tol: float = 1e-10,
+                 max_events: int = 1000) -> None:
+        if not (math.isfinite(step) and step > 0):
+            raise ValueError(f"step must be a finite number > 0, got {step}")
+        if not (math.isfinite(t_max) and t_max > step):
+            raise ValueError(f"t_max must be finite and > step = {step}, got {t_max}")
+        if section.modes is not None:
+            for name in section.modes:
+                system.mode_index(name)
+        self.system, self.section, self.step, self.t_max = system, section, step, t_max
+        self.event_tol, self.max_events = event_tol, max_events
+        if isinstance(params, Mapping) or params is None:
+            self.p = system.param_vector(params)
+        else:
+            self.p = np.asarray(params, dtype=float).reshape(-1)
+            if self.p.size != system.npar or not np.all(np.isfinite(self.p)):
+                raise ValueError(f"params must be {system.npar} finite numbers")
+        self._sigma = section.oriented(system)
+        x = ca.SX.sym("x", system.nx)
+        p = ca.SX.sym("p", system.npar)
+        self._dsigma = ca.Function("dsigma", [x, p], [self._sigma(x, p),
+                                                     ca.jacobian(self._sigma(x, p), x)])
+        self._steppers: dict[int, ModeStepper] = {}
+        self._slots: dict[int, list[tuple[str, object]]] = {}
+        self._gjac: dict[str, ca.Function] = {}
+        self._rjac: dict[str, ca.Function] = {}
+        self._section_modes = (set(range(len(system.modes))) if section.modes is None
+                               else {system.mode_index(n) for n in section.modes})
+        self.eliminate: int | None = None
+        self._m0 = 0
+        if eliminate is not None:
+            if eliminate not in system.state_names:
+                raise ValueError(f"eliminate must be one of {', '.join(system.state_names)}, "
+                                 f"got {eliminate!r}")
+            self.eliminate = system.state_names.index(eliminate)
+
+    # -- per-mode machinery ----------------------------------------------------------
+    def stepper(self, m: int) -> ModeStepper:
+        hit = self._steppers.get(m)
+        if hit is None:
+            mode = self.system.modes[m]
+            slots: list[tuple[str, object]] = [
+                ("guard", g) for g in self.system.guards_from(mode.name)]
+            slots += [("constraint", c) for c in mode.constraints]
+            rows = [g.function for g in self.system.guards_from(mode.name)]
+            rows += [c.function for c in mode.constraints]
+            if m in self._section_modes:
+                slots.append(("section", self.section))
+                rows.append(self._sigma)
+            hit = build_stepper(self.system, m, rows)
+            self._steppers[m], self._slots[m] = hit, slots
+        return hit
+
+    def _guard_jac(self, g: Guard) -> ca.Function:
+        f = self._gjac.get(g.name)
+        if f is None:
+            x = ca.SX.sym("x", self.system.nx)
+            p = ca.SX.sym("p", self.system.npar)
+            f = ca.Function("dg", [x, p], [g.function(x, p), ca.jacobian(g.function(x, p), x)])
+            self._gjac[g.name] = f
+        return f
+
+    def _reset(self, g: Guard, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        if g.reset is None:
+            return x.copy(), np.eye(x.size)
+        f = self._rjac.get(g.name)
+        if f is None:
+            xs = ca.SX.sym("x", self.system.nx)
+            p = ca.SX.sym("p", self.system.npar)
+            r = g.reset(xs, p)
+            f = ca.Function("dR", [xs, p], [r, ca.jacobian(r, xs)])
+            self._rjac[g.name] = f
+        r, dr = f(x, self.p)
+        return col(r), np.asarray(dr, dtype=float)
+
+    # -- chart -----------------------------------------------------------------------
+    def _choose_chart(self, x: np.ndarray) -> None:
+        if self.eliminate is None:
+            _, ds = self._dsigma(x, self.p)
+            ds = col(ds)
+            if not np.any(ds):
+                raise ReturnMapError("the section function has zero gradient at x0")
+            self.eliminate = int(np.argmax(np.abs(ds)))
+
+    def coords(self, x: np.ndarray) -> np.ndarray:
+        """Chart coordinates ``y`` of a point ``x`` on the section."""
+        x = np.asarray(x, dtype=float).reshape(-1)
+        self._choose_chart(x)
+        return np.delete(x, self.eliminate)
+
+    def lift(self, y: np.ndarray, guess: float = 0.0) -> np.ndarray:
+        """The point of the section with chart coordinates ``y`` (Newton on ``x_j``)."""
+        y = np.asarray(y, dtype=float).reshape(-1)
+        if self.eliminate is None:
+            raise ReturnMapError("the chart is chosen at the first point: call coords(x) first")
+        j = self.eliminate
+        x = np.insert(y, j, guess)
+        for _ in range(50):
+            s, ds = self._dsigma(x, self.p)
+            s, dsj = float(s), float(col(ds)[j])
+            if dsj == 0.0:
+                raise ReturnMapError(f"ds/d{self.system.state_names[j]} = 0: the chart fails")
+            dx = s / dsj
+            x[j] -= dx
+            if abs(dx) <= 1e-15 * max(1.0, abs(x[j])):
+                return x
+        raise ReturnMapError("could not put the point on the section (Newton on x_j failed)")
+
+    def chart(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(B, C)``: ``dx/dy`` on the section at ``x``, and the row selection ``y = C x``."""
+        j, n = self.eliminate, self.system.nx
+        assert j is not None  # set by coords/lift
+        _, ds = self._dsigma(x, self.p)
+        ds = col(ds)
+        keep = [i for i in range(n) if i != j]
+        B = np.zeros((n, n - 1))
+        for c, i in enumerate(keep):
+            B[i, c] = 1.0
+            B[j, c] = -ds[i] / ds[j]
+        return B, np.eye(n)[keep]
+
+    # -- the map ---------------------------------------------------------------------
+    def __call__(self, y: np.ndarray) -> np.ndarray:
+        return self.evaluate(y, jacobian=False).y1
+
+    def evaluate(self, y: np.ndarray, *, jacobian: bool = True, mode: str | None = None,
+                 guess: float = 0.0) -> MapPoint:
+        """``P(y)`` and, with ``jacobian``, its exact Jacobian ``A``."""
+        x0 = self.lift(y, guess)
+        passage = self.passage(x0, jacobian=jacobian, mode=mode)
+        B, C = self.chart(x0)
+        A = None if passage.dP is None else C @ passage.dP @ B
+        return MapPoint(np.asarray(y, dtype=float).reshape(-1), self.coords(passage.x1), passage,
+                        A, B, C)
+
+    def jacobian_fd(self, y: np.ndarray, eps: float = 1e-6, mode: str | None = None) -> np.ndarray:
+        """Central finite differences of the map (the cross-check of the exact Jacobian)."""
+        y = np.asarray(y, dtype=float).reshape(-1)
+        cols = []
+        for i in range(y.size):
+            e = np.zeros_like(y)
+            e[i] = eps * max(1.0, abs(y[i]))
+            plus = self.evaluate(y + e, jacobian=False, mode=mode).y1
+            minus = self.evaluate(y - e, jacobian=False, mode=mode).y1
+            cols.append((plus - minus) / (2 * e[i]))
+        return np.column_stack(cols)
+
+    def passage(self, x0: np.ndarray, *, jacobian: bool = True,
+                mode: str | None = None) -> Passage:
+        """Follow the flow from ``x0`` to its next crossing of the section."""
+        system, p, h = self.system, self.p, self.step
+        x = np.asarray(x0, dtype=float).reshape(-1).copy()
+        if x.size != system.nx or not np.all(np.isfinite(x)):
+            raise ReturnMapError(f"x0 must be {system.nx} finite numbers, got {x.tolist()}")
+        self._choose_chart(x)
+        m = system.mode_index(mode) if mode is not None else system.mode_index(
+            system.mode_of(x, p))
+        self._m0 = m
+        n = system.nx
+        phi = np.eye(n)
+        t = 0.0
+        modes = [system.modes[m].name]
+        events: list[EventRecord] = []
+        factors: list[list[np.ndarray]] = []
+        while True:
+            if t > self.t_max:
+                raise ReturnMapError(f"no crossing of the section {self.section.name!r} "
+                                     f"within t_max = {self.t_max} s")
+            st = self.stepper(m)
+            slots = self._slots[m]
+            w0, _, _ = st.watch(x, p)
+            w0 = col(w0)
+            Xs, Phis, G = st.chunk(x, phi, p, h)
+            Xs, Phis, G = np.asarray(Xs), np.asarray(Phis), np.asarray(G)
+            if not np.all(np.isfinite(Xs)):
+                raise ReturnMapError(f"the state became non-finite after t = {t:.6g} s")
+            prev = np.column_stack([w0, G[:, :-1]])
+            hits = (G <= 0.0) & (prev > 0.0)
+            cols = np.flatnonzero(hits.any(axis=0))
+            if not cols.size:
+                x, phi = Xs[:, -1].copy(), Phis[:, -n:].copy()
+                t += h * st.n_chunk
+                continue
+            j = int(cols[0])
+            if j:
+                x, phi = Xs[:, j - 1].copy(), Phis[:, (j - 1) * n:j * n].copy()
+                t += h * j
+            rows = np.flatnonzero(hits[:, j])
+            tau = min(self._localise(st, x, phi, r, prev[r, j], G[r, j]) for r in rows)
+            x, phi, w, wd = (np.asarray(v, dtype=float) for v in st.point(x, phi, p, tau))
+            x, w, wd = x.reshape(-1), w.reshape(-1), wd.reshape(-1)
+            t += tau
+            near = np.abs(w) <= self.event_tol * np.abs(wd) + 1e-13
+            armed = np.array([slots[r][0] != "section" or r in rows for r in range(w.size)])
+            firing = np.flatnonzero(armed & ((w < -1e-13) | (near & (wd < 0.0))))
+            if not firing.size:
+                firing = np.array([int(np.argmin(np.where(armed, w, np.inf)))])
+            kinds = [slots[r][0] for r in firing]
+            if "constraint" in kinds:
+                names = [getattr(slots[r][1], "message", "") or getattr(slots[r][1], "name", "")
+                         for r in firing if slots[r][0] == "constraint"]
+                raise ReturnMapError(f"constraint violated at t = {t:.6g} s: {'; '.join(names)}")
+            if "section" in kinds:
+                if len(kinds) > 1:
+                    raise ReturnMapError(f"the section crossing at t = {t:.6g} s coincides "
+                                         "with a guard event: choose another section")
+                factors.append([phi])
+                return self._finish(x0, x, m, t, modes, events, factors, jacobian)
+            guards = [slots[r][1] for r in firing]
+            record, x, m = self._event(m, x, t, guards)  # type: ignore[arg-type]
+            events.append(record)
+            factors.append([phi])
+            factors.append(list(record.saltations))
+            modes.append(system.modes[m].name)
+            phi = np.eye(n)
+            if len(events) > self.max_events:
+                raise ReturnMapError(f"more than {self.max_events} events before the section")
+            # a cascade: guards of the new mode already firing
+            for _ in range(4 * n + 8):
+                st = self.stepper(m)
+                w, wd, _ = (col(v) for v in st.watch(x, p))
+                slots = self._slots[m]
+                near = np.abs(w) <= self.event_tol * np.abs(wd) + 1e-13
+                firing = [r for r in np.flatnonzero((w < -1e-13) | (near & (wd < 0.0)))
+                          if slots[r][0] == "guard"]
+                if not firing:
+                    break
+                record, x, m = self._event(m, x, t, [slots[r][1] for r in firing])  # type: ignore[misc]
+                events.append(record)
+                factors.append(list(record.saltations))
+                modes.append(system.modes[m].name)
+            else:
+                raise ReturnMapError(f"endless cascade of events at t = {t:.6g} s")
+
+    def _finish(self, x0: np.ndarray, x1: np.ndarray, m: int, t: float, modes: list[str],
+                events: list[EventRecord], factors: list[list[np.ndarray]],
+                jacobian: bool) -> Passage:
+        if not jacobian:
+            return Passage(x0, x1, t, modes, events, None, None, factors)
+        M = np.eye(x0.size)
+        for f in factors:
+            M = f[0] @ M
+        st = self.stepper(m)
+        f1 = col(st.flow(x1, self.p))
+        _, ds = self._dsigma(x1, self.p)
+        ds = col(ds)
+        rate = float(ds @ f1)
+        if rate == 0.0:
+            raise ReturnMapError("the flow is tangent to the section at the return point")
+        Pi = np.eye(x0.size) - np.outer(f1, ds) / rate
+        f0 = col(self.stepper(self._m0).flow(x0, self.p))
+        return Passage(x0, x1, t, modes, events, M, Pi @ M, factors, Pi, f0)
+
+    def _localise(self, st: ModeStepper, x: np.ndarray, phi: np.ndarray, r: int,
+                  flo: float, fhi: float) -> float:
+        """Earliest ``tau`` in ``(0, h]`` where watch row ``r`` reaches 0 (safeguarded Newton)."""
+        lo, hi = 0.0, self.step
+        tau = lo + (hi - lo) * flo / (flo - fhi) if flo != fhi else 0.5 * (lo + hi)
+        for _ in range(80):
+            _, _, w, wd = st.point(x, phi, self.p, tau)
+            val, slope = float(col(w)[r]), float(col(wd)[r])
+            if val > 0.0:
+                lo = tau
+            else:
+                hi = tau
+            new = tau - val / slope if slope != 0.0 else 0.5 * (lo + hi)
+            if not lo <= new <= hi:
+                new = 0.5 * (lo + hi)
+            done = abs(new - tau) < 1e-15 or hi - lo < 1e-15
+            tau = new
+            if done:
+                break
+        return tau
+
+    def _event(self, m: int, x: np.ndarray, t: float,
+               guards: list[Guard]) -> tuple[EventRecord, np.ndarray, int]:
+        """Saltation products of a bag of guards over its orders; the post-event state."""
+        system, p = self.system, self.p
+        labels = [g.label for g in guards]
+        orders = (list(itertools.permutations(range(len(guards)))) if len(guards) <= 5
+                  else [tuple(range(len(guards)))])
+        products: list[np.ndarray] = []
+        ends: list[tuple[int, np.ndarray]] = []
+        smooth, reason, chained = True, "", 0
+        for order in orders:
+            a, xs, S = m, x.copy(), np.eye(x.size)
+            ok = True
+            for k, i in enumerate(order):
+                src = system.modes[a].name
+                gg = next((q for q in system.guards_from(src) if q.label == labels[i]), None)
+                if gg is None:
+                    ok = False
+                    break
+                gval, dg = self._guard_jac(gg)(xs, p)
+                gval, dg = float(gval), col(dg)
+                if k and abs(gval) > 1e-9:
+                    smooth = False
+                    reason = (f"bag {', '.join(labels)}: in the intermediate mode {src!r} the "
+                              f"guard {gg.name!r} is {gval:.3g}, not 0 (the perturbed flows "
+                              "change mode sequence for a finite time)")
+                fm = col(self.stepper(a).flow(xs, p))
+                xp, dR = self._reset(gg, xs)
+                b = system.mode_index(gg.target)
+                fp = col(self.stepper(b).flow(xp, p))
+                rate = float(dg @ fm)
+                if rate >= 0.0:
+                    smooth = False
+                    reason = reason or (f"guard {gg.name!r} is grazed or not falling "
+                                        f"(dg.f = {rate:.3g})")
+                    rate = rate or -1e-300
+                S = (dR + np.outer(fp - dR @ fm, dg) / rate) @ S
+                a, xs = b, xp
+            if not ok:
+                continue
+            chained += 1
+            ends.append((a, xs))
+            if not any(np.allclose(S, q, rtol=1e-9, atol=1e-11) for q in products):
+                products.append(S)
+        if not chained:
+            raise ReturnMapError(f"simultaneous events {', '.join(labels)} at t = {t:.6g} s "
+                                 f"from mode {system.modes[m].name!r}: no order of them is a "
+                                 "chain of guards of the system")
+        targets = {a for a, _ in ends}
+        if len(targets) > 1:
+            smooth = False
+            reason = reason or f"bag {', '.join(labels)} ends in different modes by order"
+        a, xs = ends[0]
+        record = EventRecord(t, system.modes[m].name, system.modes[a].name,
+                             tuple(g.name for g in guards), tuple(products), chained, smooth,
+                             reason)
+        return record, xs, a

@@ -1,0 +1,154 @@
+"""Restriction of a hybrid system to an invariant coordinate subspace.
+
+With ``keep`` the retained states and every other state fixed (to 0 by default), the
+embedding is ``x = E y + c``.  The restricted system has the flows ``C f(E y + c, u, p)``,
+the guards ``g(E y + c, p)``, resets ``C R(E y + c, p)``, domains, feedbacks and
+constraints composed the same way.  It is the same dynamics only if the subspace is
+invariant: the dropped components of every closed-loop flow and reset must vanish
+on it.  That is checked at construction at random points of the subspace
+(:class:`SubspaceError` otherwise): a numerical check, not a proof.
+
+The vertical hopper is ``restrict(hopper.system, ("z", "zdot"))``: with
+``theta = phi = thetadot = phidot = 0`` the pitch and roll moments cancel in every
+contact mode of the symmetric hopper.
+"""
+
+from __future__ import annotations
+
+from typing import Mapping, Sequence
+
+import casadi as ca
+import numpy as np
+
+from symhop.hybrid import Constraint, Guard, HybridSystem, Mode
+
+
+class SubspaceError(ValueError):
+    """The requested subspace is not invariant (or names unknown states)."""
+
+
+def restrict(system: HybridSystem, keep: Sequence[str], fixed: Mapping[str, float] | None = None,
+             *, modes: Sequence[str] | None = None, samples: int = 16, seed: int = 0,
+             scale: float = 1.0) -> HybridSystem:
+    """The restriction of ``system`` to ``{x : x_i = fixed_i for i not in keep}``.
+
+    Parameters
+    ----------
+    system : HybridSystem
+    keep : sequence of str
+        The retained state names, in the order of the new state vector.
+    fixed : mapping, optional
+        Values of the dropped states (default 0).
+    modes : sequence of str, optional
+        Keep only these modes (those whose flow leaves the subspace invariant).  The
+        guards of a kept mode into dropped modes that coincide on the subspace (the
+        four touchdowns of a level hopper) fire together: each such group, chained
+        through the dropped modes as the supervisor would, becomes one guard into the
+        kept mode it ends in, labelled with the joined event labels.
+    samples, seed, scale : int, int, float
+        The invariance check evaluates ``samples`` normal points of standard deviation
+        ``scale`` per mode.
+    """
+    names = system.state_names
+    for n in keep:
+        if n not in names:
+            raise SubspaceError(f"keep: unknown state {n!r}; known: {', '.join(names)}")
+    if len(set(keep)) != len(keep) or not keep:
+        raise SubspaceError(f"keep must be distinct state names, got {tuple(keep)}")
+    fixed = dict(fixed or {})
+    for n in fixed:
+        if n not in names or n in keep:
+            raise SubspaceError(f"fixed: {n!r} is not a dropped state")
+    ki = [names.index(n) for n in keep]
+    drop = [i for i in range(system.nx) if i not in ki]
+    y = ca.SX.sym("y", len(keep))
+    u = ca.SX.sym("u", system.nu)
+    p = ca.SX.sym("p", system.npar)
+    parts = []
+    for i in range(system.nx):
+        parts.append(y[ki.index(i)] if i in ki else ca.SX(float(fixed.get(names[i], 0.0))))
+    x = ca.vertcat(*parts)
+    rng = np.random.default_rng(seed)
+    pts = scale * rng.standard_normal((len(keep), samples))
+
+    def restricted_reset(g: Guard, i: int) -> ca.Function | None:
+        if g.reset is None:
+            return None
+        r = g.reset(x, p)
+        check(r - x, f"guard {g.name!r} reset", False)
+        return ca.Function(f"rg{i}_r", [y, p], [r[ki]])
+
+    def scalar(fn: ca.Function, tag: str) -> ca.Function:
+        return ca.Function(tag, [y, p], [fn(x, p)])
+
+    def check(expr: ca.SX, what: str, with_u: bool) -> None:
+        if not drop:
+            return
+        args = [y, u, p] if with_u else [y, p]
+        fn = ca.Function("chk", args, [expr[drop]])
+        for _ in range(samples):
+            vals = [scale * rng.standard_normal(len(keep))]
+            if with_u:
+                vals.append(scale * rng.standard_normal(system.nu))
+            vals.append(system.params)
+            out = np.asarray(fn(*vals), dtype=float)
+            if np.max(np.abs(out), initial=0.0) > 1e-12:
+                raise SubspaceError(f"{what}: the subspace {tuple(keep)} is not invariant "
+                                    f"(dropped components {out.ravel().tolist()})")
+
+    kept = [m.name for m in system.modes] if modes is None else list(modes)
+    for n in kept:
+        system.mode_index(n)
+    out_modes = []
+    for i, m in enumerate(system.modes):
+        if m.name not in kept:
+            continue
+        fb = None
+        uu = ca.SX.zeros(system.nu)
+        if m.feedback is not None:
+            fb = ca.Function(f"r{i}_u", [y, p], [m.feedback(x, p)])
+            uu = m.feedback(x, p)
+        check(system.modes[i].flow(x, uu, p), f"mode {m.name!r} closed-loop flow", False)
+        flow = ca.Function(f"r{i}_f", [y, u, p], [m.flow(x, u, p)[ki]])
+        out_modes.append(Mode(
+            m.name, flow, tuple(scalar(h, f"r{i}_h{j}") for j, h in enumerate(m.domain)), fb,
+            tuple(Constraint(c.name, scalar(c.function, f"r{i}_c{j}"), c.message)
+                  for j, c in enumerate(m.constraints)), dict(m.info)))
+    guards: list[Guard] = []
+    for i, g in enumerate(system.guards):
+        if g.source not in kept or g.target not in kept:
+            continue
+        guards.append(Guard(g.name, g.source, g.target, scalar(g.function, f"rg{i}_g"),
+                            g.event, restricted_reset(g, i)))
+    for a in kept:
+        away = [g for g in system.guards_from(a) if g.target not in kept]
+        groups: list[list[Guard]] = []
+        values = [np.asarray(ca.Function("v", [y, p], [g.function(x, p)])(pts, system.params))
+                  for g in away]
+        for g, v in zip(away, values):
+            for grp in groups:
+                if np.allclose(values[away.index(grp[0])], v, rtol=1e-12, atol=1e-12):
+                    grp.append(g)
+                    break
+            else:
+                groups.append([g])
+        for k, grp in enumerate(groups):
+            mode, labels, chain = a, [g.label for g in grp], []
+            for lab in labels:
+                step = next((q for q in system.guards_from(mode) if q.label == lab), None)
+                if step is None:
+                    raise SubspaceError(f"mode {mode!r} has no guard {lab!r} to chain the "
+                                        f"coinciding guards {', '.join(labels)} of {a!r}")
+                chain.append(step)
+                mode = step.target
+            if mode not in kept:
+                raise SubspaceError(f"the coinciding guards {', '.join(labels)} of mode {a!r} "
+                                    f"end in the dropped mode {mode!r}")
+            if any(q.reset is not None for q in chain):
+                raise SubspaceError(f"merging the guards {', '.join(labels)} with resets is "
+                                    "not supported")
+            guards.append(Guard(f"{a}:merged{k}", a, mode,
+                                scalar(grp[0].function, f"rm_{len(guards)}"),
+                                "+".join(labels)))
+    return HybridSystem(f"{system.name}_on_{'_'.join(keep)}", tuple(keep), system.input_names,
+                        system.param_names, tuple(out_modes), tuple(guards), system.params)

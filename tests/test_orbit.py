@@ -1,0 +1,159 @@
+"""Orbital stability: return maps, saltation, multipliers, certificates, basins, sweeps."""
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
+
+from certify.orbit import (
+    NEUTRAL,
+    STABLE,
+    UNSTABLE,
+    ReturnMap,
+    ReturnMapError,
+    SubspaceError,
+    classify,
+    find_fixed_point,
+    restrict,
+    state_section,
+)
+from symhop.examples import bouncing_ball, switched_linear
+from symhop.hopper import build_hopper
+from symhop.hybrid import HybridSystem, Mode
+
+
+def van_der_pol(mu: float = 1.0) -> HybridSystem:
+    x, u, p = ca.SX.sym("x", 2), ca.SX.sym("u", 0), ca.SX.sym("p", 1)
+    f = ca.Function("vdp", [x, u, p], [ca.vertcat(x[1], p[0] * (1 - x[0] ** 2) * x[1] - x[0])])
+    return HybridSystem("vdp", ("x1", "x2"), (), ("mu",), (Mode("m", f),), (), np.array([mu]))
+
+
+def flight_modes(system):
+    return [m.name for m in system.modes if not m.info["contact"]]
+
+
+@pytest.fixture(scope="module")
+def free():
+    return build_hopper()
+
+
+@pytest.mark.parametrize("e", [0.8, 0.5])
+def test_bouncing_ball_apex_map_has_derivative_e_squared(e):
+    ball = bouncing_ball(e)
+    rmap = ReturnMap(ball, state_section(ball, "v"))
+    y = rmap.coords(np.array([1.0, 0.0]))
+    point = rmap.evaluate(y)
+    assert point.y1[0] == pytest.approx(e**2, abs=1e-12)
+    assert point.jacobian[0, 0] == pytest.approx(e**2, abs=1e-12)
+    t_fall = np.sqrt(2 / 9.81)
+    assert point.passage.time == pytest.approx(t_fall * (1 + e), abs=1e-12)
+    np.testing.assert_allclose(rmap.jacobian_fd(y), point.jacobian, atol=1e-8)
+
+
+def _vdp_reference(mu: float = 1.0):
+    """Period and nontrivial multiplier by scipy alone: shooting on x1 = 0 (rising)
+    and Liouville, ``lambda = exp(int_0^T div f dt)`` with ``div f = mu (1 - x1^2)``."""
+    def rhs(_t, z):
+        return [z[1], mu * (1 - z[0] ** 2) * z[1] - z[0], mu * (1 - z[0] ** 2)]
+
+    def cross(_t, z):
+        return z[0]
+    cross.direction, cross.terminal = 1, True  # type: ignore[attr-defined]
+
+    def shoot(v):
+        first = solve_ivp(rhs, (0, 1.0), [0.0, v, 0.0], method="DOP853", rtol=1e-13, atol=1e-14)
+        sol = solve_ivp(rhs, (1.0, 20.0), first.y[:, -1], method="DOP853", rtol=1e-13,
+                        atol=1e-14, events=cross)
+        return sol.t_events[0][0], sol.y_events[0][0]
+
+    v = brentq(lambda v: shoot(v)[1][1] - v, 1.5, 3.0, xtol=1e-14)
+    t, z = shoot(v)
+    return v, t, np.exp(z[2])
+
+
+def test_van_der_pol_period_and_multiplier_match_independent_integration():
+    v_ref, t_ref, lam_ref = _vdp_reference()
+    assert t_ref == pytest.approx(6.663286859323130, abs=1e-9)
+    system = van_der_pol()
+    rmap = ReturnMap(system, state_section(system, "x1", direction="rising"), step=1e-3)
+    fp = find_fixed_point(rmap, np.array([0.0, 2.0]))
+    assert fp.converged and fp.verdict == STABLE
+    assert fp.period == pytest.approx(t_ref, abs=1e-9)
+    assert fp.x[1] == pytest.approx(v_ref, abs=1e-9)
+    assert fp.multipliers[0].real == pytest.approx(lam_ref, rel=1e-8)
+    assert abs(fp.trivial - 1) < 1e-9 and fp.flow_invariance < 1e-9
+
+
+def test_switched_linear_saltation_matches_finite_differences():
+    """Different flows on the two sides of x1 = 0: the saltation is not the identity."""
+    a1 = np.array([[-0.1, 1.0], [-1.0, -0.1]])
+    a2 = np.array([[0.3, 2.0], [-0.5, 0.3]])
+    system = switched_linear(a1, a2, np.array([1.0, 0.0]))
+    rmap = ReturnMap(system, state_section(system, "x2", direction="falling", modes=["A1"]))
+    y = rmap.coords(np.array([1.0, 0.0]))
+    point = rmap.evaluate(y)
+    assert point.passage.modes == ["A1", "A2", "A1"]
+    salt = point.passage.events[0].saltations[0]
+    assert not np.allclose(salt, np.eye(2))
+    np.testing.assert_allclose(rmap.jacobian_fd(y), point.jacobian, rtol=1e-7, atol=1e-9)
+
+
+def test_tilted_hopper_map_jacobian_matches_finite_differences(free):
+    s = free.system
+    rmap = ReturnMap(s, state_section(s, "zdot", modes=flight_modes(s)))
+    y = rmap.coords(np.array([2.0, 0.05, 0.02, 0.0, 0.1, -0.2]))
+    point = rmap.evaluate(y)
+    assert len(point.passage.events) > 2 and point.passage.differentiable
+    scale = max(1.0, float(np.abs(point.jacobian).max()))
+    np.testing.assert_allclose(rmap.jacobian_fd(y), point.jacobian, rtol=0, atol=1e-7 * scale)
+
+
+def test_uncontrolled_vertical_subsystem_multiplier_is_one(free):
+    keep = [m.name for m in free.system.modes if len(m.info["contact"]) in (0, 4)]
+    vertical = restrict(free.system, ("z", "zdot"), modes=keep)
+    rmap = ReturnMap(vertical, state_section(vertical, "zdot", modes=flight_modes(vertical)))
+    fp = find_fixed_point(rmap, np.array([3.5, 0.0]))
+    assert fp.converged and fp.modes == ["flight", "l1+l2+r1+r2", "flight"]
+    assert fp.multipliers.size == 1
+    assert abs(fp.multipliers[0] - 1) < 1e-10
+    assert fp.verdict == NEUTRAL
+
+
+def test_uncontrolled_full_model_pitch_and_roll_multipliers_are_far_outside(free):
+    s = free.system
+    rmap = ReturnMap(s, state_section(s, "zdot", modes=flight_modes(s)))
+    fp = find_fixed_point(rmap, free.initial_state(3.5))
+    assert fp.converged and fp.differentiable and fp.verdict == UNSTABLE
+    moduli = np.abs(fp.multipliers)
+    assert moduli[0] > 10 and moduli[1] > 10  # pitch and roll, one per axis
+    assert np.sum(np.abs(moduli - 1) < 1e-9) == 1  # the vertical multiplier
+    # flows of a Hamiltonian system: each axis' pair of multipliers has product 1
+    assert np.prod(moduli) == pytest.approx(1.0, rel=1e-8)
+    assert fp.flow_invariance < 1e-9
+
+
+def test_restrict_refuses_a_subspace_that_is_not_invariant(free):
+    with pytest.raises(SubspaceError, match="is not invariant"):
+        restrict(free.system, ("z", "zdot"))
+    with pytest.raises(SubspaceError, match="unknown state 'q'"):
+        restrict(free.system, ("q",))
+
+
+def test_return_map_validation_names_the_parameter():
+    ball = bouncing_ball()
+    with pytest.raises(ValueError, match="direction must be 'falling' or 'rising'"):
+        state_section(ball, "v", direction="up")
+    with pytest.raises(ValueError, match="state must be one of h, v"):
+        state_section(ball, "w")
+    with pytest.raises(ValueError, match="step must be a finite number > 0"):
+        ReturnMap(ball, state_section(ball, "v"), step=-1)
+    rmap = ReturnMap(ball, state_section(ball, "v", modes=["air"]), t_max=0.1)
+    with pytest.raises(ReturnMapError, match="no crossing of the section"):
+        rmap.evaluate(rmap.coords(np.array([1.0, 0.0])))
+
+
+def test_classify_verdicts():
+    assert classify(0.5, 1e-6) == STABLE
+    assert classify(1.0 + 1e-9, 1e-6) == NEUTRAL
+    assert classify(3.0, 1e-6) == UNSTABLE
