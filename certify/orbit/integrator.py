@@ -15,7 +15,7 @@ differentiated along the flow for Newton localisation of crossings.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Sequence
+from typing import Any, Sequence
 
 import casadi as ca
 import numpy as np
@@ -52,7 +52,9 @@ def build_stepper(system: HybridSystem, mode: int, rows: Sequence[ca.Function],
     phi = ca.SX.sym("Phi", nx, nx)
     f = system.closed_loop_flow(system.modes[mode])
     fx = f(x, p)
-    x1 = rk8_step(lambda xi: f(xi, p), x, h)
+    # rk8_step is plain arithmetic: it builds an SX step as well as an MX one
+    step_of: Any = rk8_step
+    x1: ca.SX = step_of(lambda xi: f(xi, p), x, h)
     jac = ca.jacobian(x1, x)
     step = ca.Function(f"var_step_{mode}", [x, phi, p, h], [x1, ca.mtimes(jac, phi)])
     w = ca.vertcat(*[r(x, p) for r in rows]) if rows else ca.SX.ones(1)

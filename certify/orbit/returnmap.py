@@ -283,6 +283,7 @@ class ReturnMap:
         """Chart coordinates ``y`` of a point ``x`` on the section."""
         x = np.asarray(x, dtype=float).reshape(-1)
         self._choose_chart(x)
+        assert self.eliminate is not None
         return np.delete(x, self.eliminate)
 
     def lift(self, y: np.ndarray, guess: float = 0.0) -> np.ndarray:
@@ -383,7 +384,7 @@ class ReturnMap:
                 x, phi = Xs[:, j - 1].copy(), Phis[:, (j - 1) * n:j * n].copy()
                 t += h * j
             rows = np.flatnonzero(hits[:, j])
-            tau = min(self._localise(st, x, phi, r, prev[r, j], G[r, j]) for r in rows)
+            tau = min(self._localise(st, x, phi, int(r), prev[r, j], G[r, j]) for r in rows)
             x, phi, w, wd = (np.asarray(v, dtype=float) for v in st.point(x, phi, p, tau))
             x, w, wd = x.reshape(-1), w.reshape(-1), wd.reshape(-1)
             t += tau
@@ -418,11 +419,11 @@ class ReturnMap:
                 w, wd, _ = (col(v) for v in st.watch(x, p))
                 slots = self._slots[m]
                 near = np.abs(w) <= self.event_tol * np.abs(wd) + 1e-13
-                firing = [r for r in np.flatnonzero((w < -1e-13) | (near & (wd < 0.0)))
-                          if slots[r][0] == "guard"]
-                if not firing:
+                now = [int(r) for r in np.flatnonzero((w < -1e-13) | (near & (wd < 0.0)))
+                       if slots[r][0] == "guard"]
+                if not now:
                     break
-                record, x, m = self._event(m, x, t, [slots[r][1] for r in firing])  # type: ignore[misc]
+                record, x, m = self._event(m, x, t, [slots[r][1] for r in now])  # type: ignore[misc]
                 events.append(record)
                 factors.append(list(record.saltations))
                 modes.append(system.modes[m].name)
