@@ -123,11 +123,15 @@ class PaperController:
         return self.law_with_psi(model, contact, *self.psi_values(model, branch))
 
 
-CONTROLLERS = {"none": NoController, "paper": PaperController}
+# imported here, after Switch, because ours.py imports Switch from this module
+from .ours import SymhopController  # noqa: E402
+
+CONTROLLERS = {"none": NoController, "paper": PaperController, "symhop": SymhopController}
 
 
 def make_controller(name: str, psi: str = "sign") -> Controller:
-    """The controller called ``name`` (``none`` or ``paper``; ``psi`` for ``paper``)."""
+    """The controller called ``name`` (``none``, ``paper`` or ``symhop``; ``psi`` for
+    ``paper``)."""
     if name not in CONTROLLERS:
         raise ValueError(f"controller must be one of {', '.join(CONTROLLERS)}, got {name!r}")
     if name == "paper":

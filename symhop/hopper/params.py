@@ -54,6 +54,25 @@ SPECS: dict[str, Spec] = {
     "u_max": Spec(0.1, "m", 0.0, math.inf, "actuator stroke |u_i| <= u_max (not given)"),
     "c_max": Spec(0.4, "m", 0.0, math.inf,
                   "largest leg compression before the spring bottoms out (80% of z0)"),
+    "Kp_theta": Spec(1.0, "m/rad", 0.0, math.inf,
+                     "pitch-angle gain of the symhop law (the paper has no angle term); the "
+                     "angle part is saturated at u_max/2 (docs/controller.md)", low_open=False),
+    "Kd_theta": Spec(0.01, "m s/rad", 0.0, math.inf,
+                     "pitch-rate gain of the symhop law: with Kp_theta it places the stance "
+                     "pitch dynamics near critical damping at about 190 rad/s", low_open=False),
+    "Kp_phi": Spec(1.0, "m/rad", 0.0, math.inf,
+                   "roll-angle gain of the symhop law (the paper has no angle term)",
+                   low_open=False),
+    "Kd_phi": Spec(0.01, "m s/rad", 0.0, math.inf, "roll-rate gain of the symhop law",
+                   low_open=False),
+    "K_E": Spec(0.002, "s", 0.0, math.inf,
+                "hopping-energy gain of the symhop law: u = -K_E tanh(e/psi_width) zdot "
+                "(at most 0.015 m of stroke at the 7.7 m/s touchdown speed of a 3.5 m hop)",
+                low_open=False),
+    "u_eps": Spec(1e-6, "m", 0.0, math.inf,
+                  "contact hysteresis of the symhop law: a leg in contact keeps its actuator "
+                  "extended by at least about u_eps, so touchdown and lift-off surfaces are "
+                  "u_eps apart (a 1e-3 N force step at touchdown)", low_open=False),
 }
 
 PARAM_NAMES: tuple[str, ...] = tuple(SPECS)
@@ -78,6 +97,12 @@ class HopperParams:
     psi_width_T: float = SPECS["psi_width_T"].default
     u_max: float = SPECS["u_max"].default
     c_max: float = SPECS["c_max"].default
+    Kp_theta: float = SPECS["Kp_theta"].default
+    Kd_theta: float = SPECS["Kd_theta"].default
+    Kp_phi: float = SPECS["Kp_phi"].default
+    Kd_phi: float = SPECS["Kd_phi"].default
+    K_E: float = SPECS["K_E"].default
+    u_eps: float = SPECS["u_eps"].default
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -93,6 +118,10 @@ class HopperParams:
                     f"parameter {f.name!r} = {value!r} is outside its accepted range "
                     f"{bracket}{spec.low:g}, {spec.high:g}) [{spec.unit}]"
                 )
+        if self.u_eps >= self.u_max:
+            raise ParameterError(
+                f"parameter 'u_eps' = {self.u_eps} must be below the stroke u_max = {self.u_max} m"
+            )
         if self.c_max >= self.z0:
             raise ParameterError(
                 f"parameter 'c_max' = {self.c_max} must be below the rest length z0 = {self.z0} m"
