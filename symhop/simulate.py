@@ -27,7 +27,7 @@ import numpy as np
 
 from .devs import Supervisor, Transition
 from .hybrid import HybridSystem, HybridSystemError
-from .kernel import Kernel, as_column, build_kernel
+from .kernel import Kernel, as_column, build_kernel, compiler_available
 
 
 class Status(enum.Enum):
@@ -124,14 +124,16 @@ class Trajectory:
         return path
 
 
-_KERNELS: dict[int, tuple[HybridSystem, Kernel]] = {}
+_KERNELS: dict[tuple[int, str], tuple[HybridSystem, Kernel]] = {}
 
 
 def kernel_for(system: HybridSystem, backend: str = "auto") -> Kernel:
-    """The (cached) compiled kernel of ``system``."""
-    key = id(system)
+    """The kernel of ``system`` for ``backend``, built once per process and system."""
+    if backend == "auto":
+        backend = "c" if compiler_available() else "vm"
+    key = (id(system), backend)
     hit = _KERNELS.get(key)
-    if hit is None or hit[0] is not system or (backend != "auto" and hit[1].backend != backend):
+    if hit is None or hit[0] is not system:
         hit = (system, build_kernel(system, backend=backend))
         _KERNELS[key] = hit
     return hit[1]
@@ -321,9 +323,8 @@ def simulate(
             x1, g1, _ = run.point(m, x, h_last)
             X, G, h, n = x1[:, None], g1[:, None], h_last, 1
         else:
-            Xd, Gd = kernel.chunk(m, x, p, step)
-            X, G, h = np.asarray(Xd), np.asarray(Gd), step
-            n = min(n_full, kernel.n_chunk)
+            X, G = kernel.advance(m, x, p, step, n_full, nrow)
+            h, n = step, X.shape[1]
         Gr = G[:nrow, :n]
         hit = np.flatnonzero((Gr <= 0.0).any(axis=0)) if nrow else np.array([], dtype=int)
         bad = np.flatnonzero(~np.isfinite(X[:, :n]).all(axis=0))
@@ -341,8 +342,10 @@ def simulate(
             run.record(t + h * np.arange(1, j + 1), X[:, :j].T, m)
             x, t = X[:, j - 1].copy(), t + h * j
         g0, _ = run.guards(m, x)
-        rows = np.flatnonzero(Gr[:, j] <= 0.0)
-        tau = run.localise(m, x, rows, g0, G[:, j], h)
+        if kernel.driver is not None:
+            tau = kernel.driver.locate(m, x, p, h, nrow, g0, G[:, j])
+        else:
+            tau = run.localise(m, x, np.flatnonzero(Gr[:, j] <= 0.0), g0, G[:, j], h)
         if tau > 0.0:
             x, g, gd = run.point(m, x, tau)
         else:

@@ -73,3 +73,21 @@ def test_literal_paper_law_with_saturation_stops_with_a_physical_status():
     traj = simulate(hopper.system, hopper.initial_state(3.0), 5.0)
     assert traj.status in (Status.ZENO, Status.CONSTRAINT)
     assert traj.state("z").min() > 0.0
+
+
+def test_compiled_and_vm_backends_give_the_same_events(free):
+    """The C stepping loop / Newton locator and the Python ones are the same algorithm."""
+    x0 = free.initial_state(2.0, 0.3, 0.1)
+    c = simulate(free.system, x0, 1.5, backend="c")
+    vm = simulate(free.system, x0, 1.5, backend="vm")
+    assert [e.labels for e in c.events] == [e.labels for e in vm.events]
+    np.testing.assert_allclose([e.time for e in c.events], [e.time for e in vm.events],
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(c.final_state, vm.final_state, rtol=0, atol=1e-9)
+
+
+def test_runs_are_reproducible_bit_for_bit(free):
+    x0 = free.initial_state(2.0, 0.3, 0.1)
+    a = simulate(free.system, x0, 3.0).final_state
+    b = simulate(build_hopper().system, x0, 3.0).final_state
+    assert a.tolist() == b.tolist()

@@ -125,7 +125,7 @@ class HopperModel:
         q = self.x[0:3]
         M, k, g, inertia = (self.par(n) for n in ("M", "k", "g", "I"))
         acc = ca.vertcat(-g, 0, 0)
-        for leg in contact:
+        for leg in (leg for leg in LEGS if leg in contact):  # fixed order: reproducible sums
             force = k * self.compression(leg)
             grad = ca.jacobian(self.leg_height(leg), q).T  # dz_i/d(z, theta, phi)
             acc = acc + force * ca.vertcat(grad[0] / M, grad[1] / inertia, grad[2] / inertia)
@@ -137,7 +137,7 @@ class HopperModel:
         M, k, g, inertia = (self.par(n) for n in ("M", "k", "g", "I"))
         z, zd, thd, phd = (self.s(n) for n in ("z", "zdot", "thetadot", "phidot"))
         e = 0.5 * M * zd**2 + 0.5 * inertia * (thd**2 + phd**2) + M * g * z
-        for leg in contact:
+        for leg in (leg for leg in LEGS if leg in contact):  # fixed order: reproducible sums
             e = e + 0.5 * k * self.compression(leg, u) ** 2
         return e
 
