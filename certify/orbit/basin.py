@@ -1,0 +1,164 @@
+"""Sampled basin of attraction of a hopper gait over the initial tilt ``(theta0, phi0)``.
+
+Each cell drops the hopper from rest at ``height`` with pitch ``theta0`` and roll
+``phi0`` (rates zero) and simulates ``t_end`` seconds with
+:func:`symhop.simulate.simulate`.  At every apex in flight (a sample where ``zdot``
+turns non-positive; the sampled apex is within ``g h`` of ``zdot = 0``, so its height is
+off by at most ``(g h)^2 / (2 g)``, about ``1e-6`` m at ``h = 5e-4`` s) the distance
+to the fixed point ``x*`` is
+
+.. math:: d = \\max(|z - z^*|, |\\theta|, |\\phi|, |\\dot\\theta|, |\\dot\\phi|)
+
+(metres, radians, rad/s).  A cell *converges* when ``d <= tol`` at the last apex of
+a completed run; the number of hops to the first apex with ``d <= tol`` is recorded.
+Other outcomes are the simulator's status (a violated constraint such as the body
+hitting the ground or an actuator past its stroke, Zeno, non-finite) or
+``not_converged``.  This is a sampled estimate of the region of attraction, not a
+certificate: a cell between two converging samples is not proven to converge.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from symhop.hopper import HopperParams, build_hopper, make_controller
+from symhop.hopper.system import Hopper
+from symhop.simulate import simulate
+
+from .sweep import run_tasks
+
+OUTCOMES: tuple[str, ...] = ("converged", "not_converged", "constraint", "zeno", "nonfinite",
+                             "max_events")
+
+_HOPPERS: dict[tuple, Hopper] = {}
+
+
+def hopper_for(controller: str, overrides: tuple[tuple[str, float], ...] = (),
+               kinematics: str = "small", psi: str = "sign") -> Hopper:
+    """A hopper built once per process for these settings (workers reuse it)."""
+    key = (controller, overrides, kinematics, psi)
+    hit = _HOPPERS.get(key)
+    if hit is None:
+        params = HopperParams().with_overrides(dict(overrides))
+        hit = build_hopper(params, make_controller(controller, psi), kinematics)
+        _HOPPERS[key] = hit
+    return hit
+
+
+@dataclass(frozen=True)
+class BasinTask:
+    """One cell of a basin map (picklable: names and numbers only)."""
+
+    controller: str
+    theta0: float
+    phi0: float
+    target: tuple[float, ...]  # x* (full state at the apex)
+    height: float = 3.5
+    t_end: float = 12.0
+    step: float = 5e-4
+    tol: float = 1e-3
+    overrides: tuple[tuple[str, float], ...] = ()
+    kinematics: str = "small"
+    psi: str = "sign"
+
+
+def apex_distances(hopper: Hopper, t: np.ndarray, x: np.ndarray, modes: np.ndarray,
+                   target: np.ndarray) -> list[float]:
+    """``d`` (module docstring) at each sampled apex in flight."""
+    flight = np.array([not hopper.contact(int(m)) for m in modes])
+    zd = x[:, 3]
+    idx = np.flatnonzero(flight[1:] & flight[:-1] & (zd[:-1] > 0) & (zd[1:] <= 0)) + 1
+    cols = [0, 1, 2, 4, 5]
+    return [float(np.max(np.abs(x[i, cols] - target[cols]))) for i in idx]
+
+
+def basin_cell(task: BasinTask) -> dict[str, Any]:
+    """Simulate one cell; returns ``outcome``, ``hops`` (to converge, or -1), ``distance``."""
+    hopper = hopper_for(task.controller, task.overrides, task.kinematics, task.psi)
+    x0 = hopper.initial_state(task.height, task.theta0, task.phi0)
+    start = time.perf_counter()
+    traj = simulate(hopper.system, x0, task.t_end, step=task.step)
+    d = apex_distances(hopper, traj.t, traj.x, traj.mode, np.asarray(task.target))
+    status = traj.status.value
+    if status != "completed":
+        outcome = status
+    elif d and d[-1] <= task.tol:
+        outcome = "converged"
+    else:
+        outcome = "not_converged"
+    hops = next((i + 1 for i, v in enumerate(d) if v <= task.tol), -1)
+    return {"outcome": outcome, "hops": hops if outcome == "converged" else -1,
+            "distance": d[-1] if d else float("nan"), "apexes": len(d),
+            "seconds": time.perf_counter() - start, "message": traj.message}
+
+
+@dataclass
+class BasinMap:
+    """A basin map: outcome of every ``(theta0, phi0)`` cell and how long it took."""
+
+    controller: str
+    theta: np.ndarray  # (n_theta,)
+    phi: np.ndarray  # (n_phi,)
+    outcome: np.ndarray  # (n_phi, n_theta) of str
+    hops: np.ndarray  # (n_phi, n_theta) int, -1 unless converged
+    distance: np.ndarray
+    wall_time: float  # [s]
+    engine: str
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def fraction_converged(self) -> float:
+        return float(np.mean(self.outcome == "converged"))
+
+    def counts(self) -> dict[str, int]:
+        return {o: int(np.sum(self.outcome == o)) for o in OUTCOMES if np.any(self.outcome == o)}
+
+    def radius_estimate(self) -> float:
+        """Largest ``r`` such that every sampled cell with ``max(|theta0|, |phi0|) < r``
+        converged (a sampled estimate, not a certificate)."""
+        th, ph = np.meshgrid(self.theta, self.phi)
+        dist = np.maximum(np.abs(th), np.abs(ph))
+        bad = dist[self.outcome != "converged"]
+        return float(bad.min()) if bad.size else float(dist.max())
+
+    def as_dict(self) -> dict:
+        return {"controller": self.controller, "theta": self.theta.tolist(),
+                "phi": self.phi.tolist(), "outcome": self.outcome.tolist(),
+                "hops": self.hops.tolist(), "wall_time": self.wall_time, "engine": self.engine,
+                "counts": self.counts(), "fraction_converged": self.fraction_converged,
+                "radius_estimate": self.radius_estimate(), "settings": dict(self.settings)}
+
+
+def basin_map(controller: str, target: np.ndarray, *, n: int = 41, extent: float = 1.0,
+              height: float = 3.5, t_end: float = 12.0, step: float = 5e-4, tol: float = 1e-3,
+              overrides: Mapping[str, float] | None = None, kinematics: str = "small",
+              psi: str = "sign", scheduler: Any = None, workers: int | None = None,
+              progress: bool = True) -> BasinMap:
+    """The basin map on an ``n x n`` grid of ``[-extent, extent]^2`` rad (see module doc)."""
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    if not extent > 0:
+        raise ValueError(f"extent must be > 0 rad, got {extent}")
+    grid = np.linspace(-extent, extent, n) if n > 1 else np.zeros(1)
+    ov = tuple(sorted((overrides or {}).items()))
+    tgt = tuple(float(v) for v in np.asarray(target, dtype=float))
+    tasks = [BasinTask(controller, float(th), float(ph), tgt, height, t_end, step, tol, ov,
+                       kinematics, psi) for ph in grid for th in grid]
+    start = time.perf_counter()
+    results = run_tasks(basin_cell, tasks, scheduler=scheduler, workers=workers,
+                        progress=progress, desc=f"basin {controller} {n}x{n}")
+    wall = time.perf_counter() - start
+    shape = (n, n)
+    engine = (f"dask ({scheduler})" if isinstance(scheduler, str) else "dask"
+              ) if scheduler is not None else f"local processes ({workers or 'all cores'})"
+    return BasinMap(controller, grid, grid,
+                    np.array([r["outcome"] for r in results], dtype=object).reshape(shape),
+                    np.array([r["hops"] for r in results]).reshape(shape),
+                    np.array([r["distance"] for r in results]).reshape(shape), wall, engine,
+                    {"height": height, "t_end": t_end, "step": step, "tol": tol,
+                     "kinematics": kinematics, "overrides": dict(ov),
+                     "cell_seconds_mean": float(np.mean([r["seconds"] for r in results]))})

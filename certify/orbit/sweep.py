@@ -1,0 +1,91 @@
+"""Run many independent tasks, on all local cores or on a Dask cluster, with a progress bar.
+
+:func:`run_tasks` maps a module-level function over a list of picklable tasks and
+returns the results *in the order of the tasks*, whichever engine ran them, so a
+sweep gives the same results locally and on a cluster.  Engines:
+
+* ``scheduler=None`` (default): a :class:`concurrent.futures.ProcessPoolExecutor`
+  with ``workers`` processes (default: every core, ``os.cpu_count()``); ``workers=1``
+  runs in this process.
+* ``scheduler="tcp://host:8786"`` (or a ``distributed.Client``): Dask distributed;
+  the tasks are submitted with ``client.map`` and gathered in order.
+
+The progress bar is :mod:`tqdm`, on stderr, one tick per finished task.
+"""
+
+from __future__ import annotations
+
+import os
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any, Callable, Sequence, TypeVar
+
+from tqdm import tqdm
+
+T = TypeVar("T")
+R = TypeVar("R")
+
+
+def default_workers() -> int:
+    """Every local core."""
+    return max(1, os.cpu_count() or 1)
+
+
+def run_tasks(fn: Callable[[T], R], tasks: Sequence[T], *, scheduler: Any = None,
+              workers: int | None = None, progress: bool = True,
+              desc: str = "sweep") -> list[R]:
+    """``[fn(t) for t in tasks]``, computed in parallel (see the module docstring).
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level (picklable) function of one task.
+    tasks : sequence
+        Picklable task descriptions.
+    scheduler : str or distributed.Client, optional
+        Address of a Dask scheduler; ``None`` runs local processes.
+    workers : int, optional
+        Local processes (default: all cores); ignored with ``scheduler``.
+    progress : bool
+        Show a tqdm bar.
+    desc : str
+        Label of the bar.
+    """
+    tasks = list(tasks)
+    if workers is not None and workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    bar = tqdm(total=len(tasks), desc=desc, disable=not progress, leave=False)
+    try:
+        if scheduler is not None:
+            return _run_dask(fn, tasks, scheduler, bar)
+        n = default_workers() if workers is None else workers
+        if n == 1 or len(tasks) <= 1:
+            out = []
+            for t in tasks:
+                out.append(fn(t))
+                bar.update()
+            return out
+        results: list[Any] = [None] * len(tasks)
+        with ProcessPoolExecutor(max_workers=min(n, len(tasks))) as pool:
+            futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
+            for fut in as_completed(futures):
+                results[futures[fut]] = fut.result()
+                bar.update()
+        return results
+    finally:
+        bar.close()
+
+
+def _run_dask(fn: Callable[[T], R], tasks: list[T], scheduler: Any, bar: tqdm) -> list[R]:
+    from distributed import Client
+    from distributed import as_completed as dask_completed
+
+    own = not isinstance(scheduler, Client)
+    client = Client(scheduler) if own else scheduler
+    try:
+        futures = client.map(fn, tasks, pure=False)
+        for _ in dask_completed(futures):
+            bar.update()
+        return list(client.gather(futures))
+    finally:
+        if own:
+            client.close()

@@ -1,0 +1,55 @@
+"""``symhop orbit``: the hopping gait as a fixed point of the apex return map."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from certify.orbit.hopper import analyse_gait, format_fixed_point
+
+from .common import add_model_options, hopper_from_args, positive
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "orbit", help="fixed point, Floquet multipliers and stability of the hopping gait",
+        description="Newton on the apex return map (exact Jacobian: state-transition "
+                    "matrices and saltation matrices), from a level apex at --height.")
+    add_model_options(p)
+    p.add_argument("--height", type=positive, default=3.5,
+                   help="initial guess of the apex height [m] (default 3.5)")
+    p.add_argument("--step", type=positive, default=5e-4, help="RK8 step [s] (default 5e-4)")
+    p.add_argument("--no-fd", action="store_true",
+                   help="skip the finite-difference cross-check of the Jacobian")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    hopper = hopper_from_args(args)
+    result = analyse_gait(hopper, height=args.height, step=args.step, check_fd=not args.no_fd)
+    if args.json:
+        json.dump(result.as_dict(), sys.stdout)
+        sys.stdout.write("\n")
+        return 0
+    print(f"controller {result.controller} ({hopper.system.name}), {result.seconds:.1f} s")
+    for line in format_fixed_point(result.full, "full model (apex section, 5-D)"):
+        print(line)
+    if result.vertical is not None:
+        for line in format_fixed_point(result.vertical,
+                                       "vertical subsystem (theta=phi=rates=0, 1-D)"):
+            print(line)
+    if result.fd_error == result.fd_error:
+        print(f"finite-difference cross-check of the Jacobian: max relative error "
+              f"{result.fd_error:.1e}")
+    cert = result.certificate
+    if cert is None:
+        print("Lyapunov LMI: not attempted (the cycle is not asymptotically stable)")
+    else:
+        word = "holds" if cert.passed else "not certified"
+        print(f"Lyapunov LMI P - A^T P A > 0: {word} ({cert.message}; solver {cert.solver_status})")
+        if cert.passed:
+            print(f"  V(A dy) <= {cert.contraction:.6g} V(dy); cond(P) = {cert.condition:.3g};"
+                  f" survives |dA|_2 < {cert.robust_to:.2e}")
+    return 0
