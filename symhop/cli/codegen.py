@@ -1,0 +1,49 @@
+"""``symhop codegen``: write the controller, supervisor and flows as C99 sources."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+
+from ..codegen import PRECISIONS, export_hopper
+from ..hopper.controllers import CONTROLLERS
+from .common import add_model_options, hopper_from_args
+
+#: The default controller: the project's own law when it is registered.
+DEFAULT_CONTROLLER = "symhop" if "symhop" in CONTROLLERS else "none"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "codegen", help="export the controller, supervisor and mode flows as C99",
+        description="Write C99 sources (no heap; gcc -std=c99 -Wall -Wextra -Werror "
+                    "clean), a documented header, a closed-loop example main.c printing "
+                    "the apex heights, and a Makefile.")
+    add_model_options(p)
+    p.set_defaults(controller=DEFAULT_CONTROLLER)
+    for action in p._actions:
+        if action.dest == "controller":
+            action.help = f"control law (default: {DEFAULT_CONTROLLER})"
+    p.add_argument("--out", default="build/c", help="output folder (default: build/c)")
+    p.add_argument("--precision", choices=PRECISIONS, default="double",
+                   help="casadi_real of the generated code (default: double)")
+    p.add_argument("--prefix", default=None,
+                   help="the <model> of every C name (default: hopper_<controller>_<kinematics>)")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    hopper = hopper_from_args(args)
+    command = "symhop " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] \
+        else "symhop codegen"
+    result = export_hopper(hopper, args.out, args.precision, args.prefix, command)
+    print(f"wrote {len(result.files)} files for {hopper.system.name} "
+          f"({len(hopper.system.modes)} modes, {len(result.blocks)} blocks, "
+          f"casadi_real = {result.precision}) into {result.out}/")
+    print(f"header: {result.out}/{result.prefix}.h; work arrays: "
+          f"{result.sizes['work_bytes']} bytes per {result.prefix}_work")
+    out = shlex.quote(str(result.out))
+    print(f"build and run: make -C {out} && {out}/{result.example}  "
+          f"(it prints the `symhop simulate ... --json` command to compare with)")
+    return 0

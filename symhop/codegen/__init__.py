@@ -1,0 +1,13 @@
+"""C export of a hybrid system: CasADi-generated blocks, a C supervisor and simulator.
+
+See :mod:`symhop.codegen.export` for the blocks and their names and
+:mod:`symhop.codegen.hopper` for the folder ``symhop codegen`` writes.
+"""
+
+from .export import PRECISIONS, Block, ExportResult, FunctionSet, build_functions, silence_unused
+from .hopper import EXAMPLE, default_prefix, export_hopper
+
+__all__ = [
+    "EXAMPLE", "PRECISIONS", "Block", "ExportResult", "FunctionSet", "build_functions",
+    "default_prefix", "export_hopper", "silence_unused",
+]

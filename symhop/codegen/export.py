@@ -1,0 +1,248 @@
+"""Export a hybrid system as self-contained C99: CasADi-generated blocks plus tables.
+
+Every block is a CasADi function with named ports, called ``<model>_<block>_<what>``
+where ``<what>`` is the mode tag ``m<i>`` (``i`` = index in ``system.modes``):
+
+======================  =========================  ======================================
+C function              ports                      maths
+======================  =========================  ======================================
+``P_control_m<i>``      ``(x, p) -> (u)``          feedback law ``u = k_i(x, p)``
+``P_flow_m<i>``         ``(x, u, p) -> (xdot)``    open-loop flow ``f_i(x, u, p)``
+``P_closedflow_m<i>``   ``(x, p) -> (xdot)``       closed loop ``f_i(x, k_i(x, p), p)``
+``P_guards_m<i>``       ``(x, p) -> (g, gdot)``    guard rows, then constraint rows, padded
+                                                   with ``1`` to ``P_NROWS``; ``gdot`` is
+                                                   their derivative along the closed loop
+``P_domain_m<i>``       ``(x, p) -> (h)``          domain functions, ``x`` in the mode iff
+                                                   ``h >= 0`` (padded with ``1``)
+``P_energy_m<i>``       ``(x, p) -> (E)``          ``mode.info["energy"]`` (``0`` if absent)
+``P_reset_g<k>``        ``(x, p) -> (xplus)``      reset of guard ``k`` (only if it has one)
+======================  =========================  ======================================
+
+The guard rows are exactly those of :mod:`symhop.kernel` (same order, same padding),
+so the C supervisor and simulator see what :func:`symhop.simulate.simulate` sees.
+
+CasADi's generated C leaves the unused ``iw``, ``w``, ``mem`` parameters of its
+functions unnamed-in-use, which ``-Wextra`` reports; :func:`silence_unused`
+adds ``(void)name;`` to each such function so the code compiles with
+``-Wall -Wextra -Werror`` without pragmas.
+"""
+
+from __future__ import annotations
+
+import re
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import casadi as ca
+
+from ..hybrid import HybridSystem
+
+PRECISIONS: tuple[str, ...] = ("double", "float")
+_IDENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class Block:
+    """One exported CasADi function and its work-array sizes (``f.sz_*()``)."""
+
+    name: str
+    kind: str  # control, flow, closedflow, guards, domain, energy, reset
+    mode: int  # mode index, or guard index for a reset
+    sz_arg: int
+    sz_res: int
+    sz_iw: int
+    sz_w: int
+
+
+@dataclass(frozen=True)
+class FunctionSet:
+    """The CasADi functions of a system, ready for :class:`casadi.CodeGenerator`."""
+
+    prefix: str
+    functions: tuple[ca.Function, ...]
+    blocks: tuple[Block, ...]
+    n_rows: int
+    n_domain: int
+    rows: tuple[tuple[tuple[str, str], ...], ...]  # per mode: ("guard"|"constraint", name)
+
+    @property
+    def kinds(self) -> tuple[str, ...]:
+        """The block kinds present, in :data:`KINDS` order."""
+        present = {b.kind for b in self.blocks}
+        return tuple(k for k in KINDS if k in present)
+
+    def max_size(self, what: str) -> int:
+        """Largest ``sz_<what>`` over all blocks, at least 1 (C99 has no empty arrays)."""
+        return max([1] + [getattr(b, f"sz_{what}") for b in self.blocks])
+
+
+def check_prefix(prefix: str) -> str:
+    """Validate a C identifier prefix (the ``<model>`` of every exported name)."""
+    if not _IDENT.match(prefix) or len(prefix) > 40:
+        raise ValueError(
+            f"prefix must be a C identifier of at most 40 characters "
+            f"([A-Za-z_][A-Za-z0-9_]*), got {prefix!r}")
+    return prefix
+
+
+def check_precision(precision: str) -> str:
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision must be one of {', '.join(PRECISIONS)}, got {precision!r}")
+    return precision
+
+
+def guard_rows(system: HybridSystem, i: int) -> tuple[tuple[str, str], ...]:
+    """What each guard row of mode ``i`` is, in :mod:`symhop.kernel` order."""
+    mode = system.modes[i]
+    rows = [("guard", g.name) for g in system.guards_from(mode.name)]
+    rows += [("constraint", c.name) for c in mode.constraints]
+    return tuple(rows)
+
+
+def build_functions(system: HybridSystem, prefix: str) -> FunctionSet:
+    """Name and build every block of ``system`` (see the module docstring)."""
+    check_prefix(prefix)
+    nx, nu, npar = system.nx, system.nu, system.npar
+    x = ca.SX.sym("x", nx)
+    u = ca.SX.sym("u", nu)
+    p = ca.SX.sym("p", npar)
+    rows = tuple(guard_rows(system, i) for i in range(len(system.modes)))
+    n_rows = max([1] + [len(r) for r in rows])
+    n_domain = max([1] + [len(m.domain) for m in system.modes])
+    funcs: list[ca.Function] = []
+    blocks: list[Block] = []
+
+    def add(f: ca.Function, kind: str, index: int) -> None:
+        funcs.append(f)
+        blocks.append(Block(f.name(), kind, index, int(f.sz_arg()), int(f.sz_res()),
+                            int(f.sz_iw()), int(f.sz_w())))
+
+    for i, mode in enumerate(system.modes):
+        tag = f"m{i}"
+        law = mode.feedback(x, p) if mode.feedback is not None else ca.SX.zeros(nu)
+        add(ca.Function(f"{prefix}_control_{tag}", [x, p], [law], ["x", "p"], ["u"]),
+            "control", i)
+        add(ca.Function(f"{prefix}_flow_{tag}", [x, u, p], [mode.flow(x, u, p)],
+                        ["x", "u", "p"], ["xdot"]), "flow", i)
+        closed = system.closed_loop_flow(mode)(x, p)
+        add(ca.Function(f"{prefix}_closedflow_{tag}", [x, p], [closed], ["x", "p"], ["xdot"]),
+            "closedflow", i)
+        g_rows = [g.function(x, p) for g in system.guards_from(mode.name)]
+        g_rows += [c.function(x, p) for c in mode.constraints]
+        g_rows += [ca.SX(1.0)] * (n_rows - len(g_rows))
+        g = ca.vertcat(*g_rows)
+        add(ca.Function(f"{prefix}_guards_{tag}", [x, p], [g, ca.jtimes(g, x, closed)],
+                        ["x", "p"], ["g", "gdot"]), "guards", i)
+        h_rows = [h(x, p) for h in mode.domain]
+        h_rows += [ca.SX(1.0)] * (n_domain - len(h_rows))
+        add(ca.Function(f"{prefix}_domain_{tag}", [x, p], [ca.vertcat(*h_rows)],
+                        ["x", "p"], ["h"]), "domain", i)
+        energy = mode.info.get("energy") if mode.info else None
+        e = energy(x, p) if isinstance(energy, ca.Function) else ca.SX(0.0)
+        add(ca.Function(f"{prefix}_energy_{tag}", [x, p], [e], ["x", "p"], ["E"]), "energy", i)
+    for k, guard in enumerate(system.guards):
+        if guard.reset is not None:
+            add(ca.Function(f"{prefix}_reset_g{k}", [x, p], [guard.reset(x, p)],
+                            ["x", "p"], ["xplus"]), "reset", k)
+    return FunctionSet(prefix, tuple(funcs), tuple(blocks), n_rows, n_domain, rows)
+
+
+_DEF = re.compile(r"^(?:static |CASADI_SYMBOL_EXPORT )?[A-Za-z_][\w \*]*?\b(\w+)\(([^)]*)\) \{$")
+
+
+def silence_unused(source: str) -> str:
+    """Add ``(void)name;`` for every parameter a generated function does not use.
+
+    A function is a line ``<type> name(<params>) {`` up to the next line ``}`` at
+    column 0 (the layout CasADi emits); parameters are found by name in its body.
+    """
+    lines = source.split("\n")
+    out: list[str] = []
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        out.append(line)
+        match = _DEF.match(line)
+        if not match or match.group(2).strip() in ("", "void"):
+            i += 1
+            continue
+        end = i + 1
+        while end < len(lines) and lines[end] != "}":
+            end += 1
+        body = "\n".join(lines[i + 1:end])
+        unused = []
+        for param in match.group(2).split(","):
+            name = re.findall(r"(\w+)\s*$", param.strip())
+            if name and not re.search(rf"\b{name[0]}\b", body):
+                unused.append(name[0])
+        if unused:
+            out.append("  " + " ".join(f"(void){n};" for n in unused))
+        i += 1
+    return "\n".join(out)
+
+
+KINDS: tuple[str, ...] = ("control", "flow", "closedflow", "guards", "domain", "energy",
+                         "reset")
+
+
+def generate_casadi(fs: FunctionSet, out: Path, precision: str = "double") -> list[Path]:
+    """Write ``<prefix>_<kind>.c`` and ``.h`` (CasADi CodeGenerator) for every block kind.
+
+    One file per kind keeps each compilation unit small (``make -j``) and lets a
+    target link only what it uses (a controller needs ``control`` and ``guards``).
+    """
+    check_precision(precision)
+    opts = {"with_header": True, "casadi_real": precision, "casadi_int": "int",
+            "with_export": False, "verbose": False}
+    from ..report import write_text
+
+    written: list[Path] = []
+    for kind in fs.kinds:
+        name = f"{fs.prefix}_{kind}"
+        with tempfile.TemporaryDirectory() as tmp:
+            gen = ca.CodeGenerator(f"{name}.c", opts)
+            for f, b in zip(fs.functions, fs.blocks):
+                if b.kind == kind:
+                    gen.add(f)
+            gen.generate(tmp + "/")
+            c_text = silence_unused(Path(tmp, f"{name}.c").read_text())
+            h_text = Path(tmp, f"{name}.h").read_text()
+        written += [write_text(out / f"{name}.c", c_text), write_text(out / f"{name}.h", h_text)]
+    return written
+
+
+def c_string(text: str) -> str:
+    """``text`` as a C string literal."""
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def c_real(value: float) -> str:
+    """A C literal that reads back to exactly ``value`` (``repr`` is round-trip)."""
+    value = float(value)
+    if value != value:
+        return "NAN"
+    if value in (float("inf"), float("-inf")):
+        return "INFINITY" if value > 0 else "-INFINITY"
+    return repr(value)
+
+
+def c_array(values: Sequence[object], per_line: int = 8, indent: str = "  ") -> str:
+    """Comma-separated initialiser, ``per_line`` items a line."""
+    items = [str(v) for v in values]
+    lines = [", ".join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
+    return ("," + "\n" + indent).join(lines) if lines else "0"
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """What :func:`symhop.codegen.export_hopper` wrote."""
+
+    out: Path
+    prefix: str
+    precision: str
+    files: tuple[Path, ...]
+    blocks: tuple[Block, ...]
+    example: str  # name of the example binary the Makefile builds
+    sizes: Mapping[str, int] = field(default_factory=dict)

@@ -1,0 +1,184 @@
+"""``export_hopper``: the hopper's controller, supervisor and flows as a C99 folder.
+
+Files written into ``out`` (``P`` is the prefix, by default the system name)::
+
+    P_<kind>.c, P_<kind>.h CasADi CodeGenerator output, one pair per block kind
+                           (control, flow, closedflow, guards, domain, energy; export.py)
+    P.h, P.c               documented header; supervisor tables and logic
+    P_sim.h, P_sim.c       fixed-step RK8 closed-loop simulator (symhop.simulate in C)
+    main.c                 example: `symhop simulate` options in, apex heights out
+    Makefile               `make` builds the example with -std=c99 -Wall -Wextra -Werror -O2
+"""
+
+from __future__ import annotations
+
+import inspect
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as _dop
+
+from ..hopper.model import LEGS
+from ..hopper.params import PARAM_NAMES, SPECS
+from ..hopper.system import Hopper
+from ..kernel import build_kernel
+from ..report import write_text
+from ..simulate import simulate
+from . import c_example, c_sim, c_supervisor
+from .export import (
+    ExportResult,
+    build_functions,
+    c_array,
+    c_real,
+    check_precision,
+    check_prefix,
+    generate_casadi,
+)
+from .tables import fill, labels_of, supervisor_tables
+
+EXAMPLE = "closed_loop"
+#: ``symhop simulate`` options that set the initial state, and their state names.
+INITIAL_OPTIONS: tuple[tuple[str, str, float], ...] = (
+    ("--height", "z", 3.5), ("--theta0", "theta", 0.0), ("--phi0", "phi", 0.0),
+    ("--zdot0", "zdot", 0.0),
+)
+
+
+def default_prefix(hopper: Hopper) -> str:
+    """``hopper_<controller>[_sat]_<kinematics>``: unique per exported variant."""
+    ctrl = hopper.controller
+    psi = getattr(ctrl, "psi", "sign")
+    tag = ctrl.name + ("_sat" if psi == "sat" else "")
+    return f"hopper_{tag}_{hopper.model.kinematics}"
+
+
+def _simulate_defaults(precision: str) -> dict[str, float]:
+    """The tolerances of :func:`symhop.simulate.simulate` (double), or float ones.
+
+    In ``float`` a localised guard is only zero to about ``1e-7`` m, so the bag
+    tolerances of the double code would split simultaneous touchdowns; they are
+    widened to ``abs_tol = 1e-6`` and ``event_tol = 1e-6`` s.
+    """
+    sig = inspect.signature(simulate).parameters
+    out = {name: float(sig[name].default) for name in
+           ("step", "max_events", "event_tol", "zeno_dwell", "zeno_count")}
+    out["abs_tol"] = 1e-13  # the literal of symhop.simulate._Run.bag
+    if precision == "float":
+        out["abs_tol"], out["event_tol"] = 1e-6, 1e-6
+    return out
+
+
+def _grid_chunk() -> int:
+    """Steps per call of the kernel the simulator uses: its time grid is
+    ``t + h n`` per call (the compiled driver's buffer, else ``n_chunk``)."""
+    from .. import kernel
+
+    driver = getattr(kernel, "Driver", None)
+    if driver is not None and kernel.compiler_available():
+        return int(inspect.signature(driver.__init__).parameters["n_buffer"].default)
+    return int(inspect.signature(build_kernel).parameters["n_chunk"].default)
+
+
+def _rk_tables() -> tuple[str, str]:
+    s = _dop.N_STAGES
+    a = np.asarray(_dop.A[:s, :s], dtype=float)
+    rows = ["  {" + c_array([c_real(v) for v in row], 4, "   ") + "}" for row in a]
+    b = "  " + c_array([c_real(v) for v in np.asarray(_dop.B, dtype=float)], 4)
+    return ",\n".join(rows), b
+
+
+def python_args(hopper: Hopper) -> str:
+    """The ``symhop simulate`` options that select this model."""
+    ctrl = hopper.controller
+    text = f" --controller {ctrl.name}"
+    if getattr(ctrl, "psi", "sign") != "sign":
+        text += f" --psi {ctrl.psi}"  # type: ignore[attr-defined]
+    return text + f" --kinematics {hopper.model.kinematics}"
+
+
+def export_hopper(hopper: Hopper, out: str | Path, precision: str = "double",
+                  prefix: str | None = None, command: str = "symhop codegen") -> ExportResult:
+    """Write the C export of ``hopper`` into ``out`` (created if needed).
+
+    Parameters
+    ----------
+    hopper : Hopper
+        From :func:`symhop.hopper.build_hopper`; its parameters become the defaults
+        ``P_default_params`` of the C code (they stay run-time inputs ``p``).
+    out : path
+        Output folder.
+    precision : {"double", "float"}
+        ``casadi_real`` of every generated file.
+    prefix : str, optional
+        The ``<model>`` of every C name; default :func:`default_prefix`.
+    command : str
+        The command line recorded in the header.
+    """
+    precision = check_precision(precision)
+    system = hopper.system
+    prefix = check_prefix(prefix or default_prefix(hopper))
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fs = build_functions(system, prefix)
+    files = generate_casadi(fs, out, precision)
+    low = np.array([SPECS[n].low for n in PARAM_NAMES])
+    high = np.array([SPECS[n].high for n in PARAM_NAMES])
+    sim = _simulate_defaults(precision)
+    rka, rkb = _rk_tables()
+    work_bytes = (8 if precision == "double" else 4) * fs.max_size("w") + 4 * fs.max_size(
+        "iw") + 8 * (fs.max_size("arg") + fs.max_size("res"))
+    sizes = "\n".join(f" *   {b.name}: {b.sz_arg} {b.sz_res} {b.sz_iw} {b.sz_w}"
+                      for b in fs.blocks)
+    modes = []
+    for i, mode in enumerate(system.modes):
+        contact = mode.info.get("contact", frozenset())
+        legs = "{" + ", ".join(leg for leg in LEGS if leg in contact) + "}"  # type: ignore
+        modes.append(f" *   {i:2d}: {mode.name:<24s} contact {legs:<18s} label "
+                     f"{mode.info.get('label', 0)}, {len(system.guards_from(mode.name))} + "
+                     f"{len(mode.constraints)} rows")
+    baked = "".join(f" --param {n}={v!r}" for n, v, d in
+                    zip(PARAM_NAMES, system.params, [SPECS[n].default for n in PARAM_NAMES])
+                    if v != d)
+    index = {name: system.state_names.index(state) for name, state, _ in INITIAL_OPTIONS}
+    values: dict[str, object] = {
+        "P": prefix, "PU": prefix.upper(), "SYSTEM": system.name, "COMMAND": command,
+        "STATES": ", ".join(system.state_names), "INPUTS": ", ".join(system.input_names),
+        "PARAMS": ", ".join(system.param_names), "REAL": precision,
+        "NX": system.nx, "NU": system.nu, "NP": system.npar, "NMODES": len(system.modes),
+        "NROWS": fs.n_rows, "NDOMAIN": fs.n_domain, "NLABELS": len(labels_of(system)),
+        "NCONTACTS": len(LEGS), "NSWITCHES": len(hopper.controller.switches(hopper.model)),
+        "ISFLOAT": int(precision == "float"),
+        "SZARG": fs.max_size("arg"), "SZRES": fs.max_size("res"), "SZIW": fs.max_size("iw"),
+        "SZW": fs.max_size("w"), "WORKBYTES": work_bytes, "BLOCKSIZES": sizes,
+        "MODELIST": "\n".join(modes),
+        "TABLES": supervisor_tables(system, fs, LEGS, low, high),
+        "STAGES": _dop.N_STAGES, "RKA": rka, "RKB": rkb,
+        "STEP": c_real(float(sim["step"])), "MAXEVENTS": f"{int(sim['max_events'])}L",
+        "EVENTTOL": c_real(sim["event_tol"]), "ABSTOL": c_real(sim["abs_tol"]),
+        "ZENODWELL": c_real(float(sim["zeno_dwell"])), "ZENOCOUNT": int(sim["zeno_count"]),
+        "NCHUNK": _grid_chunk(),
+        "EXAMPLE": EXAMPLE, "MAXAPEX": 1024, "IZ": system.state_names.index("z"),
+        "IZDOT": system.state_names.index("zdot"), "IGRAVITY": PARAM_NAMES.index("g"),
+        "NINIT": len(INITIAL_OPTIONS),
+        "INITDEFAULTS": ", ".join(c_real(d) for _, _, d in INITIAL_OPTIONS),
+        "INITOPTIONS": ", ".join(f'"{o}"' for o, _, _ in INITIAL_OPTIONS),
+        "INITINDEX": ", ".join(str(index[o]) for o, _, _ in INITIAL_OPTIONS),
+        "TEND": c_real(5.0), "BAKED": baked, "PYARGS": python_args(hopper),
+        "DESCRIPTION": python_args(hopper).strip(),
+    }
+    headers = [f"{prefix}_{kind}.h" for kind in fs.kinds]
+    values["INCLUDES"] = "\n".join(f'#include "{h}"' for h in headers)
+    values["OBJECTS"] = " ".join([f"{prefix}_{kind}.o" for kind in fs.kinds]
+                                 + [f"{prefix}.o", f"{prefix}_sim.o"])
+    values["HEADERS"] = " ".join(headers + [f"{prefix}.h", f"{prefix}_sim.h"])
+    sources: Mapping[str, str] = {
+        f"{prefix}.h": c_supervisor.HEADER, f"{prefix}.c": c_supervisor.SOURCE,
+        f"{prefix}_sim.h": c_sim.SIM_HEADER, f"{prefix}_sim.c": c_sim.SIM_SOURCE,
+        "main.c": c_example.MAIN, "Makefile": c_example.MAKEFILE,
+    }
+    for name, template in sources.items():
+        files.append(write_text(out / name, fill(template, values)))
+    return ExportResult(out, prefix, precision, tuple(files), fs.blocks, EXAMPLE,
+                        {"work_bytes": work_bytes, "n_rows": fs.n_rows,
+                         "n_modes": len(system.modes)})

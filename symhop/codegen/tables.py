@@ -1,0 +1,130 @@
+"""The data of the C supervisor, written from the Python :class:`HybridSystem`.
+
+Every table is derived from the system (modes, guards, labels, DEVS transitions),
+so the C cannot drift from the model: the transition table is
+:meth:`symhop.devs.Supervisor.delta_ext` evaluated for every (mode, label) pair.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Mapping, Sequence
+
+import numpy as np
+
+from ..devs import Supervisor, SupervisorError
+from ..hybrid import HybridSystem
+from .export import FunctionSet, c_array, c_real, c_string
+
+_PLACEHOLDER = re.compile(r"\$([A-Z]+)")
+
+
+def fill(template: str, values: Mapping[str, object]) -> str:
+    """Replace every ``$NAME`` (capitals only) of ``template``; unknown names raise."""
+
+    def one(match: re.Match[str]) -> str:
+        key = match.group(1)
+        if key not in values:
+            raise KeyError(f"template placeholder ${key} has no value")
+        return str(values[key])
+
+    return _PLACEHOLDER.sub(one, template)
+
+
+def labels_of(system: HybridSystem) -> tuple[str, ...]:
+    """The distinct event labels, in order of first appearance among the guards."""
+    return tuple(dict.fromkeys(g.label for g in system.guards))
+
+
+def contact_bits(info: Mapping[str, object], names: Sequence[str]) -> int:
+    contact = info.get("contact", ())
+    return sum(1 << j for j, name in enumerate(names) if name in contact)  # type: ignore
+
+
+def branch_bits(info: Mapping[str, object]) -> int:
+    branch = info.get("branch", ())
+    return sum(1 << j for j, b in enumerate(branch) if b < 0)  # type: ignore
+
+
+def next_mode_table(system: HybridSystem) -> list[list[int]]:
+    """``T[i][l]``: the mode after event label ``l`` in mode ``i`` (``-1``: none)."""
+    labels = labels_of(system)
+    sup = Supervisor(system, system.modes[0].name)
+    table = []
+    for mode in system.modes:
+        row = []
+        for label in labels:
+            try:
+                row.append(system.mode_index(sup.delta_ext(mode.name, 0.0, [label])))
+            except SupervisorError:
+                row.append(-1)
+        table.append(row)
+    return table
+
+
+def supervisor_tables(system: HybridSystem, fs: FunctionSet, contact_names: Sequence[str],
+                      param_low: np.ndarray, param_high: np.ndarray) -> str:
+    """The C definitions that ``$TABLES`` stands for in the supervisor source."""
+    P = fs.prefix
+    labels = labels_of(system)
+    guard_index = {g.name: k for k, g in enumerate(system.guards)}
+    reset_index: dict[str, int] = {}
+    for g in system.guards:
+        if g.reset is not None:
+            reset_index[g.name] = len(reset_index)
+    out = []
+
+    def names(kind: str) -> str:
+        return c_array([f"{P}_{kind}_m{i}" for i in range(len(system.modes))], 3, "  ")
+
+    for kind in ("control", "flow", "closedflow", "guards", "domain", "energy"):
+        out.append(f"static const {P}_fn {P}_{kind}_fns[{len(system.modes)}] = {{\n"
+                   f"  {names(kind)}\n}};")
+    resets = [f"{P}_reset_g{guard_index[name]}" for name in reset_index]
+    out.append(f"static const {P}_fn {P}_reset_fns[{max(1, len(resets))}] = "
+               f"{{{', '.join(resets) if resets else '0'}}};")
+    modes = []
+    for i, mode in enumerate(system.modes):
+        info = mode.info or {}
+        n_guards = len(system.guards_from(mode.name))
+        label = info.get("label", 0)
+        modes.append(f"  {{{c_string(mode.name)}, {contact_bits(info, contact_names)}u, "
+                     f"{branch_bits(info)}u, {label}, {n_guards}, {len(fs.rows[i])}, "
+                     f"{len(mode.domain)}}}")
+    out.append(f"const {P}_mode_info {P}_modes[{len(system.modes)}] = {{\n"
+               + ",\n".join(modes) + "\n};")
+    blocks = []
+    for mode in system.modes:
+        cells = []
+        guards = system.guards_from(mode.name)
+        for g in guards:
+            cells.append(f"{{1, {system.mode_index(g.target)}, {labels.index(g.label)}, "
+                         f"{reset_index.get(g.name, -1)}, {c_string(g.name)}, 0}}")
+        for c in mode.constraints:
+            cells.append(f"{{2, -1, -1, -1, {c_string(c.name)}, "
+                         f"{c_string(c.message or c.name)}}}")
+        cells += ["{0, -1, -1, -1, 0, 0}"] * (fs.n_rows - len(cells))
+        blocks.append("  { /* " + mode.name.replace("*/", "* /") + " */\n    "
+                      + ",\n    ".join(cells) + "}")
+    out.append(f"const {P}_row_info {P}_rows[{len(system.modes)}][{fs.n_rows}] = {{\n"
+               + ",\n".join(blocks) + "\n};")
+    table = next_mode_table(system)
+    out.append(f"const int {P}_next_mode[{len(system.modes)}][{len(labels)}] = {{\n"
+               + ",\n".join("  {" + c_array(r, 16, "   ") + "}" for r in table) + "\n};")
+
+    def strings(name: str, items: Sequence[str]) -> str:
+        return (f"const char *const {P}_{name}[{max(1, len(items))}] = {{\n  "
+                + c_array([c_string(s) for s in items] or ["0"], 4) + "\n};")
+
+    out.append(strings("labels", labels))
+    out.append(strings("contact_names", list(contact_names)))
+    out.append(strings("state_names", system.state_names))
+    out.append(strings("input_names", system.input_names))
+    out.append(strings("param_names", system.param_names))
+    out.append(f"const casadi_real {P}_default_params[{system.npar}] = {{\n  "
+               + c_array([c_real(v) for v in system.params], 4) + "\n};")
+    out.append(f"const double {P}_param_low[{system.npar}] = {{\n  "
+               + c_array([c_real(v) for v in param_low], 4) + "\n};")
+    out.append(f"const double {P}_param_high[{system.npar}] = {{\n  "
+               + c_array([c_real(v) for v in param_high], 4) + "\n};")
+    return "\n\n".join(out)
