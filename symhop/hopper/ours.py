@@ -55,14 +55,29 @@ class SymhopController:
             h = h + k / (2 * mass) * (z0 - model.leg_height(leg)) ** 2
         return h
 
+    def weight(self, model: HopperModel, leg: str) -> ca.SX:
+        """``tanh(c0_i / u_max)`` with ``c0_i = z0 - z_i`` the passive compression."""
+        return ca.tanh((model.par("z0") - model.leg_height(leg)) / model.par("u_max"))
+
+    def full_contact(self, model: HopperModel, contact: Contact) -> ca.SX:
+        """``prod_i tanh(c0_i / u_max)`` over all four legs in the all-legs mode, else 0:
+        the angle terms act only while the body stands on all four legs."""
+        if len(contact) < len(LEGS):
+            return ca.SX(0)
+        out = ca.SX(1)
+        for leg in LEGS:
+            out = out * self.weight(model, leg)
+        return out
+
     def commands(self, model: HopperModel, contact: Contact) -> dict[str, ca.SX]:
         """The unsaturated commands ``v_i`` [m] of the legs in ``contact``."""
         e = self.hop_energy(model, contact) - model.V_LC_star()
         a_z = -model.par("K_E") * ca.tanh(e / model.par("psi_width")) * model.s("zdot")
-        half = model.par("u_max") / 2
-        a_th = -(half * ca.tanh(model.par("Kp_theta") * model.s("theta") / half)
+        half = model.par("a_sat")
+        full = self.full_contact(model, contact)
+        a_th = -(full * half * ca.tanh(model.par("Kp_theta") * model.s("theta") / half)
                  + model.par("Kd_theta") * model.s("thetadot"))
-        a_ph = -(half * ca.tanh(model.par("Kp_phi") * model.s("phi") / half)
+        a_ph = -(full * half * ca.tanh(model.par("Kp_phi") * model.s("phi") / half)
                  + model.par("Kd_phi") * model.s("phidot"))
         return {leg: a_z + SIGNS[leg][0] * a_th + SIGNS[leg][1] * a_ph for leg in contact}
 

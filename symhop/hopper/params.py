@@ -54,21 +54,24 @@ SPECS: dict[str, Spec] = {
     "u_max": Spec(0.1, "m", 0.0, math.inf, "actuator stroke |u_i| <= u_max (not given)"),
     "c_max": Spec(0.4, "m", 0.0, math.inf,
                   "largest leg compression before the spring bottoms out (80% of z0)"),
-    "Kp_theta": Spec(1.0, "m/rad", 0.0, math.inf,
-                     "pitch-angle gain of the symhop law (the paper has no angle term); the "
-                     "angle part is saturated at u_max/2 (docs/controller.md)", low_open=False),
-    "Kd_theta": Spec(0.01, "m s/rad", 0.0, math.inf,
-                     "pitch-rate gain of the symhop law: with Kp_theta it places the stance "
-                     "pitch dynamics near critical damping at about 190 rad/s", low_open=False),
-    "Kp_phi": Spec(1.0, "m/rad", 0.0, math.inf,
-                   "roll-angle gain of the symhop law (the paper has no angle term)",
+    "Kp_theta": Spec(4.0, "m/rad", 0.0, math.inf,
+                     "pitch-angle gain of the symhop law (the paper has no angle term); with "
+                     "Kd_theta the stance pitch dynamics on four legs has ~330 rad/s, zeta ~1 "
+                     "(docs/controller.md)", low_open=False),
+    "Kd_theta": Spec(0.02, "m s/rad", 0.0, math.inf,
+                     "pitch-rate gain of the symhop law (see Kp_theta)", low_open=False),
+    "Kp_phi": Spec(4.0, "m/rad", 0.0, math.inf,
+                   "roll-angle gain of the symhop law; with Kd_phi ~260 rad/s, zeta ~0.8 on "
+                   "four legs (shorter lever d)", low_open=False),
+    "Kd_phi": Spec(0.02, "m s/rad", 0.0, math.inf, "roll-rate gain of the symhop law",
                    low_open=False),
-    "Kd_phi": Spec(0.01, "m s/rad", 0.0, math.inf, "roll-rate gain of the symhop law",
-                   low_open=False),
-    "K_E": Spec(0.002, "s", 0.0, math.inf,
-                "hopping-energy gain of the symhop law: u = -K_E tanh(e/psi_width) zdot "
-                "(at most 0.015 m of stroke at the 7.7 m/s touchdown speed of a 3.5 m hop)",
+    "K_E": Spec(0.005, "s", 0.0, math.inf,
+                "hopping-energy gain of the symhop law, -K_E tanh(e/psi_width) zdot: at most "
+                "0.04 m of stroke at the 7.7 m/s touchdown speed of a 3.5 m hop",
                 low_open=False),
+    "a_sat": Spec(0.3, "m", 0.0, math.inf,
+                  "saturation of the angle terms of the symhop law: the attitude approaches "
+                  "zero at up to a_sat/Kd = 15 rad/s, so the rate term can always brake"),
     "u_eps": Spec(1e-6, "m", 0.0, math.inf,
                   "contact hysteresis of the symhop law: a leg in contact keeps its actuator "
                   "extended by at least about u_eps, so touchdown and lift-off surfaces are "
@@ -102,6 +105,7 @@ class HopperParams:
     Kp_phi: float = SPECS["Kp_phi"].default
     Kd_phi: float = SPECS["Kd_phi"].default
     K_E: float = SPECS["K_E"].default
+    a_sat: float = SPECS["a_sat"].default
     u_eps: float = SPECS["u_eps"].default
 
     def __post_init__(self) -> None:
