@@ -33,7 +33,7 @@ import re
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
 import casadi as ca
 
@@ -101,8 +101,14 @@ def guard_rows(system: HybridSystem, i: int) -> tuple[tuple[str, str], ...]:
     return tuple(rows)
 
 
-def build_functions(system: HybridSystem, prefix: str) -> FunctionSet:
-    """Name and build every block of ``system`` (see the module docstring)."""
+def build_functions(system: HybridSystem, prefix: str, cse: bool = True) -> FunctionSet:
+    """Name and build every block of ``system`` (see the module docstring).
+
+    ``cse``: merge common subexpressions (:func:`casadi.cse`) of every block; the
+    guard rows shrink about threefold (fewer bytes, faster compiles) at the price of
+    a different rounding from the Python model (``cse=False`` evaluates the very
+    operations of the CasADi virtual machine, bit for bit).
+    """
     check_prefix(prefix)
     nx, nu, npar = system.nx, system.nu, system.npar
     x = ca.SX.sym("x", nx)
@@ -115,6 +121,10 @@ def build_functions(system: HybridSystem, prefix: str) -> FunctionSet:
     blocks: list[Block] = []
 
     def add(f: ca.Function, kind: str, index: int) -> None:
+        if cse:
+            syms = [ca.SX.sym(f.name_in(j), f.sparsity_in(j)) for j in range(f.n_in())]
+            outs = [ca.cse(o) for o in f.call(syms)]
+            f = ca.Function(f.name(), syms, outs, f.name_in(), f.name_out())
         funcs.append(f)
         blocks.append(Block(f.name(), kind, index, int(f.sz_arg()), int(f.sz_res()),
                             int(f.sz_iw()), int(f.sz_w())))
@@ -194,7 +204,7 @@ def generate_casadi(fs: FunctionSet, out: Path, precision: str = "double") -> li
     target link only what it uses (a controller needs ``control`` and ``guards``).
     """
     check_precision(precision)
-    opts = {"with_header": True, "casadi_real": precision, "casadi_int": "int",
+    opts: dict[str, Any] = {"with_header": True, "casadi_real": precision, "casadi_int": "int",
             "with_export": False, "verbose": False}
     from ..report import write_text
 

@@ -13,6 +13,8 @@ Files written into ``out`` (``P`` is the prefix, by default the system name)::
 from __future__ import annotations
 
 import inspect
+import os
+import textwrap
 from pathlib import Path
 from typing import Mapping
 
@@ -28,6 +30,7 @@ from ..simulate import simulate
 from . import c_example, c_sim, c_supervisor
 from .export import (
     ExportResult,
+    FunctionSet,
     build_functions,
     c_array,
     c_real,
@@ -88,6 +91,23 @@ def _rk_tables() -> tuple[str, str]:
     return ",\n".join(rows), b
 
 
+def wrap(text: str, indent: str, width: int = 76) -> str:
+    """``text`` wrapped for a C comment, continuation lines starting with ``indent``."""
+    lines = textwrap.wrap(text, width - len(indent))
+    return ("\n" + indent).join(lines)
+
+
+def block_sizes(fs: FunctionSet) -> str:
+    """The header's table of work-array sizes: per block kind, the largest over modes."""
+    rows = []
+    for kind in fs.kinds:
+        blocks = [b for b in fs.blocks if b.kind == kind]
+        sz = {w: max(getattr(b, f"sz_{w}") for b in blocks) for w in ("arg", "res", "iw", "w")}
+        rows.append(f" *   {fs.prefix}_{kind}_*: sz_arg {sz['arg']}, sz_res {sz['res']}, "
+                    f"sz_iw {sz['iw']}, sz_w {sz['w']} (largest of {len(blocks)})")
+    return "\n".join(rows)
+
+
 def python_args(hopper: Hopper) -> str:
     """The ``symhop simulate`` options that select this model."""
     ctrl = hopper.controller
@@ -128,8 +148,7 @@ def export_hopper(hopper: Hopper, out: str | Path, precision: str = "double",
     rka, rkb = _rk_tables()
     work_bytes = (8 if precision == "double" else 4) * fs.max_size("w") + 4 * fs.max_size(
         "iw") + 8 * (fs.max_size("arg") + fs.max_size("res"))
-    sizes = "\n".join(f" *   {b.name}: {b.sz_arg} {b.sz_res} {b.sz_iw} {b.sz_w}"
-                      for b in fs.blocks)
+    sizes = block_sizes(fs)
     modes = []
     for i, mode in enumerate(system.modes):
         contact = mode.info.get("contact", frozenset())
@@ -144,7 +163,7 @@ def export_hopper(hopper: Hopper, out: str | Path, precision: str = "double",
     values: dict[str, object] = {
         "P": prefix, "PU": prefix.upper(), "SYSTEM": system.name, "COMMAND": command,
         "STATES": ", ".join(system.state_names), "INPUTS": ", ".join(system.input_names),
-        "PARAMS": ", ".join(system.param_names), "REAL": precision,
+        "PARAMS": wrap(", ".join(system.param_names), " *             "), "REAL": precision,
         "NX": system.nx, "NU": system.nu, "NP": system.npar, "NMODES": len(system.modes),
         "NROWS": fs.n_rows, "NDOMAIN": fs.n_domain, "NLABELS": len(labels_of(system)),
         "NCONTACTS": len(LEGS), "NSWITCHES": len(hopper.controller.switches(hopper.model)),
@@ -179,6 +198,8 @@ def export_hopper(hopper: Hopper, out: str | Path, precision: str = "double",
     }
     for name, template in sources.items():
         files.append(write_text(out / name, fill(template, values)))
+    for path in files:
+        os.chmod(path, 0o644)  # write_text's temporary files are private
     return ExportResult(out, prefix, precision, tuple(files), fs.blocks, EXAMPLE,
                         {"work_bytes": work_bytes, "n_rows": fs.n_rows,
                          "n_modes": len(system.modes)})
