@@ -157,3 +157,138 @@ def test_classify_verdicts():
     assert classify(0.5, 1e-6) == STABLE
     assert classify(1.0 + 1e-9, 1e-6) == NEUTRAL
     assert classify(3.0, 1e-6) == UNSTABLE
+
+
+# -- certificates ---------------------------------------------------------------------
+
+from fractions import Fraction  # noqa: E402
+
+from certify.orbit.lyap import (  # noqa: E402
+    exact_ldl_pivots,
+    is_positive_definite,
+    lyapunov_certificate,
+)
+
+
+def test_exact_ldl_decides_positive_definiteness():
+    F = Fraction
+    assert is_positive_definite([[F(2), F(1)], [F(1), F(2)]])
+    assert not is_positive_definite([[F(1), F(2)], [F(2), F(1)]])  # eigenvalues 3, -1
+    assert not is_positive_definite([[F(1), F(1)], [F(1), F(1)]])  # singular
+    assert exact_ldl_pivots([[F(4), F(2)], [F(2), F(3)]]) == [F(4), F(2)]
+
+
+def test_lyapunov_certificate_holds_for_a_contraction_and_fails_otherwise():
+    a = np.array([[0.5, 2.0], [0.0, 0.3]])
+    cert = lyapunov_certificate(a)
+    assert cert.passed and cert.solver_status == "optimal"
+    assert 0 < cert.contraction < 1 and cert.robust_to > 0
+    unstable = lyapunov_certificate(np.diag([1.01, 0.2]))
+    assert not unstable.passed and "infeasible" in unstable.message
+    # each piece stable, but no common quadratic Lyapunov function (A A^T has radius > 1)
+    assert not lyapunov_certificate([a, a.T]).passed
+
+
+def test_lyapunov_certificate_validation():
+    with pytest.raises(ValueError, match="jacobians must be finite 2x2"):
+        lyapunov_certificate([np.eye(2), np.eye(3)])
+    with pytest.raises(ValueError, match="denominator must be >= 1"):
+        lyapunov_certificate(np.eye(2) * 0.5, denominator=0)
+
+
+# -- the hopper gait, basins and sweeps -------------------------------------------------
+
+from certify.orbit.basin import basin_map  # noqa: E402
+from certify.orbit.hopper import analyse_gait, param_sweep  # noqa: E402
+from certify.orbit.sweep import run_tasks  # noqa: E402
+from symhop.hopper.controllers import CONTROLLERS  # noqa: E402
+
+OURS = "symhop" if "symhop" in CONTROLLERS else "none"
+
+
+def test_gait_analysis_of_our_controller_reports_the_truth():
+    hopper = build_hopper(controller=make_controller_named(OURS))
+    gait = analyse_gait(hopper, check_step=False)
+    fp = gait.full
+    assert fp.converged and fp.modes[0] == "flight"
+    assert fp.x[0] == pytest.approx(3.5, abs=1e-2)
+    assert gait.fd_error < 1e-7
+    if fp.verdict == STABLE:
+        assert np.all(np.abs(fp.multipliers) < 1)
+        assert gait.certificate is not None and gait.certificate.passed
+    else:
+        assert gait.certificate is None or not gait.certificate.passed
+
+
+def make_controller_named(name):
+    from symhop.hopper import make_controller
+
+    return make_controller(name)
+
+
+def _square(v):
+    return v * v
+
+
+def test_run_tasks_keeps_the_order_locally():
+    assert run_tasks(_square, list(range(7)), workers=2, progress=False) == [
+        v * v for v in range(7)]
+    with pytest.raises(ValueError, match="workers must be >= 1"):
+        run_tasks(_square, [1], workers=0)
+
+
+def test_basin_3x3_same_results_locally_and_on_dask(free):
+    from distributed import LocalCluster
+
+    s = free.system
+    rmap = ReturnMap(s, state_section(s, "zdot", modes=flight_modes(s)))
+    target = find_fixed_point(rmap, free.initial_state(3.5)).x
+    kw = dict(n=3, extent=0.2, t_end=2.0, progress=False)
+    local = basin_map("none", target, workers=2, **kw)
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster:
+        remote = basin_map("none", target, scheduler=cluster.scheduler_address, **kw)
+    assert local.outcome.tolist() == remote.outcome.tolist()
+    np.testing.assert_array_equal(local.distance, remote.distance)
+    # the level drop stays on the (neutral) vertical cycle; tilted drops do not converge
+    assert local.outcome[1, 1] == "converged"
+    assert (local.outcome == "converged").sum() == 1
+
+
+def test_param_sweep_validation():
+    with pytest.raises(ValueError, match="parameter must be one of"):
+        param_sweep("none", "mass", [1.0])
+    with pytest.raises(ValueError, match="values must be a non-empty list"):
+        param_sweep("none", "k", [])
+
+
+# -- command line -------------------------------------------------------------------------
+
+import json  # noqa: E402
+
+from symhop.cli import main  # noqa: E402
+
+
+def test_orbit_cli_json_reports_both_uncontrolled_answers(capsys):
+    assert main(["orbit", "--controller", "none", "--json", "--no-fd"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["full"]["verdict"] == UNSTABLE
+    assert max(data["full"]["multiplier_moduli"]) > 10
+    assert data["vertical"]["verdict"] == NEUTRAL
+    assert data["vertical"]["multiplier_moduli"][0] == pytest.approx(1.0, abs=1e-10)
+    assert data["lyapunov"] is None
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["sweep", "param", "--name", "k", "--values", "1:2"], "expected a,b,c or LO:HI:N"),
+    (["sweep", "basin", "--n", "0"], "must be >= 1"),
+])
+def test_sweep_cli_bad_options(capsys, argv, match):
+    with pytest.raises(SystemExit):
+        main(argv)
+    assert match in capsys.readouterr().err
+
+
+def test_sweep_cli_plot_suffix_is_checked(capsys):
+    assert main(["sweep", "basin", "--plot", "x.pdf"]) == 2
+    assert "--plot must end in .png" in capsys.readouterr().err

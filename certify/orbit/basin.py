@@ -11,9 +11,10 @@ to the fixed point ``x*`` is
 
 (metres, radians, rad/s).  A cell *converges* when ``d <= tol`` at the last apex of
 a completed run; the number of hops to the first apex with ``d <= tol`` is recorded.
-Other outcomes are the simulator's status (a violated constraint such as the body
-hitting the ground or an actuator past its stroke, Zeno, non-finite) or
-``not_converged``.  This is a sampled estimate of the region of attraction, not a
+Other outcomes are ``low_hop`` (a completed run whose last apex is below half the
+fixed point's apex height: the gait was lost), the simulator's status (a violated
+constraint such as the body hitting the ground or an actuator past its stroke, Zeno,
+non-finite) or ``not_converged``.  This is a sampled estimate of the region of attraction, not a
 certificate: a cell between two converging samples is not proven to converge.
 """
 
@@ -31,8 +32,8 @@ from symhop.simulate import simulate
 
 from .sweep import run_tasks
 
-OUTCOMES: tuple[str, ...] = ("converged", "not_converged", "constraint", "zeno", "nonfinite",
-                             "max_events")
+OUTCOMES: tuple[str, ...] = ("converged", "low_hop", "not_converged", "constraint", "zeno",
+                             "nonfinite", "max_events")
 
 _HOPPERS: dict[tuple, Hopper] = {}
 
@@ -64,36 +65,66 @@ class BasinTask:
     overrides: tuple[tuple[str, float], ...] = ()
     kinematics: str = "small"
     psi: str = "sign"
+    segment: float = 3.0  # [s] simulated per piece (early stop between pieces)
+
+
+def apex_indices(hopper: Hopper, x: np.ndarray, modes: np.ndarray) -> np.ndarray:
+    """Sample indices of the apexes in flight (``zdot`` turns non-positive)."""
+    flight = np.array([not hopper.contact(int(m)) for m in modes])
+    zd = x[:, 3]
+    return np.flatnonzero(flight[1:] & flight[:-1] & (zd[:-1] > 0) & (zd[1:] <= 0)) + 1
 
 
 def apex_distances(hopper: Hopper, t: np.ndarray, x: np.ndarray, modes: np.ndarray,
                    target: np.ndarray) -> list[float]:
     """``d`` (module docstring) at each sampled apex in flight."""
-    flight = np.array([not hopper.contact(int(m)) for m in modes])
-    zd = x[:, 3]
-    idx = np.flatnonzero(flight[1:] & flight[:-1] & (zd[:-1] > 0) & (zd[1:] <= 0)) + 1
+    idx = apex_indices(hopper, x, modes)
     cols = [0, 1, 2, 4, 5]
     return [float(np.max(np.abs(x[i, cols] - target[cols]))) for i in idx]
 
 
 def basin_cell(task: BasinTask) -> dict[str, Any]:
-    """Simulate one cell; returns ``outcome``, ``hops`` (to converge, or -1), ``distance``."""
+    """Simulate one cell; returns ``outcome``, ``hops`` (to converge, or -1), ``distance``.
+
+    The run is simulated in pieces of ``task.segment`` s and stops early once the last
+    apex is within ``tol`` (the rest of the run would only confirm it)."""
     hopper = hopper_for(task.controller, task.overrides, task.kinematics, task.psi)
-    x0 = hopper.initial_state(task.height, task.theta0, task.phi0)
+    x = hopper.initial_state(task.height, task.theta0, task.phi0)
+    target = np.asarray(task.target)
     start = time.perf_counter()
-    traj = simulate(hopper.system, x0, task.t_end, step=task.step)
-    d = apex_distances(hopper, traj.t, traj.x, traj.mode, np.asarray(task.target))
-    status = traj.status.value
+    ts, xs, ms = [], [], []
+    t0, mode, status, message = 0.0, None, "completed", ""
+    d: list[float] = []
+    while t0 < task.t_end - 1e-9:
+        span = min(task.segment, task.t_end - t0)
+        traj = simulate(hopper.system, x, span, step=task.step, mode=mode)
+        ts.append(traj.t + t0)
+        xs.append(traj.x)
+        ms.append(traj.mode)
+        status, message = traj.status.value, traj.message
+        t0 += span
+        if status != "completed":
+            break
+        x, mode = traj.x[-1].copy(), hopper.system.modes[int(traj.mode[-1])].name
+        d = apex_distances(hopper, np.concatenate(ts), np.vstack(xs), np.concatenate(ms),
+                           target)
+        if d and d[-1] <= task.tol:
+            break
+    t, xx, mm = np.concatenate(ts), np.vstack(xs), np.concatenate(ms)
+    d = apex_distances(hopper, t, xx, mm, target)
+    apexes = apex_indices(hopper, xx, mm)
     if status != "completed":
         outcome = status
     elif d and d[-1] <= task.tol:
         outcome = "converged"
+    elif d and xx[apexes[-1], 0] < 0.5 * target[0]:
+        outcome = "low_hop"
     else:
         outcome = "not_converged"
     hops = next((i + 1 for i, v in enumerate(d) if v <= task.tol), -1)
     return {"outcome": outcome, "hops": hops if outcome == "converged" else -1,
-            "distance": d[-1] if d else float("nan"), "apexes": len(d),
-            "seconds": time.perf_counter() - start, "message": traj.message}
+            "distance": d[-1] if d else float("nan"), "apexes": len(d), "t_final": t0,
+            "seconds": time.perf_counter() - start, "message": message}
 
 
 @dataclass

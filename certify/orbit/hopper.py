@@ -43,22 +43,29 @@ class GaitAnalysis:
     full: FixedPoint
     vertical: FixedPoint | None
     fd_error: float  # max |A - A_fd| / max(1, max |A|)
+    step_error: float  # max |A(h) - A(h/2)|: discretisation error of the linearisation
+    multiplier_step_error: float  # max |lambda_i(h) - lambda_i(h/2)| (sorted by modulus)
     certificate: LyapunovCertificate | None  # None: not attempted (the cycle is not stable)
     seconds: float
 
     def as_dict(self) -> dict[str, Any]:
         return {"controller": self.controller, "full": self.full.as_dict(),
                 "vertical": None if self.vertical is None else self.vertical.as_dict(),
-                "fd_relative_error": self.fd_error,
+                "fd_relative_error": self.fd_error, "step_halving_error": self.step_error,
+                "multiplier_step_halving_error": self.multiplier_step_error,
                 "lyapunov": None if self.certificate is None else self.certificate.as_dict(),
                 "seconds": self.seconds}
 
 
 def analyse_gait(hopper: Hopper, *, height: float = 3.5, step: float = 5e-4,
-                 check_fd: bool = True, certify: bool = True) -> GaitAnalysis:
+                 check_fd: bool = True, check_step: bool = True,
+                 certify: bool = True) -> GaitAnalysis:
     """Fixed point at the apex from a level drop at ``height``; multipliers of the full
-    model and of the vertical subsystem; the FD cross-check; a Lyapunov certificate
-    when the cycle is asymptotically stable."""
+    model and of the vertical subsystem; the FD cross-check (the analytic Jacobian of
+    the discrete map against central differences of the same map); the step-halving
+    check (the fixed point and ``A`` again with ``step / 2``: how far the computed
+    multipliers are from those of the exact flow); a Lyapunov certificate when the
+    cycle is asymptotically stable."""
     if not height > hopper.params.z0:
         raise ValueError(f"height must be above the leg rest length z0 = {hopper.params.z0} m,"
                          f" got {height}")
@@ -75,12 +82,18 @@ def analyse_gait(hopper: Hopper, *, height: float = 3.5, step: float = 5e-4,
     if check_fd and full.converged:
         a_fd = full_map.jacobian_fd(full.y)
         fd = float(np.max(np.abs(a_fd - full.jacobian)) / max(1.0, np.max(np.abs(full.jacobian))))
+    step_err = lam_err = float("nan")
+    if check_step and full.converged:
+        half = find_fixed_point(apex_map(hopper, step=step / 2), full.x)
+        if half.converged:
+            step_err = float(np.max(np.abs(half.jacobian - full.jacobian)))
+            lam_err = float(np.max(np.abs(half.multipliers - full.multipliers)))
     cert = None
     if certify and full.converged and full.verdict in (STABLE, NOT_DIFFERENTIABLE):
         mats = [full.jacobian] if full.differentiable else (
             full.point.jacobian_pieces() if full.point is not None else [full.jacobian])
         cert = lyapunov_certificate(mats)
-    return GaitAnalysis(hopper.controller.name, full, vertical, fd, cert,
+    return GaitAnalysis(hopper.controller.name, full, vertical, fd, step_err, lam_err, cert,
                         time.perf_counter() - start)
 
 
@@ -98,3 +111,75 @@ def format_fixed_point(fp: FixedPoint, title: str) -> list[str]:
     if not fp.differentiable:
         lines.append("  NOT differentiable: " + "; ".join(fp.reasons))
     return lines
+
+
+@dataclass(frozen=True)
+class OrbitTask:
+    """One gait analysis of a parameter sweep (picklable)."""
+
+    controller: str
+    overrides: tuple[tuple[str, float], ...] = ()
+    height: float = 3.5
+    step: float = 5e-4
+    kinematics: str = "small"
+    psi: str = "sign"
+
+
+def orbit_cell(task: OrbitTask) -> dict[str, Any]:
+    """Fixed point and multipliers for one parameter setting (errors become data)."""
+    from .basin import hopper_for
+
+    hopper = hopper_for(task.controller, task.overrides, task.kinematics, task.psi)
+    try:
+        fp = find_fixed_point(apex_map(hopper, step=task.step), hopper.initial_state(task.height))
+    except (ReturnMapError, ValueError) as exc:
+        return {"converged": False, "verdict": f"error: {exc}", "spectral_radius": float("nan"),
+                "moduli": [], "period": float("nan"), "apex": float("nan")}
+    return {"converged": fp.converged, "verdict": fp.verdict,
+            "spectral_radius": fp.spectral_radius,
+            "moduli": [float(abs(z)) for z in fp.multipliers], "period": fp.period,
+            "apex": float(fp.x[0])}
+
+
+@dataclass(frozen=True)
+class ParamSweep:
+    """Spectral radius of the gait against one parameter."""
+
+    controller: str
+    name: str
+    values: np.ndarray
+    results: list[dict[str, Any]]
+    wall_time: float
+    engine: str
+
+    @property
+    def spectral_radius(self) -> np.ndarray:
+        return np.array([r["spectral_radius"] for r in self.results])
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"controller": self.controller, "parameter": self.name,
+                "values": self.values.tolist(), "results": self.results,
+                "wall_time": self.wall_time, "engine": self.engine}
+
+
+def param_sweep(controller: str, name: str, values: Any, *, height: float = 3.5,
+                step: float = 5e-4, base: dict[str, float] | None = None,
+                kinematics: str = "small", psi: str = "sign", scheduler: Any = None,
+                workers: int | None = None, progress: bool = True) -> ParamSweep:
+    """:func:`orbit_cell` for ``name = v`` over ``values`` (other overrides in ``base``)."""
+    from symhop.hopper.params import PARAM_NAMES
+
+    from .sweep import run_tasks
+
+    if name not in PARAM_NAMES:
+        raise ValueError(f"parameter must be one of {', '.join(PARAM_NAMES)}, got {name!r}")
+    vals = np.asarray(values, dtype=float).reshape(-1)
+    if not vals.size or not np.all(np.isfinite(vals)):
+        raise ValueError("values must be a non-empty list of finite numbers")
+    tasks = [OrbitTask(controller, tuple(sorted({**(base or {}), name: float(v)}.items())),
+                       height, step, kinematics, psi) for v in vals]
+    start = time.perf_counter()
+    results = run_tasks(orbit_cell, tasks, scheduler=scheduler, workers=workers,
+                        progress=progress, desc=f"sweep {name}")
+    engine = "dask" if scheduler is not None else f"local processes ({workers or 'all cores'})"
+    return ParamSweep(controller, name, vals, results, time.perf_counter() - start, engine)

@@ -126,8 +126,10 @@ def lyapunov_certificate(jacobians: np.ndarray | Sequence[np.ndarray], *,
         Upper bound on ``t`` (the condition of ``P``); beyond it the LMI is reported
         infeasible.
     """
-    mats = [np.asarray(jacobians, dtype=float)] if np.ndim(jacobians) == 2 else [
-        np.asarray(a, dtype=float) for a in jacobians]
+    if isinstance(jacobians, np.ndarray) and jacobians.ndim == 2:
+        mats = [np.asarray(jacobians, dtype=float)]
+    else:
+        mats = [np.atleast_2d(np.asarray(a, dtype=float)) for a in jacobians]
     if not mats:
         raise ValueError("jacobians is empty")
     n = mats[0].shape[0]

@@ -21,14 +21,15 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="initial guess of the apex height [m] (default 3.5)")
     p.add_argument("--step", type=positive, default=5e-4, help="RK8 step [s] (default 5e-4)")
     p.add_argument("--no-fd", action="store_true",
-                   help="skip the finite-difference cross-check of the Jacobian")
+                   help="skip the finite-difference and step-halving checks")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     hopper = hopper_from_args(args)
-    result = analyse_gait(hopper, height=args.height, step=args.step, check_fd=not args.no_fd)
+    result = analyse_gait(hopper, height=args.height, step=args.step, check_fd=not args.no_fd,
+                          check_step=not args.no_fd)
     if args.json:
         json.dump(result.as_dict(), sys.stdout)
         sys.stdout.write("\n")
@@ -43,6 +44,9 @@ def run(args: argparse.Namespace) -> int:
     if result.fd_error == result.fd_error:
         print(f"finite-difference cross-check of the Jacobian: max relative error "
               f"{result.fd_error:.1e}")
+    if result.step_error == result.step_error:
+        print(f"step halving ({args.step:g} -> {args.step / 2:g} s): max |dA| = "
+              f"{result.step_error:.1e}, max |d lambda| = {result.multiplier_step_error:.1e}")
     cert = result.certificate
     if cert is None:
         print("Lyapunov LMI: not attempted (the cycle is not asymptotically stable)")

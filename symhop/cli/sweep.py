@@ -1,0 +1,113 @@
+"""``symhop sweep``: basin maps and parameter sweeps, on local cores or a Dask cluster."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from .common import add_model_options, hopper_from_args, positive
+
+
+def _values(text: str) -> list[float]:
+    """``a,b,c`` or ``LO:HI:N`` (N evenly spaced values)."""
+    try:
+        if ":" in text:
+            lo, hi, n = text.split(":")
+            if int(n) < 1:
+                raise ValueError
+            return [float(v) for v in np.linspace(float(lo), float(hi), int(n))]
+        return [float(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a,b,c or LO:HI:N with N >= 1, got {text!r}") from None
+
+
+def _count(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {text}")
+    return n
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("sweep", help="basin maps and parameter sweeps of the hopping gait",
+                       description="Many independent runs with a progress bar: all local "
+                                   "cores by default, a Dask cluster with --scheduler.")
+    kinds = p.add_subparsers(dest="kind", required=True)
+    b = kinds.add_parser("basin", help="basin of the gait over theta0 x phi0")
+    t = kinds.add_parser("param", help="spectral radius of the gait against one parameter")
+    for q in (b, t):
+        add_model_options(q)
+        q.add_argument("--height", type=positive, default=3.5,
+                       help="drop / apex height [m] (default 3.5)")
+        q.add_argument("--scheduler", metavar="ADDRESS",
+                       help="Dask scheduler address (default: local processes)")
+        q.add_argument("--workers", type=_count, help="local processes (default: all cores)")
+        q.add_argument("--plot", metavar="FILE.png", help="save a figure")
+        q.add_argument("--json", action="store_true", help="print one JSON object")
+        q.add_argument("--no-progress", action="store_true", help="no progress bar")
+    b.add_argument("--n", type=_count, default=41, help="grid points per axis (default 41)")
+    b.add_argument("--extent", type=positive, default=1.0,
+                   help="half-width of the square of tilts [rad] (default 1)")
+    b.add_argument("--t-end", type=positive, default=12.0, help="simulated time [s] (default 12)")
+    b.add_argument("--tol", type=positive, default=1e-3,
+                   help="distance to the fixed point that counts as converged (default 1e-3)")
+    t.add_argument("--name", required=True, help="the parameter to sweep (e.g. Gamma2)")
+    t.add_argument("--values", type=_values, required=True,
+                   help="values: a,b,c or LO:HI:N")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.plot is not None and not args.plot.lower().endswith(".png"):
+        raise ValueError(f"--plot must end in .png, got {args.plot!r}")
+    from certify.orbit.basin import basin_map
+    from certify.orbit.figures import plot_basin, plot_sweep
+    from certify.orbit.hopper import analyse_gait, param_sweep
+    from symhop.hopper.params import parse_assignment
+
+    hopper = hopper_from_args(args)
+    overrides = dict(parse_assignment(text) for text in args.param)
+    progress = not args.no_progress
+    if args.kind == "basin":
+        gait = analyse_gait(hopper, height=args.height, check_fd=False, certify=False)
+        if not gait.full.converged:
+            raise ValueError(f"no fixed point to measure the basin against: {gait.full.message}")
+        basin = basin_map(args.controller, gait.full.x, n=args.n, extent=args.extent,
+                          height=args.height, t_end=args.t_end, tol=args.tol,
+                          overrides=overrides, kinematics=args.kinematics, psi=args.psi,
+                          scheduler=args.scheduler, workers=args.workers, progress=progress)
+        if args.plot:
+            plot_basin(basin, args.plot)
+        if args.json:
+            json.dump(basin.as_dict(), sys.stdout)
+            sys.stdout.write("\n")
+        else:
+            print(f"{args.n}x{args.n} basin of the {args.controller} gait in "
+                  f"{basin.wall_time:.1f} s ({basin.engine})")
+            print(f"converged: {100 * basin.fraction_converged:.1f}%; outcomes {basin.counts()}")
+            print(f"every sampled tilt with max(|theta0|, |phi0|) < "
+                  f"{basin.radius_estimate():.3f} rad converged (sampled, not certified)")
+        return 0
+    sweep = param_sweep(args.controller, args.name, args.values, height=args.height,
+                        base={k: v for k, v in overrides.items() if k != args.name},
+                        kinematics=args.kinematics, psi=args.psi, scheduler=args.scheduler,
+                        workers=args.workers, progress=progress)
+    if args.plot:
+        plot_sweep(sweep, args.plot)
+    if args.json:
+        json.dump(sweep.as_dict(), sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print(f"{args.name} sweep of the {args.controller} gait in {sweep.wall_time:.1f} s "
+              f"({sweep.engine})")
+        for v, r in zip(sweep.values, sweep.results):
+            print(f"  {args.name} = {v:.6g}: spectral radius {r['spectral_radius']:.6g}, "
+                  f"{r['verdict']}, apex {r['apex']:.6g} m")
+    return 0

@@ -1,0 +1,134 @@
+"""Report section: orbital stability of the hopping gait (return map and multipliers)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..hopper import build_hopper, make_controller
+from ..hopper.controllers import CONTROLLERS
+from . import Progress, Section
+
+ORDER = 50
+
+BASIN_N = 41
+BASIN_T_END = 24.0
+
+
+def _fmt_multipliers(fp) -> str:
+    return ", ".join(f"{z.real:+.6g}" + (f"{z.imag:+.3g}i" if abs(z.imag) > 1e-12 else "")
+                     for z in fp.multipliers)
+
+
+def build(out: Path, progress: Progress) -> Section:
+    from certify.orbit.basin import basin_map
+    from certify.orbit.figures import plot_basin, plot_sweep
+    from certify.orbit.hopper import analyse_gait, param_sweep
+
+    ours = "symhop" if "symhop" in CONTROLLERS else "paper"
+    rows = ["| controller | model | fixed point apex z* [m] | period [s] | nontrivial multipliers "
+            "| spectral radius | verdict | FD check / step halving | Lyapunov LMI (exact) |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    gaits = {}
+    for name in ("none", ours):
+        progress(f"  orbit of controller {name}")
+        hopper = build_hopper(controller=make_controller(name))
+        g = analyse_gait(hopper)
+        gaits[name] = g
+        for label, fp in (("full (5-D apex map)", g.full), ("vertical subsystem (1-D)",
+                                                             g.vertical)):
+            if fp is None:
+                continue
+            full = fp is g.full
+            cert = "-"
+            if full:
+                cert = ("not attempted (not stable)" if g.certificate is None else
+                        ("holds" if g.certificate.passed else "not certified: "
+                         + g.certificate.message))
+            fd = f"{g.fd_error:.1e} / {g.step_error:.1e}" if full else "-"
+            rows.append(f"| {name} | {label} | {fp.x[0]:.9f} | {fp.period:.9f} | "
+                        f"{_fmt_multipliers(fp)} | {fp.spectral_radius:.6g} | {fp.verdict} | "
+                        f"{fd} | {cert} |")
+    g_ours = gaits[ours]
+    files: list[str] = []
+    basin_text = "No fixed point of the controller: no basin map."
+    if g_ours.full.converged:
+        progress(f"  basin {BASIN_N}x{BASIN_N} of {ours} (all cores)")
+        basin = basin_map(ours, g_ours.full.x, n=BASIN_N, t_end=BASIN_T_END, progress=False)
+        png = "orbit_basin.png"
+        plot_basin(basin, out / png)
+        files.append(png)
+        counts = ", ".join(f"{k}: {v}" for k, v in basin.counts().items())
+        basin_text = (
+            f"Basin of the `{ours}` gait: {BASIN_N} x {BASIN_N} drops from rest at 3.5 m with "
+            f"tilt `(theta0, phi0)` in `[-1, 1]^2` rad, {BASIN_T_END:g} s each (RK8, step "
+            f"5e-4 s); a cell converges when the last sampled apex is within 1e-3 "
+            f"(m, rad, rad/s) of the fixed point. Wall time **{basin.wall_time:.1f} s** "
+            f"({basin.engine}; {basin.settings['cell_seconds_mean']:.3f} s of simulation per "
+            f"cell). Outcomes: {counts}; {100 * basin.fraction_converged:.1f} % converge. "
+            f"Every sampled tilt with `max(|theta0|, |phi0|) < {basin.radius_estimate():.3f}` "
+            "rad converged: a sampled estimate of the region of attraction, not a "
+            "certificate. `low_hop` cells lost the gait: the last apex is below half the "
+            "cycle's (the hopper ends up barely leaving the ground).\n\n"
+            f"![{png}]({png})")
+    sweep_text = ""
+    if g_ours.full.converged:
+        parts = []
+        from ..hopper.params import PARAM_NAMES, HopperParams
+
+        defaults = HopperParams()
+        chosen: list[str] = [n for n in ("K_E", "Kd_theta", "Kp_theta") if n in PARAM_NAMES]
+        chosen = chosen or [n for n in ("Gamma2", "Gamma11") if n in PARAM_NAMES]
+        for pname in chosen[:2]:
+            base = getattr(defaults, pname)
+            values = np.linspace(0.25 * base, 2.5 * base, 10)
+            progress(f"  sweep {pname} of {ours}")
+            sw = param_sweep(ours, pname, values, progress=False)
+            png = f"orbit_sweep_{pname}.png"
+            plot_sweep(sw, out / png)
+            files.append(png)
+            cells = ", ".join(f"{v:g}: {r:.3g}" for v, r in zip(sw.values, sw.spectral_radius))
+            parts.append(f"- `{pname}` ({sw.wall_time:.1f} s): spectral radius {cells}\n\n"
+                         f"![{png}]({png})")
+        sweep_text = ("Spectral radius of the apex map against a gain from 0.25 to 2.5 times "
+                      "its default (the others at their defaults), one Newton solve per value, "
+                      "run on all cores (`symhop sweep param --controller symhop --name NAME "
+                      "--values LO:HI:N`):\n\n"
+                      + "\n\n".join(parts))
+    none = gaits["none"]
+    text = (
+        "The gait is a fixed point of the return map on the apex section (`zdot` falling "
+        "through 0 in flight). Its Jacobian is exact: each mode's state-transition matrix "
+        "is the CasADi Jacobian of the fixed-step RK8 step (the same DOP853 scheme as the "
+        "simulator), each event contributes its saltation matrix "
+        "`S = dR + (f+ - dR f-) dg / (dg f-)` (a bag of simultaneous guards is chained "
+        "through the intermediate modes in every order; the map is declared differentiable "
+        "only if all orders agree), and the section projection `I - f ds/(ds f)` removes "
+        "the trivial multiplier. Newton uses that Jacobian; the `FD check` column is "
+        "`max|A - A_fd| / max(1, max|A|)` against central differences of the same map (it "
+        "measures the FD error: the analytic Jacobian is the exact derivative of the "
+        "discrete map), `step halving` is `max|A(h) - A(h/2)|` (how far the computed "
+        "linearisation is from that of the exact flow); the multipliers are accurate to "
+        "about that. Reproduce with "
+        "`symhop orbit --controller NAME` (`--json` for data).\n\n"
+        + "\n".join(rows)
+        + "\n\nUncontrolled hopper: the vertical subsystem (`theta = phi = thetadot = phidot "
+        "= 0`, invariant, flight and four-leg modes) has multiplier "
+        f"{none.vertical.multipliers[0].real:.12f}" if none.vertical is not None else "")
+    text += (
+        ": a continuum of cycles (every drop height is one), neutral, not asymptotically "
+        "stable. In the full model the same cycle has pitch and roll multipliers "
+        f"{abs(none.full.multipliers[0]):.4g} and {abs(none.full.multipliers[1]):.4g}: a small "
+        "tilt grows that many times per hop (each axis' pair of multipliers has product 1, "
+        "the flow being Hamiltonian). The trivial multiplier of `none` is 1 only to "
+        f"{abs(none.full.trivial - 1):.0e} because 1 is a double eigenvalue of the monodromy "
+        "matrix (a Jordan block: the period changes with the energy); the sharper check "
+        f"`|M f - f| / |f|` is {none.full.flow_invariance:.0e}.\n\n")
+    if ours != "symhop":
+        text += ("The `symhop` controller is not registered yet: the basin below is of the "
+                 f"`{ours}` controller.\n\n")
+    text += basin_text + ("\n\n" + sweep_text if sweep_text else "")
+    return Section("Orbital stability of the gait", text, files)
+
+
