@@ -12,7 +12,10 @@ MAIN = r"""/* main.c -- closed loop of "$SYSTEM" in C; prints the apex heights (
  *
  * usage: $EXAMPLE [--height Z] [--theta0 A] [--phi0 A] [--zdot0 V] [--t-end T]
  *                 [--step H] [--param NAME=VALUE]... [--events]
- * The defaults are those of `symhop simulate`.  Do not edit: regenerate.
+ *                 [--event-tol S] [--abs-tol G]
+ * The defaults are those of `symhop simulate` (the bag tolerances: of
+ * symhop.simulate.simulate, or wider in float, see $P_sim_defaults).
+ * Do not edit: regenerate.
  */
 #include <math.h>
 #include <stdio.h>
@@ -126,7 +129,7 @@ int main(int argc, char **argv) {
   double init[$NINIT] = {$INITDEFAULTS};
   static const char *const init_options[$NINIT] = {$INITOPTIONS};
   static const int init_index[$NINIT] = {$INITINDEX};
-  double t_end = $TEND, step = $STEP;
+  double t_end = $TEND, step = $STEP, event_tol = -1, abs_tol = -1;
   char given[1024] = "$BAKED";
   int i, k, matched;
 
@@ -137,7 +140,8 @@ int main(int argc, char **argv) {
     if (strcmp(argv[i], "--events") == 0) { apex.print_events = 1; continue; }
     if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
       printf("usage: %s [--height Z] [--theta0 A] [--phi0 A] [--zdot0 V] [--t-end T] "
-             "[--step H] [--param NAME=VALUE]... [--events]\n", argv[0]);
+             "[--step H] [--param NAME=VALUE]... [--events] [--event-tol S] "
+             "[--abs-tol G]\n", argv[0]);
       return 0;
     }
     if (i + 1 >= argc) {
@@ -155,6 +159,12 @@ int main(int argc, char **argv) {
       matched = 1;
     } else if (strcmp(argv[i], "--step") == 0) {
       if (!number(argv[i], argv[i + 1], &step)) return 2;
+      matched = 1;
+    } else if (strcmp(argv[i], "--event-tol") == 0) {
+      if (!number(argv[i], argv[i + 1], &event_tol)) return 2;
+      matched = 1;
+    } else if (strcmp(argv[i], "--abs-tol") == 0) {
+      if (!number(argv[i], argv[i + 1], &abs_tol)) return 2;
       matched = 1;
     } else if (strcmp(argv[i], "--param") == 0) {
       if (!set_param(argv[i + 1], p, given, sizeof given)) return 2;
@@ -180,6 +190,8 @@ int main(int argc, char **argv) {
 
   $P_sim_defaults(&config, t_end);
   config.step = step;
+  if (event_tol >= 0) config.event_tol = (casadi_real) event_tol;
+  if (abs_tol >= 0) config.abs_tol = (casadi_real) abs_tol;
   $P_simulate(&config, x0, p, -1, on_sample, on_event, &apex, &ws, &result);
   close_flight(&apex);
 

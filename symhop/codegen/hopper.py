@@ -59,16 +59,20 @@ def default_prefix(hopper: Hopper) -> str:
 def _simulate_defaults(precision: str) -> dict[str, float]:
     """The tolerances of :func:`symhop.simulate.simulate` (double), or float ones.
 
-    In ``float`` a localised guard is only zero to about ``1e-7`` m, so the bag
-    tolerances of the double code would split simultaneous touchdowns; they are
-    widened to ``abs_tol = 1e-6`` and ``event_tol = 1e-6`` s.
+    In ``float`` a localised guard is only zero to a few ulps (about ``2e-7`` m at
+    0.5 m), so the zero tolerance of the double code (``1e-13``) would split
+    simultaneous touchdowns; it is widened to ``abs_tol = 3e-7`` (5 ulps).  The
+    ``event_tol`` stays ``1e-10`` s: a wider one cascades, because a guard fired
+    "near zero and falling" can leave the opposite guard of the same leg past zero
+    (``event_tol = 1e-6`` s stops tilted drops with endless touchdown/lift-off
+    cascades).
     """
     sig = inspect.signature(simulate).parameters
     out = {name: float(sig[name].default) for name in
            ("step", "max_events", "event_tol", "zeno_dwell", "zeno_count")}
     out["abs_tol"] = 1e-13  # the literal of symhop.simulate._Run.bag
     if precision == "float":
-        out["abs_tol"], out["event_tol"] = 1e-6, 1e-6
+        out["abs_tol"] = 3e-7
     return out
 
 

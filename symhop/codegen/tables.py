@@ -65,7 +65,7 @@ def next_mode_table(system: HybridSystem) -> list[list[int]]:
 def supervisor_tables(system: HybridSystem, fs: FunctionSet, contact_names: Sequence[str],
                       param_low: np.ndarray, param_high: np.ndarray) -> str:
     """The C definitions that ``$TABLES`` stands for in the supervisor source."""
-    P = fs.prefix
+    P, PU = fs.prefix, fs.prefix.upper()
     labels = labels_of(system)
     guard_index = {g.name: k for k, g in enumerate(system.guards)}
     reset_index: dict[str, int] = {}
@@ -98,12 +98,13 @@ def supervisor_tables(system: HybridSystem, fs: FunctionSet, contact_names: Sequ
         cells = []
         guards = system.guards_from(mode.name)
         for g in guards:
-            cells.append(f"{{1, {system.mode_index(g.target)}, {labels.index(g.label)}, "
-                         f"{reset_index.get(g.name, -1)}, {c_string(g.name)}, 0}}")
+            cells.append(f"{{{PU}_ROW_GUARD, {system.mode_index(g.target)}, "
+                         f"{labels.index(g.label)}, {reset_index.get(g.name, -1)}, "
+                         f"{c_string(g.name)}, 0}}")
         for c in mode.constraints:
-            cells.append(f"{{2, -1, -1, -1, {c_string(c.name)}, "
+            cells.append(f"{{{PU}_ROW_CONSTRAINT, -1, -1, -1, {c_string(c.name)}, "
                          f"{c_string(c.message or c.name)}}}")
-        cells += ["{0, -1, -1, -1, 0, 0}"] * (fs.n_rows - len(cells))
+        cells += [f"{{{PU}_ROW_PAD, -1, -1, -1, 0, 0}}"] * (fs.n_rows - len(cells))
         blocks.append("  { /* " + mode.name.replace("*/", "* /") + " */\n    "
                       + ",\n    ".join(cells) + "}")
     out.append(f"const {P}_row_info {P}_rows[{len(system.modes)}][{fs.n_rows}] = {{\n"

@@ -1,0 +1,110 @@
+"""Report section: the C export, measured against the Python model."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+from ..cli.codegen import DEFAULT_CONTROLLER
+from ..codegen import export_hopper
+from ..codegen.timing import object_sizes
+from ..codegen.verify import compare_blocks, compare_closed_loop
+from ..hopper import build_hopper, make_controller
+from . import Progress, Section
+
+ORDER = 60
+N_STATES = 10_000
+RUNS = (  # (controller, height, theta0, phi0, t_end)
+    ("none", 3.5, 0.0, 0.0, 5.0),
+    ("none", 2.0, 0.3, 0.1, 10.0),
+    (DEFAULT_CONTROLLER, 3.5, 0.0, 0.0, 5.0),
+    (DEFAULT_CONTROLLER, 2.0, 0.3, 0.1, 10.0),
+    ("paper", 3.5, 0.0, 0.0, 5.0),
+)
+
+
+def _fmt(v: float) -> str:
+    return "0" if v == 0 else f"{v:.1e}"
+
+
+def build(out: Path, progress: Progress) -> Section:
+    blocks_rows = ["| precision | control | flow | closed flow | guards | gdot | domain | "
+                   "energy | mode selection | bag | DEVS table |", "|---" * 11 + "|"]
+    loop_rows = ["| controller | precision | x0 (z, theta, phi) | t_end [s] | C status | "
+                 "Python status | events C / Py | apex heights | max apex error [m] |",
+                 "|---" * 9 + "|"]
+    size_rows: list[str] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        exports = {}
+        for precision in ("double", "float"):
+            hopper = build_hopper(controller=make_controller(DEFAULT_CONTROLLER))
+            progress(f"  exporting and compiling {DEFAULT_CONTROLLER} ({precision})")
+            export = export_hopper(hopper, Path(tmp, precision), precision)
+            exports[(DEFAULT_CONTROLLER, precision)] = (hopper, export)
+            cmp = compare_blocks(hopper, export, n=N_STATES, seed=0)
+            bag = "not compared" if cmp.bag_mismatches is None else \
+                f"{cmp.bag_mismatches} mismatches"
+            blocks_rows.append(
+                f"| {precision} | " + " | ".join(_fmt(cmp.errors[k]) for k in (
+                    "control", "flow", "closedflow", "guards", "gdot", "domain", "energy"))
+                + f" | {cmp.mode_select_mismatches} mismatches | {bag} | "
+                f"{cmp.next_mismatches} mismatches |")
+            if precision == "double":
+                sizes = object_sizes(export)
+                size_rows = [f"| `{s.name}` | {s.file_bytes} | {s.text} | {s.data} |"
+                             for s in sizes]
+        for name, height, theta0, phi0, t_end in RUNS:
+            for precision in ("double", "float") if name == DEFAULT_CONTROLLER else ("double",):
+                key = (name, precision)
+                if key not in exports:
+                    hopper = build_hopper(controller=make_controller(name))
+                    progress(f"  exporting and compiling {name} ({precision})")
+                    exports[key] = (hopper, export_hopper(hopper, Path(tmp, f"{name}_{precision}"),
+                                                          precision))
+                hopper, export = exports[key]
+                progress(f"  closed loop {name} {precision} from ({height}, {theta0}, {phi0})")
+                run = compare_closed_loop(hopper, export, height, theta0, phi0, t_end=t_end)
+                apex = ", ".join(f"{a:.6f}" for a in run.c_apex) or "none"
+                err = "n/a" if not run.py_apex and not run.c_apex else _fmt(run.max_apex_error)
+                loop_rows.append(
+                    f"| {name} | {precision} | ({height}, {theta0}, {phi0}) | {t_end:g} | "
+                    f"{run.c_status} | {run.py_status} | {run.c_events} / {run.py_events} | "
+                    f"{apex} | {err} |")
+    text = f"""`symhop codegen` writes the controller, the supervisor and every mode's flow as C99
+(CasADi `CodeGenerator` for the blocks, generated tables and C for the discrete-event
+logic, a fixed-step RK8 closed-loop simulator that transcribes `symhop.simulate`, an
+example `main.c` and a Makefile; no heap; `gcc -std=c99 -Wall -Wextra -Werror -O2`
+clean). Reproduce: `symhop codegen --out build/c && make -C build/c && build/c/closed_loop`
+(it prints the `symhop simulate ... --json` command that gives the same run in Python).
+
+Block by block, controller `{DEFAULT_CONTROLLER}`, {N_STATES:,} random (mode, state, input)
+with every mode drawn (seed 0; `z` in [0.2, 0.8] m, angles in [-0.5, 0.5] rad, rates in
+[-5, 5]). Error = max over states and components of `|C - Python| / max(1, |Python|)`;
+Python is the model's CasADi functions in the virtual machine and the simulator's own
+guard rows (`symhop.kernel`). In `float` the inputs are rounded to float first, so the
+error is that of the float arithmetic; mode selection and the DEVS transition table are
+compared exactly, the bag (`double` only) with the simulator's own `_Run.bag`.
+
+{chr(10).join(blocks_rows)}
+
+In `double` the C performs the same operations as the virtual machine, in the same order
+(common subexpressions are merged, which does not change any result), hence errors of
+exactly 0. In `float` the largest errors are in the accelerations: a leg compression
+`z0 + u - z_i` is a difference of numbers near 0.5 m, and the stiff legs
+(`k l / I` about 8e3 s^-2) amplify its rounding.
+
+Closed loop, C example against `symhop.simulate` (same initial state, fixed step 5e-4 s;
+the `float` export takes a guard within `abs_tol = 3e-7` of zero as zero, instead of the
+simulator's 1e-13, and may group nearly simultaneous events differently):
+
+{chr(10).join(loop_rows)}
+
+The literal paper law chatters at the first touchdown (Zeno); the C reports the same stop
+at the same instant. Object sizes of the `double` export of `{DEFAULT_CONTROLLER}`
+(x86-64, gcc -O2; the time per call is measured by `bench/bench_codegen.py`):
+
+| object | file bytes | text | data + bss |
+|---|---|---|---|
+{chr(10).join(size_rows)}
+"""
+    return Section("C export (symhop codegen)", text, [])
