@@ -160,7 +160,7 @@ def export_hopper(hopper: Hopper, out: str | Path, precision: str = "double",
         modes.append(f" *   {i:2d}: {mode.name:<24s} contact {legs:<18s} label "
                      f"{mode.info.get('label', 0)}, {len(system.guards_from(mode.name))} + "
                      f"{len(mode.constraints)} rows")
-    baked = "".join(f" --param {n}={v!r}" for n, v, d in
+    baked = "".join(f" --param {n}={float(v)!r}" for n, v, d in
                     zip(PARAM_NAMES, system.params, [SPECS[n].default for n in PARAM_NAMES])
                     if v != d)
     index = {name: system.state_names.index(state) for name, state, _ in INITIAL_OPTIONS}
