@@ -50,8 +50,11 @@ def test_generated_sources_use_no_heap_and_carry_the_flags(ours):
         assert not heap.search(path.read_text()), path.name
     assert "-std=c99 -Wall -Wextra -Werror -O2" in (export.out / "Makefile").read_text()
     header = (export.out / f"{export.prefix}.h").read_text()
-    for word in ("SZ_ARG", "SZ_RES", "SZ_IW", "SZ_W"):
-        assert f"{export.prefix.upper()}_{word}" in header
+    for word in ("arg", "res", "iw", "w"):
+        define = re.search(rf"^#define {export.prefix.upper()}_SZ_{word.upper()} (\d+)$",
+                           header, re.M)
+        largest = max(getattr(b, f"sz_{word}") for b in export.blocks)
+        assert define and int(define.group(1)) == max(1, largest), word
 
 
 def test_every_block_matches_python_to_1e_12_on_10000_states(ours):

@@ -25,7 +25,7 @@ MAIN = r"""/* main.c -- closed loop of "$SYSTEM" in C; prints the apex heights (
 #include "$P_sim.h"
 
 typedef struct {
-  int in_flight, rising, have_last;
+  int in_flight, rising;
   double candidate, last_zdot, gravity;
   double apex[$MAXAPEX];
   int n_apex, dropped, print_events;

@@ -34,8 +34,8 @@ HEADER = r"""/* $P.h -- C99 export of the hybrid system "$SYSTEM"
  *   $P_domain_m<i>     (x, p) -> h        domain functions (padded with 1)
  *   $P_energy_m<i>     (x, p) -> E        mechanical energy of mode i [J]
  *
- * Memory: no heap anywhere.  Every call takes a $P_work (about
- * $WORKBYTES bytes) holding the CasADi work arrays, sized by the largest
+ * Memory: no heap anywhere.  Every call takes a $P_work ($WORKBYTES bytes
+ * with 8-byte pointers) holding the CasADi work arrays, sized by the largest
  * f.sz_arg(), sz_res(), sz_iw(), sz_w() over all blocks:
  *   $PU_SZ_ARG = $SZARG, $PU_SZ_RES = $SZRES,
  *   $PU_SZ_IW = $SZIW, $PU_SZ_W = $SZW.
