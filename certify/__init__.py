@@ -9,3 +9,12 @@ from .symbolic import (  # noqa: F401
     poly_coefficients,
     to_sympy,
 )
+from .orbit import (  # noqa: F401
+    FixedPoint,
+    ReturnMap,
+    ReturnMapError,
+    Section,
+    find_fixed_point,
+    restrict,
+    state_section,
+)

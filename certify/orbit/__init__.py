@@ -1,6 +1,14 @@
 """Orbital stability of hybrid limit cycles: return maps, multipliers, certificates."""
 
-from .fixedpoint import NEUTRAL, STABLE, UNSTABLE, FixedPoint, classify, find_fixed_point
+from .fixedpoint import (
+    NEUTRAL,
+    NOT_DIFFERENTIABLE,
+    STABLE,
+    UNSTABLE,
+    FixedPoint,
+    classify,
+    find_fixed_point,
+)
 from .returnmap import (
     EventRecord,
     MapPoint,
@@ -13,7 +21,7 @@ from .returnmap import (
 from .subsystem import SubspaceError, restrict
 
 __all__ = [
-    "NEUTRAL", "STABLE", "UNSTABLE", "EventRecord", "FixedPoint", "MapPoint", "Passage",
+    "NEUTRAL", "NOT_DIFFERENTIABLE", "STABLE", "UNSTABLE", "EventRecord", "FixedPoint", "MapPoint", "Passage",
     "ReturnMap", "ReturnMapError", "Section", "SubspaceError", "classify", "find_fixed_point",
     "restrict", "state_section",
 ]

@@ -18,11 +18,16 @@ _FAIL = {"low_hop": (0.45, "gait lost (low hops)"), "not_converged": (0.7, "not 
          "nonfinite": (0.1, "non-finite"), "max_events": (0.6, "max events")}
 
 
+_CAP = 10  # hops: colours saturate here
+
+
 def plot_basin(basin: BasinMap, path: str | os.PathLike[str], title: str | None = None) -> Path:
     """Hops to converge per ``(theta0, phi0)`` cell; failures in grey shades."""
     fig, ax = plt.subplots(figsize=(7.5, 6))
     hops = np.where(basin.hops > 0, basin.hops, np.nan).astype(float)
     top = int(np.nanmax(hops)) if np.any(np.isfinite(hops)) else 1
+    top = min(top, _CAP)
+    hops = np.minimum(hops, _CAP)
     cmap = ListedColormap(plt.get_cmap("viridis")(np.linspace(0, 1, max(top, 1))))
     norm = BoundaryNorm(np.arange(0.5, top + 1.5), cmap.N)
     ext = (basin.theta[0], basin.theta[-1], basin.phi[0], basin.phi[-1])
@@ -40,8 +45,10 @@ def plot_basin(basin: BasinMap, path: str | os.PathLike[str], title: str | None 
               interpolation="nearest")
     im = ax.imshow(hops, origin="lower", extent=extent, cmap=cmap, norm=norm,
                    interpolation="nearest")
-    fig.colorbar(im, ax=ax, label="hops until within tol of the fixed point",
-                 ticks=range(1, top + 1))
+    bar = fig.colorbar(im, ax=ax, label="hops until within tol of the fixed point",
+                       ticks=range(1, top + 1))
+    if top == _CAP:
+        bar.ax.set_yticklabels([str(k) for k in range(1, _CAP)] + [f">={_CAP}"])
     if handles:
         ax.legend(handles=handles, loc="upper left", fontsize=8, framealpha=0.9)
     ax.set_xlabel("initial pitch theta0 [rad]")

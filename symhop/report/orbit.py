@@ -13,7 +13,7 @@ from . import Progress, Section
 ORDER = 50
 
 BASIN_N = 41
-BASIN_T_END = 24.0
+BASIN_T_END = 18.0
 
 
 def _fmt_multipliers(fp) -> str:
