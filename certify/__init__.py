@@ -1,14 +1,5 @@
 """Symbolic checks and certificates for symhop hybrid systems."""
 
-from .symbolic import (  # noqa: F401
-    ConversionError,
-    as_poly,
-    exact_rational,
-    function_to_sympy,
-    is_identically_zero,
-    poly_coefficients,
-    to_sympy,
-)
 from .orbit import (  # noqa: F401
     FixedPoint,
     ReturnMap,
@@ -17,4 +8,13 @@ from .orbit import (  # noqa: F401
     find_fixed_point,
     restrict,
     state_section,
+)
+from .symbolic import (  # noqa: F401
+    ConversionError,
+    as_poly,
+    exact_rational,
+    function_to_sympy,
+    is_identically_zero,
+    poly_coefficients,
+    to_sympy,
 )

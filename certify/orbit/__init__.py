@@ -21,7 +21,7 @@ from .returnmap import (
 from .subsystem import SubspaceError, restrict
 
 __all__ = [
-    "NEUTRAL", "NOT_DIFFERENTIABLE", "STABLE", "UNSTABLE", "EventRecord", "FixedPoint", "MapPoint", "Passage",
-    "ReturnMap", "ReturnMapError", "Section", "SubspaceError", "classify", "find_fixed_point",
+    "NEUTRAL", "NOT_DIFFERENTIABLE", "STABLE", "UNSTABLE", "EventRecord", "FixedPoint",
+    "MapPoint", "Passage", "ReturnMap", "ReturnMapError", "Section", "SubspaceError", "classify", "find_fixed_point",
     "restrict", "state_section",
 ]
