@@ -22,6 +22,6 @@ from .subsystem import SubspaceError, restrict
 
 __all__ = [
     "NEUTRAL", "NOT_DIFFERENTIABLE", "STABLE", "UNSTABLE", "EventRecord", "FixedPoint",
-    "MapPoint", "Passage", "ReturnMap", "ReturnMapError", "Section", "SubspaceError", "classify", "find_fixed_point",
-    "restrict", "state_section",
+    "MapPoint", "Passage", "ReturnMap", "ReturnMapError", "Section", "SubspaceError",
+    "classify", "find_fixed_point", "restrict", "state_section",
 ]
