@@ -1,31 +1,30 @@
-"""``symhop``: a physically consistent hopping controller (see ``docs/controller.md``).
+"""``symhop``: a physically consistent hopping controller (``docs/controller.md``).
 
 The law keeps the paper's two ideas -- regulate the hopping energy to
-``V_LC* = g z_m`` and damp the transverse motion -- but keeps the springs'
-restoring force, respects the actuator stroke ``|u_i| < u_max``, never changes the
-contact condition of a leg, and returns the angles themselves (not only their
-rates) to zero.
+``V_LC* = g z_m`` and damp the transverse motion -- but keeps the springs' restoring
+force, respects the actuator stroke ``|u_i| < u_max``, never changes the contact
+condition of a leg, and returns the angles themselves (not only their rates) to zero.
 
-For a leg ``i`` in contact, with sign pair ``(s_theta_i, s_phi_i)`` and passive
-compression ``c0_i = z0 - z_i`` (the compression the leg would have with its actuator
-at rest)::
+For a leg ``i`` in the contact set ``C``, with sign pair ``(s_theta_i, s_phi_i)`` and
+passive compression ``c0_i = z0 - z_i`` (its compression with the actuator at rest)::
 
-    H      = 1/2 zdot^2 + g z + k/(2M) sum_{j in contact} c0_j^2      [J/kg]
-    e      = H - g z_m                                                  [J/kg]
-    a_z    = -Gamma2 tanh(e / psi_width) zdot                          [m]
-    a_th   = -(Kp_theta theta + Gamma11 thetadot)                       [m]
-    a_ph   = -(Kp_phi phi + Gamma12 phidot)                             [m]
-    v_i    = a_z + s_theta_i a_th + s_phi_i a_ph                        [m]
-    u_i    = u_max tanh(v_i / u_max) tanh(c0_i / u_max)                 [m]
+    H      = 1/2 zdot^2 + g z + k/(2M) sum_{j in C} c0_j^2                  [J/kg]
+    e      = H - g z_m                                                        [J/kg]
+    a_z    = -K_E tanh(e / psi_width) zdot                                    [m]
+    F      = prod_{all four legs j} tanh(c0_j / u_max) if C has all four, else 0
+    a_th   = -(F a_sat tanh(Kp_theta theta / a_sat) + Kd_theta thetadot)        [m]
+    a_ph   = -(F a_sat tanh(Kp_phi phi / a_sat) + Kd_phi phidot)                [m]
+    v_i    = a_z + s_theta_i a_th + s_phi_i a_ph                                [m]
+    u_i    = u_eps + (u_max - u_eps) tanh(v_i / u_max) tanh(c0_i / u_max)       [m]
 
-and ``u_i = 0`` for legs in the air.  ``H`` is the passive mechanical energy per unit
-mass without the rotational kinetic energy: it equals ``V_LC`` in flight and is the
-apex height times ``g`` of the vertical bounce, so it is conserved in stance by the
-passive hop (``V_LC`` alone is not).  The factor ``tanh(c0_i/u_max)`` makes ``u_i``
-vanish at touchdown and at lift-off and guarantees ``c_i = c0_i + u_i`` has the sign of
-``c0_i`` (because ``|u_i| < u_max`` and ``|tanh s| <= |s|``): the contact of each leg
-is decided by the body alone (``z_i = z0``), so the law cannot cause Zeno chattering.
-The law is smooth: it has no :class:`~symhop.hopper.controllers.Switch`.
+and ``u_i = 0`` for legs in the air.  ``H`` equals ``V_LC`` in flight and is conserved
+by the passive level bounce in stance (``V_LC`` alone is not).  ``|u_i| < u_max``
+always; at touchdown (``c0_i = 0``) ``u_i = u_eps`` exactly; and ``c0_i >= 0`` implies
+``c_i = c0_i + u_i > u_eps``: the law never pulls a pressed leg out of the ground, so
+it cannot cause Zeno chattering.  The angle terms act only on four legs (``F``, which
+vanishes continuously when a leg lands or lifts off); with fewer legs the rate terms
+alone retract the landing legs.  The law is smooth: no
+:class:`~symhop.hopper.controllers.Switch`.
 """
 
 from __future__ import annotations
@@ -73,23 +72,20 @@ class SymhopController:
         """The unsaturated commands ``v_i`` [m] of the legs in ``contact``."""
         e = self.hop_energy(model, contact) - model.V_LC_star()
         a_z = -model.par("K_E") * ca.tanh(e / model.par("psi_width")) * model.s("zdot")
-        half = model.par("a_sat")
+        a_sat = model.par("a_sat")
         full = self.full_contact(model, contact)
-        a_th = -(full * half * ca.tanh(model.par("Kp_theta") * model.s("theta") / half)
+        a_th = -(full * a_sat * ca.tanh(model.par("Kp_theta") * model.s("theta") / a_sat)
                  + model.par("Kd_theta") * model.s("thetadot"))
-        a_ph = -(full * half * ca.tanh(model.par("Kp_phi") * model.s("phi") / half)
+        a_ph = -(full * a_sat * ca.tanh(model.par("Kp_phi") * model.s("phi") / a_sat)
                  + model.par("Kd_phi") * model.s("phidot"))
         return {leg: a_z + SIGNS[leg][0] * a_th + SIGNS[leg][1] * a_ph for leg in contact}
 
     def law(self, model: HopperModel, contact: Contact, branch: tuple[int, ...]) -> ca.SX:
-        u_max, z0 = model.par("u_max"), model.par("z0")
+        """Actuator displacements ``u`` (4x1, order of ``LEGS``) [m] in ``contact``:
+        ``u_eps + (u_max - u_eps) tanh(v_i/u_max) tanh(c0_i/u_max)`` for legs in contact,
+        ``0`` for legs in the air.  ``branch`` is unused (the law has no switch)."""
+        u_max, eps = model.par("u_max"), model.par("u_eps")
         v = self.commands(model, contact)
-        out = []
-        for leg in LEGS:
-            if leg in contact:
-                c0 = z0 - model.leg_height(leg)
-                eps = model.par("u_eps")
-                out.append(eps + (u_max - eps) * ca.tanh(v[leg] / u_max) * ca.tanh(c0 / u_max))
-            else:
-                out.append(ca.SX(0))
+        out = [eps + (u_max - eps) * ca.tanh(v[leg] / u_max) * self.weight(model, leg)
+               if leg in contact else ca.SX(0) for leg in LEGS]
         return ca.vertcat(*out)

@@ -1,0 +1,386 @@
+"""Report section: the paper's three experiments with the literal law and with ``symhop``.
+
+Figures in the layout of the paper's (closed orbit in the ``(zdot, z)`` plane; mode
+label, ``V_LC``, ``V_T1``, ``V_T2`` against time; ``theta``, ``phi`` against time), the
+verdict per test for the literal law, the measured targets of ``symhop`` for small and
+exact kinematics, the small-vs-exact comparison at ``theta0 = 1 rad`` and a grid of
+other initial tilts.  Deterministic: fixed initial states, fixed step, no randomness.
+"""
+
+from __future__ import annotations
+
+import math
+import textwrap
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+from matplotlib.gridspec import GridSpec
+
+from ..experiments import (
+    ANGLE_TOL,
+    APEX_TOL,
+    HEIGHT,
+    RATE_TOL,
+    T_END,
+    TESTS,
+    Experiment,
+    Run,
+    continue_past_touchdown,
+    energy_history,
+    first_touchdown,
+    run_test,
+)
+from ..hopper import SPECS, HopperParams, build_hopper, make_controller
+from ..plots import plt, save_figure
+from . import Progress, Section
+
+ORDER = 20
+
+GRID = (-1.0, -0.5, 0.0, 0.5, 1.0)
+GRID_T_END = 10.0
+COLORS = ("C0", "C3", "C2", "C1")
+
+#: Why the literal law's run differs from the paper's figure, per test (MODEL.md items).
+WHY = {
+    "test1": "eq 32 adds the spring terms `S_l + S_r` to `u_LC` and eq 12 hands every leg "
+             "half of it, so the law cancels (sat) or over-cancels (sign: plus the "
+             "`-Gamma2 psi zdot` retraction) the spring's own compression: the legs cannot "
+             "be compressed, the body has no restoring force (MODEL.md items 1-2)",
+    "test2": "with two legs down the spring terms cancel the compression exactly (sat: "
+             "`c = 0`, `dc/dt = 0`, the legs carry no force) or the `psi` retraction makes "
+             "it negative (sign): no stance phase exists, so no hop and no pitch "
+             "correction (items 1-2); `V_T` only holds rates, not angles (item 3)",
+    "test3": "one leg (l1) lands first; eq 12 retracts it by half its own spring term "
+             "plus the energy term, so it keeps only part of its compression (sign: none, "
+             "Zeno); when the second leg (r1) touches, its command is not zero at "
+             "touchdown and jumps past the stroke `|u| <= u_max` at once (items 1-2; "
+             "1 rad is also far outside the small-angle model, item 6)",
+}
+
+
+# -- figures ---------------------------------------------------------------------------
+
+def _floor_range(ax, half: float, centre: float = 0.0) -> None:
+    """Show at least ``centre +- half`` so that round-off (1e-15) is not blown up."""
+    lo, hi = ax.get_ylim()
+    if hi - lo < 2 * half:
+        mid = 0.5 * (lo + hi) if hi - lo > 0 else centre
+        if abs(mid - centre) < half:
+            mid = centre
+        ax.set_ylim(mid - half, mid + half)
+
+
+def plot_paper_layout(runs: Sequence[Run], path: Path, title: str,
+                      styles: Sequence[str] | None = None) -> Path:
+    """One figure in the layout of the paper's Figs 3-11 for overlaid ``runs``."""
+    fig = plt.figure(figsize=(15, 7.5))
+    gs = GridSpec(4, 3, figure=fig, width_ratios=(1.0, 1.25, 1.25), hspace=0.35, wspace=0.3)
+    ax_orbit = fig.add_subplot(gs[:, 0])
+    ax_mode, ax_vlc, ax_vt1, ax_vt2 = (fig.add_subplot(gs[i, 1]) for i in range(4))
+    ax_th = fig.add_subplot(gs[0:2, 2])
+    ax_ph = fig.add_subplot(gs[2:4, 2])
+    styles = styles or ["-"] * len(runs)
+    v_star = None
+    for i, (run, ls) in enumerate(zip(runs, styles)):
+        t, tr, h = run.traj.t, run.traj, run.hopper
+        col = COLORS[i % len(COLORS)]
+        lab = f"{run.label}: {run.measures.status}"
+        ax_orbit.plot(tr.state("zdot"), tr.state("z"), ls, color=col, lw=1.0, label=lab)
+        labels = np.array([h.label(int(m)) for m in tr.mode])
+        ax_mode.step(t, labels, ls, where="post", color=col, lw=1.0)
+        en = energy_history(h, tr)
+        ax_vlc.plot(t, en["V_LC"], ls, color=col, lw=1.0)
+        ax_vt1.plot(t, en["V_T1"], ls, color=col, lw=1.0)
+        ax_vt2.plot(t, en["V_T2"], ls, color=col, lw=1.0)
+        ax_th.plot(t, tr.state("theta"), ls, color=col, lw=1.0)
+        ax_ph.plot(t, tr.state("phi"), ls, color=col, lw=1.0)
+        v_star = h.params.v_lc_star
+    _floor_range(ax_vt1, 1e-3)
+    _floor_range(ax_vt2, 1e-3)
+    _floor_range(ax_th, 0.05)
+    _floor_range(ax_ph, 0.05)
+    ax_vlc.ticklabel_format(axis="y", useOffset=False)
+    if v_star is not None:
+        _floor_range(ax_vlc, 1.0, centre=v_star)
+        ax_vlc.axhline(v_star, color="0.5", ls=":", lw=0.8, label="V_LC* = g z_m")
+        ax_vlc.legend(loc="lower right", fontsize=7)
+    ax_orbit.set_xlabel("zdot [m/s]")
+    ax_orbit.set_ylabel("z [m]")
+    ax_orbit.set_title("orbit in the (zdot, z) plane", fontsize=9)
+    ax_orbit.legend(loc="upper center", fontsize=7)
+    ax_mode.set_ylabel("mode label")
+    ax_mode.set_yticks(range(1, 17, 3))
+    ax_vlc.set_ylabel("V_LC [J/kg]")
+    ax_vt1.set_ylabel("V_T1 [J/kg]")
+    ax_vt2.set_ylabel("V_T2 [J/kg]")
+    ax_vt2.set_xlabel("time [s]")
+    ax_th.set_ylabel("theta [rad]")
+    ax_ph.set_ylabel("phi [rad]")
+    ax_ph.set_xlabel("time [s]")
+    for ax in (ax_orbit, ax_mode, ax_vlc, ax_vt1, ax_vt2, ax_th, ax_ph):
+        ax.grid(alpha=0.3)
+        ax.tick_params(labelsize=7)
+    fig.suptitle(textwrap.fill(title, 150), fontsize=10)
+    return save_figure(fig, path)
+
+
+def plot_convergence(runs: Sequence[Run], path: Path) -> Path:
+    """Attitude error (log scale) against time and apex height against hop."""
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    for i, run in enumerate(runs):
+        tr = run.traj
+        col = COLORS[(i // 2) % len(COLORS)]
+        ls = "-" if run.hopper.model.kinematics == "small" else "--"
+        ang = np.maximum(np.abs(tr.state("theta")), np.abs(tr.state("phi")))
+        rate = np.maximum(np.abs(tr.state("thetadot")), np.abs(tr.state("phidot")))
+        lab = f"{run.test.name} {run.hopper.model.kinematics}"
+        axes[0].semilogy(tr.t, np.maximum(ang, 1e-16), ls, color=col, lw=1.0, label=lab)
+        axes[1].semilogy(tr.t, np.maximum(rate, 1e-16), ls, color=col, lw=1.0, label=lab)
+        apex = run.measures.apex_heights
+        axes[2].plot(range(1, len(apex) + 1), apex, ls, marker="o", color=col, lw=1.0, label=lab)
+    axes[0].axhline(ANGLE_TOL, color="k", ls=":", lw=0.8)
+    axes[1].axhline(RATE_TOL, color="k", ls=":", lw=0.8)
+    z_m = runs[0].hopper.params.z_m
+    for f in (1 - APEX_TOL, 1 + APEX_TOL):
+        axes[2].axhline(z_m * f, color="k", ls=":", lw=0.8)
+    axes[0].set_ylabel("max(|theta|, |phi|) [rad]")
+    axes[1].set_ylabel("max(|thetadot|, |phidot|) [rad/s]")
+    axes[2].set_ylabel("apex height [m]")
+    axes[0].set_xlabel("time [s]")
+    axes[1].set_xlabel("time [s]")
+    axes[2].set_xlabel("hop")
+    axes[2].set_xticks(range(1, 1 + max(len(r.measures.apex_heights) for r in runs)))
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle("symhop: convergence to the targets (dotted: 0.01 rad, 0.01 rad/s, "
+                 "+-1% of z_m); solid small-angle, dashed exact kinematics", fontsize=10)
+    return save_figure(fig, path)
+
+
+# -- tables ----------------------------------------------------------------------------
+
+def _fmt_from(value: tuple[float, int] | None) -> str:
+    if value is None:
+        return "**not met**"
+    t, hops = value
+    return "from the start" if t == 0.0 else f"t = {t:.3f} s (hop {hops})"
+
+
+def _symhop_row(run: Run) -> str:
+    m = run.measures
+    apex = ", ".join(f"{a:.4f}" for a in m.apex_heights) or "none"
+    ang, rate = m.final_attitude
+    met = "yes" if m.targets_met else "**no**"
+    return (f"| {run.test.name} ({run.test.theta0:g}, {run.test.phi0:g}) | "
+            f"{run.hopper.model.kinematics} | {m.status} | {m.n_hops} | {apex} | "
+            f"{_fmt_from(m.apex_from)} | {_fmt_from(m.attitude_from)} | {ang:.1e} | "
+            f"{rate:.1e} | {m.max_stroke:.4f} | {m.max_compression:.4f} | {met} |")
+
+
+def _touchdown_text(run: Run) -> str:
+    td = first_touchdown(run)
+    if td is None:
+        return "no touchdown"
+    legs = sorted(k[2:] for k in td if k.startswith("c_"))
+    parts = [f"{leg}: c = {td['c_' + leg]:.2g} m, dc/dt = {td['dc_' + leg]:+.3g} m/s"
+             for leg in legs]
+    return f"t = {td['time']:.4f} s; " + "; ".join(parts)
+
+
+def _grid(progress: Progress) -> tuple[list[str], int, int]:
+    rows = ["| theta0 \\ phi0 | " + " | ".join(f"{p:g}" for p in GRID) + " |",
+            "|---" * (len(GRID) + 1) + "|"]
+    n_ok = n_all = 0
+    hoppers = {k: build_hopper(HopperParams(), make_controller("symhop"), k)
+               for k in ("small", "exact")}
+    for th in GRID:
+        cells = []
+        for ph in GRID:
+            marks = []
+            for kin, hopper in hoppers.items():
+                test = Experiment("grid", th, ph, "-", "-")
+                run = run_test(test, hopper=hopper, t_end=GRID_T_END)
+                m = run.measures
+                n_all += 1
+                if m.targets_met and m.converged is not None:
+                    n_ok += 1
+                    marks.append(f"{kin[0]}: {m.converged[0]:.1f} s")
+                else:
+                    marks.append(f"{kin[0]}: **{m.status if m.status != 'completed' else 'no'}**")
+            cells.append("<br>".join(marks))
+        rows.append(f"| **{th:g}** | " + " | ".join(cells) + " |")
+        progress(f"  grid row theta0 = {th:g} done")
+    return rows, n_ok, n_all
+
+
+def build(out: Path, progress: Progress) -> Section:
+    files: list[str] = []
+    # -- the literal law -----------------------------------------------------------------
+    verdict = ["| test (theta0, phi0) | the paper's figure shows | psi | simulator status | "
+               "first touchdown (new contact legs) | after the touchdown instant "
+               "(restarted 1 us later) | why they differ |",
+               "|---|---|---|---|---|---|---|"]
+    paper_runs: dict[str, list[Run]] = {}
+    for test in TESTS:
+        runs: list[Run] = []
+        for psi in ("sign", "sat"):
+            progress(f"  paper psi={psi} {test.name}")
+            run = run_test(test, "paper", psi)
+            cont = continue_past_touchdown(run)
+            runs.append(run)
+            m = run.measures
+            status = f"**{m.status}** at t = {m.t_final:.4f} s: {m.message}"
+            after = "-"
+            if cont is not None:
+                cm = cont.measures
+                after = (f"{cm.status} at t = {cm.t_final:.4f} s: {cm.message}; max stroke "
+                         f"{cm.max_stroke:.3f} m")
+                runs.append(cont)
+            verdict.append(f"| {test.name} ({test.theta0:g}, {test.phi0:g}) | {test.figures}: "
+                           f"{test.claim} | {psi} | {status} | {_touchdown_text(run)} | "
+                           f"{after} | {WHY[test.name]} |")
+        paper_runs[test.name] = runs
+        png = f"exp_paper_{test.name}.png"
+        plot_paper_layout(
+            runs, out / png,
+            f"Literal paper law, {test.name}: theta0 = {test.theta0:g}, phi0 = {test.phi0:g} "
+            f"rad, dropped at rest from {HEIGHT} m (paper: {test.figures}). Solid psi=sign, "
+            "dashed psi=sat, dotted: restarted 1 us after the first touchdown",
+            styles=["-", ":", "--", ":"][:len(runs)])
+        files.append(png)
+    # -- symhop --------------------------------------------------------------------------
+    targets = ["| test (theta0, phi0) | kinematics | status | hops | apex heights [m] | "
+               "apex within 1% | attitude within 0.01 rad, 0.01 rad/s | final max angle [rad] "
+               "| final max rate [rad/s] | max stroke [m] | max compression [m] | targets met |",
+               "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    ours: list[Run] = []
+    for test in TESTS:
+        pair = []
+        for kin in ("small", "exact"):
+            progress(f"  symhop {kin} {test.name}")
+            run = run_test(test, "symhop", kinematics=kin)
+            pair.append(run)
+            targets.append(_symhop_row(run))
+        ours.extend(pair)
+        png = f"exp_symhop_{test.name}.png"
+        plot_paper_layout(
+            pair, out / png,
+            f"symhop, {test.name}: theta0 = {test.theta0:g}, phi0 = {test.phi0:g} rad, dropped "
+            f"at rest from {HEIGHT} m (paper: {test.figures}). Solid small-angle, dashed exact "
+            "kinematics", styles=["-", "--"])
+        files.append(png)
+    plot_convergence(ours, out / "exp_symhop_convergence.png")
+    files.append("exp_symhop_convergence.png")
+    # -- small vs exact at theta0 = 1 -----------------------------------------------------
+    t3 = TESTS[2]
+    small, exact = (r for r in ours if r.test is t3)
+    p = HopperParams()
+    lever_small, lever_exact = p.l, p.l * math.cos(t3.theta0)
+    drop_small = p.l * t3.theta0 + p.d * t3.phi0
+    drop_exact = p.l * math.sin(t3.theta0) + p.d * math.cos(t3.theta0) * math.sin(t3.phi0)
+    td_s, td_e = first_touchdown(small), first_touchdown(exact)
+    n = min(len(small.traj.t), len(exact.traj.t))
+    t_common = small.traj.t[small.traj.t <= min(small.traj.t[-1], exact.traj.t[-1])]
+    dth = np.interp(t_common, exact.traj.t, exact.traj.state("theta")) - np.interp(
+        t_common, small.traj.t, small.traj.state("theta"))
+    conv_s = small.measures.converged
+    conv_e = exact.measures.converged
+    compare = (
+        f"At `theta0 = {t3.theta0:g}`, `phi0 = {t3.phi0:g}` rad the lowest leg (l1) is "
+        f"{drop_small:.4f} m below the body centre in the small-angle model and {drop_exact:.4f} m "
+        f"in the exact one ({100 * (drop_small - drop_exact) / drop_exact:.0f}% more), so the "
+        f"first touchdown comes at t = {td_s['time'] if td_s else float('nan'):.4f} s instead "
+        f"of {td_e['time'] if td_e else float('nan'):.4f} s; the springs' pitch lever "
+        f"`dz_i/dtheta` is `l = {lever_small:.3f}` m (small) against `l cos(theta) = "
+        f"{lever_exact:.3f}` m (exact, {100 * (1 - lever_exact / lever_small):.0f}% less "
+        f"authority at 1 rad). The pitch histories differ by up to {np.max(np.abs(dth)):.3f} "
+        f"rad (sampled over {n} samples). symhop meets the attitude target at "
+        f"{_fmt_from(conv_s)} (small) and {_fmt_from(conv_e)} (exact).")
+    # -- grid -------------------------------------------------------------------------------
+    progress("  symhop grid of initial tilts")
+    grid_rows, n_ok, n_all = _grid(progress)
+    # -- parameters -------------------------------------------------------------------------
+    names = ("M", "k", "I", "l", "d", "z0", "z_m", "u_max", "c_max", "Gamma11", "Gamma12",
+             "Gamma2", "psi_width", "psi_width_T", "Kp_theta", "Kd_theta", "Kp_phi", "Kd_phi",
+             "K_E", "a_sat", "u_eps")
+    ptab = ["| parameter | value | unit | used by | note |", "|---|---|---|---|---|"]
+    for name in names:
+        spec = SPECS[name]
+        used = ("paper" if name in ("Gamma11", "Gamma12", "Gamma2", "psi_width_T") else
+                "symhop" if name in ("Kp_theta", "Kd_theta", "Kp_phi", "Kd_phi", "K_E",
+                                     "a_sat", "u_eps") else
+                "both" if name == "psi_width" else "model")
+        ptab.append(f"| `{name}` | {getattr(p, name):g} | {spec.unit} | {used} | {spec.note} |")
+    text = f"""
+The three tests of the paper's section 4: `(theta0, phi0)` = (0, 0), (0.5, 0), (1, 0.5) rad.
+The paper does not give the initial height or velocity; every run here drops the hopper at
+rest from `z = {HEIGHT} m` (= `z_m`, so the initial hopping energy is exactly
+`V_LC* = g z_m`) and simulates {T_END:g} s (the paper shows about 4.5 s) with the default
+RK8 step (5e-4 s, events located to 1e-13 s). Targets (issue 3): every apex from some hop
+on within {100 * APEX_TOL:g}% of `z_m = 3.5 m`; `|theta|, |phi| < {ANGLE_TOL:g}` rad and
+`|thetadot|, |phidot| < {RATE_TOL:g}` rad/s at every sample from some time on. "hops" counts
+stance phases begun (touchdowns from flight; for a Zeno run this counts the chatter).
+
+### The literal law of the paper (`--controller paper`)
+
+The literal eqs 12/21/32 (see `symhop/hopper/controllers.py`), small-angle kinematics as in
+the paper. "first touchdown" gives, for each leg of the new contact set, its compression
+`c = z0 + u - z_i` and its rate `dc/dt` along the new mode's closed-loop flow right after
+the touchdown: a negative `c` or `dc/dt` means the law pulls the leg out of the ground at once.
+Because a `c` of -1e-13 m with `dc/dt > 0` is a localisation residue rather than a lift-off,
+every run is also restarted 1 microsecond after the touchdown in the new contact mode.
+
+{chr(10).join(verdict)}
+
+Verdict: **none of the paper's Figures 3-11 is reproduced by its literal law.** No run
+completes a single stance phase: in five of the six runs the law leaves the legs no positive
+compression and the supervisor chatters at the first touchdown (Zeno); in test 3 with
+saturation the stance starts, but the commanded strokes leave `|u| <= u_max` within
+milliseconds. For test 3 with `psi = sat` the simulator's own status is "zeno" although
+`dc/dt > 0`: the touchdown leaves `c = -1.5e-13 m` and the simulator's bag rule fires
+any guard below -1e-13 even when it is rising (a simulator issue reported to the lead);
+the restart shows what the law does next. The orbit panel shows only the fall before
+the first touchdown.
+
+![paper test 1](exp_paper_test1.png)
+![paper test 2](exp_paper_test2.png)
+![paper test 3](exp_paper_test3.png)
+
+### Our controller (`--controller symhop`, `docs/controller.md`)
+
+Energy regulation to `V_LC*` through a `zdot`-proportional stroke term, attitude PD with
+saturation on all four legs and pure rate damping while fewer legs touch, springs kept,
+`|u_i| < u_max`, `u_i` vanishing (to `u_eps`) at touchdown and lift-off.
+
+{chr(10).join(targets)}
+
+![symhop test 1](exp_symhop_test1.png)
+![symhop test 2](exp_symhop_test2.png)
+![symhop test 3](exp_symhop_test3.png)
+![symhop convergence](exp_symhop_convergence.png)
+
+Small-angle versus exact kinematics at `theta0 = 1 rad`: {compare}
+
+### Other initial tilts (symhop, not the paper's tests)
+
+Drop from {HEIGHT} m at rest, {GRID_T_END:g} s, targets as above; each cell gives the time
+at which all targets hold to the end of the run for small (s) and exact (e) kinematics, or
+why not. {n_ok} of {n_all} runs meet the targets. The gains were chosen by a search that
+scored the attitude after three stances on five tilts within `|phi0| <= 0.5`
+((1, 0.5), (0.5, 0), (0, 0.5), (-1, 0.5), (0.5, 0.5)), both kinematics; the rest of this
+grid was not used for the choice. Large roll (`|phi0| = 1`) is outside what the roll lever
+`d = 0.1 m` can catch in one stance: the body lifts off spinning and tumbles in flight.
+
+{chr(10).join(grid_rows)}
+
+### Parameters
+
+{chr(10).join(ptab)}
+
+Regenerate: `symhop report` (all sections; `symhop report --only experiments` rebuilds
+this one). One run: `symhop simulate --controller symhop --theta0 1 --phi0 0.5 --json`,
+`symhop simulate --controller paper --psi sat --theta0 1 --phi0 0.5 --json`.
+"""
+    return Section("The paper's three experiments: literal law and symhop", text, files)
