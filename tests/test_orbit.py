@@ -226,15 +226,13 @@ def make_controller_named(name):
     return make_controller(name)
 
 
-def _square(v):
-    return v * v
-
-
 def test_run_tasks_keeps_the_order_locally():
-    assert run_tasks(_square, list(range(7)), workers=2, progress=False) == [
-        v * v for v in range(7)]
+    import operator
+
+    assert run_tasks(operator.neg, list(range(7)), workers=2, progress=False) == [
+        -v for v in range(7)]
     with pytest.raises(ValueError, match="workers must be >= 1"):
-        run_tasks(_square, [1], workers=0)
+        run_tasks(operator.neg, [1], workers=0)
 
 
 def test_basin_3x3_same_results_locally_and_on_dask(free):

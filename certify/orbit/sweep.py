@@ -5,8 +5,9 @@ returns the results *in the order of the tasks*, whichever engine ran them, so a
 sweep gives the same results locally and on a cluster.  Engines:
 
 * ``scheduler=None`` (default): a :class:`concurrent.futures.ProcessPoolExecutor`
-  with ``workers`` processes (default: every core, ``os.cpu_count()``); ``workers=1``
-  runs in this process.
+  with ``workers`` processes (default: every core, ``os.cpu_count()``) started with
+  ``spawn`` (a fresh interpreter: forking a process that already runs threads, a
+  Dask client say, can deadlock); ``workers=1`` runs in this process.
 * ``scheduler="tcp://host:8786"`` (or a ``distributed.Client``): Dask distributed;
   the tasks are submitted with ``client.map`` and gathered in order.
 
@@ -15,6 +16,7 @@ The progress bar is :mod:`tqdm`, on stderr, one tick per finished task.
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from typing import Any, Callable, Sequence, TypeVar
@@ -65,7 +67,8 @@ def run_tasks(fn: Callable[[T], R], tasks: Sequence[T], *, scheduler: Any = None
                 bar.update()
             return out
         results: list[Any] = [None] * len(tasks)
-        with ProcessPoolExecutor(max_workers=min(n, len(tasks))) as pool:
+        ctx = multiprocessing.get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(n, len(tasks)), mp_context=ctx) as pool:
             futures = {pool.submit(fn, t): i for i, t in enumerate(tasks)}
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
