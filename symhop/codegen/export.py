@@ -193,6 +193,14 @@ def silence_unused(source: str) -> str:
     return "\n".join(out)
 
 
+def single_precision_math(source: str) -> str:
+    """Make ``tanh(x)`` of a float call ``tanhf`` (C99 ``<tgmath.h>``), not the double
+    ``tanh``: CasADi emits the double names, which a float-only FPU emulates."""
+    return source.replace("#include <math.h>\n",
+                          "#include <math.h>\n#include <tgmath.h> /* float math in float */\n",
+                          1)
+
+
 KINDS: tuple[str, ...] = ("control", "flow", "closedflow", "guards", "domain", "energy",
                          "reset")
 
@@ -218,6 +226,8 @@ def generate_casadi(fs: FunctionSet, out: Path, precision: str = "double") -> li
                     gen.add(f)
             gen.generate(tmp + "/")
             c_text = silence_unused(Path(tmp, f"{name}.c").read_text())
+            if precision == "float":
+                c_text = single_precision_math(c_text)
             h_text = Path(tmp, f"{name}.h").read_text()
         written += [write_text(out / f"{name}.c", c_text), write_text(out / f"{name}.h", h_text)]
     return written
