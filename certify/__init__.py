@@ -1,5 +1,15 @@
 """Symbolic checks and certificates for symhop hybrid systems."""
 
+from .identities import (  # noqa: F401
+    PAPER_CLAIMS,
+    Audit,
+    Claim,
+    Status,
+    Verdict,
+    decide,
+    make_setting,
+    run_audit,
+)
 from .orbit import (  # noqa: F401
     FixedPoint,
     ReturnMap,
@@ -15,6 +25,7 @@ from .symbolic import (  # noqa: F401
     exact_rational,
     function_to_sympy,
     is_identically_zero,
+    numpy_evaluator,
     poly_coefficients,
     to_sympy,
 )

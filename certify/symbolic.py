@@ -31,6 +31,7 @@ import math
 from typing import Callable, Mapping, Sequence
 
 import casadi as ca
+import numpy as np
 import sympy
 
 __all__ = [
@@ -43,6 +44,7 @@ __all__ = [
     "is_identically_zero",
     "is_polynomial_in",
     "lambdify_numeric",
+    "numpy_evaluator",
 ]
 
 CONSTANT_MODES: tuple[str, ...] = ("exact", "decimal")
@@ -334,3 +336,62 @@ def is_identically_zero(expr: sympy.Expr) -> bool:
 def lambdify_numeric(expr: sympy.Expr, symbols: Sequence[sympy.Symbol]) -> Callable[..., float]:
     """A float evaluator of a sympy expression (for cross-checks against CasADi)."""
     return sympy.lambdify(list(symbols), expr, modules=["math", "mpmath", "sympy"])
+
+
+_NP_UNARY: dict[int, Callable[[np.ndarray], np.ndarray]] = {
+    ca.OP_NEG: np.negative, ca.OP_SQ: np.square, ca.OP_TWICE: lambda a: 2 * a,
+    ca.OP_INV: lambda a: 1 / a, ca.OP_SQRT: np.sqrt, ca.OP_SIN: np.sin, ca.OP_COS: np.cos,
+    ca.OP_TAN: np.tan, ca.OP_TANH: np.tanh, ca.OP_EXP: np.exp, ca.OP_LOG: np.log,
+    ca.OP_FABS: np.abs, ca.OP_SIGN: np.sign, ca.OP_ASSIGN: lambda a: a,
+    ca.OP_ASIN: np.arcsin, ca.OP_ACOS: np.arccos, ca.OP_ATAN: np.arctan,
+    ca.OP_SINH: np.sinh, ca.OP_COSH: np.cosh, ca.OP_FLOOR: np.floor, ca.OP_CEIL: np.ceil,
+}
+_NP_BINARY: dict[int, Callable[[np.ndarray, np.ndarray], np.ndarray]] = {
+    ca.OP_ADD: np.add, ca.OP_SUB: np.subtract, ca.OP_MUL: np.multiply,
+    ca.OP_DIV: np.divide, ca.OP_POW: np.power, ca.OP_CONSTPOW: np.power,
+    ca.OP_FMIN: np.minimum, ca.OP_FMAX: np.maximum, ca.OP_ATAN2: np.arctan2,
+    ca.OP_LT: lambda a, b: (a < b).astype(float), ca.OP_LE: lambda a, b: (a <= b).astype(float),
+    ca.OP_EQ: lambda a, b: (a == b).astype(float), ca.OP_NE: lambda a, b: (a != b).astype(float),
+    ca.OP_IF_ELSE_ZERO: lambda c, a: np.where(c != 0, a, 0.0),
+}
+
+
+def numpy_evaluator(f: ca.Function) -> Callable[..., list[np.ndarray]]:
+    """A vectorised float evaluator of an SX ``Function`` (its instructions replayed on
+    numpy arrays): ``ev(*inputs)`` with input ``i`` of shape ``(nnz_in(i), N)`` (or
+    ``(nnz_in(i),)``, broadcast) returns one ``(nnz_out(j), N)`` array per output.
+
+    Used to screen many candidate states at once (CasADi's ``map`` grows slowly with
+    ``N``); results agree with ``f`` to rounding (tested)."""
+    if not isinstance(f, ca.Function) or not f.is_a("SXFunction"):
+        raise ConversionError("f must be a casadi SX Function (built from ca.SX expressions)")
+    program = []
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        if op not in (ca.OP_CONST, ca.OP_INPUT, ca.OP_OUTPUT) and op not in _NP_UNARY \
+                and op not in _NP_BINARY:
+            raise ConversionError(f"unsupported CasADi operation {_OP_NAMES.get(op, op)}")
+        const = f.instruction_constant(k) if op == ca.OP_CONST else 0.0
+        program.append((op, f.instruction_input(k), f.instruction_output(k), const))
+    n_out = [f.nnz_out(i) for i in range(f.n_out())]
+
+    def evaluate(*inputs: np.ndarray) -> list[np.ndarray]:
+        arrays = [np.asarray(a, dtype=float) for a in inputs]
+        arrays = [a.reshape(-1, 1) if a.ndim == 1 else a for a in arrays]
+        width = max(a.shape[1] for a in arrays)
+        work: dict[int, np.ndarray] = {}
+        outs = [np.zeros((n, width)) for n in n_out]
+        for op, ins, res, const in program:
+            if op == ca.OP_CONST:
+                work[res[0]] = np.full(width, const)
+            elif op == ca.OP_INPUT:
+                work[res[0]] = np.broadcast_to(arrays[ins[0]][ins[1]], (width,))
+            elif op == ca.OP_OUTPUT:
+                outs[res[0]][res[1]] = work[ins[0]]
+            elif op in _NP_UNARY:
+                work[res[0]] = _NP_UNARY[op](work[ins[0]])
+            else:
+                work[res[0]] = _NP_BINARY[op](work[ins[0]], work[ins[1]])
+        return outs
+
+    return evaluate

@@ -13,6 +13,7 @@ from certify.symbolic import (
     exact_rational,
     function_to_sympy,
     is_identically_zero,
+    numpy_evaluator,
     poly_coefficients,
     to_sympy,
 )
@@ -140,3 +141,19 @@ def test_structural_zeros_keep_the_shape():
     m = to_sympy(e, [a])
     assert m.shape == (3, 1)
     assert list(m) == [sympy.Symbol("a"), 0, sympy.Symbol("a") / 4]
+
+
+def test_numpy_replay_agrees_with_casadi_on_many_points():
+    model = HopperModel("exact")
+    flow = model.flow(frozenset({"l1", "r1", "r2"}))
+    f = ca.Function("f", [model.x, model.u, model.p], [flow, ca.fmin(model.x[0], model.x[1])])
+    rng = np.random.default_rng(3)
+    xs, us = rng.uniform(-1, 1, (6, 50)), rng.uniform(-0.1, 0.1, (4, 50))
+    p = HopperParams().vector()
+    got = numpy_evaluator(f)(xs, us, p)
+    ref = f.map(50)(xs, us, p)
+    for a, b in zip(got, ref):
+        np.testing.assert_allclose(a, np.asarray(b), rtol=1e-13, atol=1e-13)
+    with pytest.raises(ConversionError, match="SX Function"):
+        a = ca.MX.sym("a")
+        numpy_evaluator(ca.Function("g", [a], [a * 2]))

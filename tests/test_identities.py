@@ -1,0 +1,177 @@
+"""The exact audit of the paper's identities: verdicts, counterexamples, ground truths."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+import pytest
+import sympy
+
+from certify.identities import (
+    PAPER_CLAIMS,
+    Status,
+    branches,
+    decide,
+    make_setting,
+    run_audit,
+    sign_certificate,
+)
+from certify.identities import _numerator as numerator
+from certify.symbolic import is_identically_zero, to_sympy
+from symhop.hopper.model import LEGS, SIGNS, HopperModel, all_contacts, contact_name
+from symhop.hopper.params import HopperParams
+
+CLAIMS = {c.key: c for c in PAPER_CLAIMS}
+CONTACTS = {contact_name(c): c for c in all_contacts()}
+FOUR = frozenset(LEGS)
+
+
+@pytest.fixture(scope="module")
+def audit():
+    return run_audit("small", "sign")
+
+
+_MODELS = {k: HopperModel(k) for k in ("small", "exact")}
+
+
+@lru_cache(maxsize=None)
+def _setting(kinematics: str, mode: str, branch_name: str):
+    branch = next(b for b in branches("sign") if b.name == branch_name)
+    return make_setting(_MODELS[kinematics], CONTACTS[mode], branch)
+
+
+def test_table_covers_every_claim_mode_and_branch(audit):
+    keys = {(v.claim, v.mode, v.branch) for v in audit.verdicts}
+    assert len(all_contacts()) == 16
+    assert keys == {(c.key, contact_name(m), b.name) for c in PAPER_CLAIMS
+                    for m in all_contacts() for b in branches("sign")}
+    assert {v.status for v in audit.verdicts} <= {Status.HOLDS, Status.FAILS, Status.HOLDS_IF}
+
+
+def test_every_failure_is_reproduced_numerically_by_casadi(audit):
+    """Each counterexample lies in its mode's domain and branch, and CasADi's float
+    evaluation of the claim there violates it by the reported amount."""
+    params = HopperParams()
+    p = params.vector()
+    failures = [v for v in audit.verdicts if v.status is Status.FAILS]
+    assert len(failures) > 100
+    seen = set()
+    for v in failures:
+        assert v.counterexample is not None, v
+        claim = CLAIMS[v.claim]
+        if claim.rank:
+            legs = [g for g in LEGS if contact_name(frozenset([g])) in v.mode.split("+")]
+            a = np.array([[1.0] * len(legs), [SIGNS[g][0] * params.l for g in legs],
+                          [SIGNS[g][1] * params.d for g in legs]]).reshape(3, len(legs))
+            w = np.array([v.counterexample[k] for k in ("force", "pitch", "roll")])
+            sol = np.linalg.lstsq(a, w, rcond=None)[0] if legs else np.zeros(0)
+            assert np.linalg.norm(a @ sol - w) > 1e-3
+            continue
+        key = (v.claim, v.mode, v.branch)
+        assert key not in seen
+        seen.add(key)
+        s = _setting("small", v.mode, v.branch)
+        lhs, rhs = claim.build(s)
+        diff = lhs - rhs if claim.kind == "eq" else lhs
+        f = ca.Function("f", [s.model.x, s.model.u, s.model.p],
+                        [ca.vec(diff), ca.vertcat(*s.region)])
+        x = np.array([v.counterexample[n] for n in ("z", "theta", "phi", "zdot",
+                                                     "thetadot", "phidot")])
+        u = np.array([v.counterexample.get(f"u_{g}", 0.0) for g in LEGS])
+        d, r = (np.asarray(o).ravel() for o in f(x, u, p))
+        assert r.min() >= -1e-9, (v, r)
+        worst = d.max() if claim.kind == "le0" else d[np.argmax(np.abs(d))]
+        if claim.kind == "le0":
+            assert worst > 0, v
+        else:
+            assert abs(worst) > 1e-9, v
+        assert worst == pytest.approx(v.residual, rel=1e-6, abs=1e-9), v
+
+
+def test_chain_rule_eq14_holds_exactly_in_every_mode_and_branch(audit):
+    verdicts = [v for v in audit.verdicts if v.claim == "eq14"]
+    assert len(verdicts) == 32
+    assert all(v.status is Status.HOLDS for v in verdicts)
+    assert all(v.status is Status.HOLDS for v in audit.verdicts if v.claim == "eq28-29")
+
+
+def test_leg_table_typo_fails_everywhere_with_the_other_rows_exact(audit):
+    assert all(v.status is Status.FAILS for v in audit.verdicts if v.claim == "table-r1")
+    assert all(v.status is Status.HOLDS for v in audit.verdicts if v.claim == "table-l1l2r2")
+    v = next(v for v in audit.verdicts if v.claim == "table-r1")
+    cx = v.counterexample
+    printed = cx["z"] + 0.15 * cx["theta"] - 0.1 * cx["phi"]
+    model = cx["z"] - 0.15 * cx["theta"] + 0.1 * cx["phi"]
+    assert printed - model == pytest.approx(v.residual, abs=1e-12)
+
+
+def test_eq12_with_four_legs_sums_to_twice_u_lc():
+    """Ground truth: the four 1/2 factors of eq 12 add up to 2 u_LC, exactly."""
+    s = _setting("small", contact_name(FOUR), "psi=+1")
+    m = s.model
+    total = sum(s.law[i] for i in range(4))
+    expr = to_sympy(total - 2 * s.u_parts()["u_LC"], [m.x, m.p])[0]
+    assert is_identically_zero(expr)
+    expr1 = to_sympy(total - s.u_parts()["u_LC"], [m.x, m.p])[0]
+    assert not is_identically_zero(expr1)
+
+
+def test_eq12_allocation_verdicts(audit):
+    t = audit.table()
+    four = contact_name(FOUR)
+    assert t[("eq12-force", four, "psi=+1")].status is Status.FAILS
+    holds = {v.mode for v in audit.verdicts if v.claim == "eq12-force"
+             and v.status is Status.HOLDS}
+    assert holds == {"l1+r2", "l2+r1"}  # only the diagonal pairs: 1/2 + 1/2, u_T cancels
+    rank_ok = {v.mode for v in audit.verdicts if v.claim == "eq12-rank"
+               and v.status is Status.HOLDS}
+    assert rank_ok == {contact_name(c) for c in all_contacts() if len(c) >= 3}
+
+
+def test_lyapunov_claims_hold_only_in_flight_or_under_the_assumption(audit):
+    for key in ("eq25", "eq34-le"):
+        rows = [v for v in audit.verdicts if v.claim == key]
+        assert {v.mode for v in rows if v.status is Status.HOLDS} == {"flight"}
+    t = audit.table()
+    assert t[("eq27", contact_name(FOUR), "psi=+1")].status is Status.HOLDS_IF
+    assert "thetadot = phidot = 0" in t[("eq27", contact_name(FOUR), "psi=+1")].condition
+    assert t[("eq34-le", "l1+r2", "psi=+1")].status is Status.HOLDS_IF
+    assert t[("eq34-le", contact_name(FOUR), "psi=+1")].status is Status.FAILS
+
+
+def test_v1_does_not_see_the_angles(audit):
+    assert all(v.status is Status.HOLDS for v in audit.verdicts if v.claim == "eq35-V1")
+
+
+def test_exact_kinematics_reduces_trig_exactly():
+    th = sympy.Symbol("theta")
+    assert numerator(sympy.sin(th) ** 2 + sympy.cos(th) ** 2 - 1)[0] == 0
+    assert numerator(sympy.sin(th) ** 2 - 1)[0] != 0
+    s = _setting("exact", contact_name(FOUR), "psi=+1")
+    assert decide(CLAIMS["eq14"], s).status is Status.HOLDS
+    assert decide(CLAIMS["eq28-29"], s).status is Status.HOLDS
+    v = decide(CLAIMS["table-l1l2r2"], s)
+    assert v.status is Status.FAILS and v.counterexample is not None
+
+
+def test_sign_certificate_uses_even_monomials_parameters_and_branch_factors():
+    x, y, k, w = sympy.symbols("x y k w")
+    gens = {x, y}
+    assert sign_certificate(-k * (x**2 + y**4), gens, [])[0] == -1
+    assert sign_certificate(x * y, gens, [])[0] == 0
+    branch = x**2 - w
+    assert sign_certificate(-k * y**2 * branch, gens, [(branch, 1)])[0] == -1
+    assert sign_certificate(-k * y**2 * branch, gens, [])[0] == 0
+
+
+def test_saturation_branches_and_validation():
+    assert len(branches("sat")) == 12
+    with pytest.raises(ValueError, match="psi must be one of"):
+        branches("tanh")
+    model = HopperModel("small")
+    b = next(b for b in branches("sat") if b.name == "psi=lin,lin,lin")
+    s = make_setting(model, FOUR, b)
+    assert decide(CLAIMS["eq14"], s).status is Status.HOLDS
+    assert decide(CLAIMS["eq12-force"], s).status is Status.FAILS
