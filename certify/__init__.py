@@ -19,6 +19,12 @@ from .orbit import (  # noqa: F401
     restrict,
     state_section,
 )
+from .sos import Condition as SOSCondition  # noqa: F401
+from .sos import PolySystem  # noqa: F401
+from .sos import Template as SOSTemplate  # noqa: F401
+from .sos import certify as certify_sos  # noqa: F401
+from .sos import from_hybrid as poly_system  # noqa: F401
+from .sos import verify_file as verify_certificate  # noqa: F401
 from .symbolic import (  # noqa: F401
     ConversionError,
     as_poly,

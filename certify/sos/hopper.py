@@ -1,0 +1,143 @@
+"""The paper's Lyapunov claims on the hopper, mode by mode and branch by branch.
+
+For every mode (contact set x branch of ``psi = sign(V - V_LC*)``) of a hopper built
+by :func:`symhop.hopper.build_hopper`, with its literal closed loop extracted exactly:
+
+* ``positivity`` of ``V1`` (eq 13) and ``V2`` (eq 26), globally;
+* ``decrease`` of ``V1`` and ``V2`` on the mode's domain, non-strict (the paper's
+  eqs 22/25 and 33/34 claim ``<= 0``);
+* ``jump``: non-increase across every guard (identity resets, one function for all
+  modes: trivially true, listed for completeness);
+* ``leave``: the mode is left in finite time from ``D_m cap B`` (a searched quadratic
+  ``W`` with ``Wdot <= -eps``), refuted by an equilibrium of the closed loop inside
+  the domain (the body then rests in that contact set forever);
+* ``bound``: each of the mode's constraints (body above ground, compression below
+  ``c_max``, actuator stroke ``|u_i| <= u_max``) on ``D_m cap {V2 <= level}``.
+
+``psi = sat`` and the exact kinematics are not polynomial: they raise a ValueError
+that names the reason.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Callable
+
+import numpy as np
+
+from symhop.hopper.params import HopperParams
+from symhop.hopper.system import Hopper
+
+from .conditions import Ball, Condition
+from .polynomial import Poly, to_fraction
+from .run import Run, Template, certify
+from .system import PolySystem, from_hybrid, poly_of_casadi
+
+#: Where counterexamples are searched: z, theta, phi [m, rad], rates [m/s, rad/s].
+BOX = np.array([[0.0, 4.0], [-0.5, 0.5], [-0.5, 0.5], [-10.0, 10.0], [-3.0, 3.0], [-3.0, 3.0]])
+LEAVE_EPS = Fraction(1, 100)
+
+
+@dataclass
+class HopperCertification:
+    run: Run
+    controller: str
+    psi: str
+    cone: str
+    level: Fraction
+    convert_time: float
+    certify_time: float
+
+    def table(self) -> dict[str, dict[str, str]]:
+        """``mode -> {claim -> status}`` with the guard and bound claims aggregated."""
+        out: dict[str, dict[str, str]] = {}
+        for r in self.run.results:
+            c = r.condition
+            row = out.setdefault(c.mode, {})
+            if c.kind in ("positivity", "decrease"):
+                row[f"{c.kind} {c.function}"] = r.status
+            elif c.kind == "leave":
+                row["mode left"] = r.status
+            elif c.kind == "jump":
+                key = f"jump {c.function}"
+                prev = row.get(key, "certified")
+                row[key] = prev if r.status == "certified" else r.status
+            else:
+                key = "bounds"
+                counts = row.get(key, "")
+                row[key] = counts + ("" if not counts else " ") + f"{c.constraint_name}:{r.status}"
+        return out
+
+    def summary(self) -> dict[str, object]:
+        return {
+            "controller": self.controller, "psi": self.psi, "cone": self.cone,
+            "level": str(self.level), "counts": self.run.counts(),
+            "convert_time": round(self.convert_time, 3),
+            "certify_time": round(self.certify_time, 3),
+            "modes": self.table(),
+            "results": [r.summary() for r in self.run.results],
+        }
+
+
+def hopper_polysystem(hopper: Hopper) -> tuple[PolySystem, dict[str, Poly]]:
+    """Exact closed-loop data of a :class:`symhop.hopper.system.Hopper` and ``V1, V2``."""
+    system, model = hopper.system, hopper.model
+    if model.kinematics != "small":
+        raise ValueError("kinematics must be 'small' for certification: the exact kinematics "
+                         "has sin/cos, not polynomial")
+    try:
+        ps = from_hybrid(system)
+    except ValueError as exc:
+        raise ValueError(f"cannot certify this controller per branch: {exc} (psi='sat' is a "
+                         "saturation, not polynomial; use psi='sign')") from None
+    values = list(system.params)
+    funcs = {name: poly_of_casadi(getattr(model, name)(), model.x, model.p, values)
+             for name in ("V1", "V2")}
+    return ps, funcs
+
+
+def hopper_conditions(ps: PolySystem, funcs: dict[str, Poly], level: Fraction,
+                      params: HopperParams) -> list[Condition]:
+    conds: list[Condition] = []
+    z0 = to_fraction(params.z0)
+    half = Fraction(1, 2)
+    ball = Ball((z0,) + (Fraction(0),) * 5,
+                (half, half, half, Fraction(10), Fraction(3), Fraction(3)))
+    for m in ps.modes:
+        for f in funcs:
+            conds.append(Condition("positivity", f, m.name, on_domain=False))
+            conds.append(Condition("decrease", f, m.name, valid=True))
+        conds.append(Condition("leave", "W", m.name, eps=LEAVE_EPS, ball=ball, valid=True))
+        for name, c in zip(m.constraint_names, m.constraints):
+            conds.append(Condition("bound", "V2", m.name, level=level, constraint=c,
+                                   constraint_name=name))
+    for g in ps.guards:
+        for f in funcs:
+            conds.append(Condition("jump", f, g.source, guard=g.name))
+    return conds
+
+
+def certify_hopper(hopper: Hopper, cone: str = "sos", level: Fraction | None = None,
+                   progress: Callable[[str], None] | None = None) -> HopperCertification:
+    """Run every claim on every mode of ``hopper``.
+
+    ``level`` defaults to ``V2`` of a rest state half a metre below the desired apex,
+    ``(g/2)^2 / 2`` [J^2/kg^2].
+    """
+    t0 = time.perf_counter()
+    ps, funcs = hopper_polysystem(hopper)
+    params = hopper.params
+    g = to_fraction(params.g)
+    lvl = (g / 2) ** 2 / 2 if level is None else to_fraction(level)
+    t1 = time.perf_counter()
+    if progress:
+        progress(f"extracted {len(ps.modes)} modes, {len(ps.guards)} guards in {t1 - t0:.1f} s")
+    conds = hopper_conditions(ps, funcs, lvl, params)
+    functions = {f: {m.name: p for m in ps.modes} for f, p in funcs.items()}
+    run = certify(ps, conds, functions, cone=cone, box=BOX, exit_template=Template(2, 1))
+    t2 = time.perf_counter()
+    controller = hopper.controller.name
+    psi = str(getattr(hopper.controller, "psi", "-"))
+    return HopperCertification(run, controller, psi, cone, lvl, t1 - t0, t2 - t1)
