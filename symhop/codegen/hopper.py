@@ -82,7 +82,7 @@ def _grid_chunk() -> int:
     from .. import kernel
 
     driver = getattr(kernel, "Driver", None)
-    if driver is not None and kernel.compiler_available():
+    if driver is not None and getattr(kernel, "compiler_available", lambda: False)():
         return int(inspect.signature(driver.__init__).parameters["n_buffer"].default)
     return int(inspect.signature(build_kernel).parameters["n_chunk"].default)
 
