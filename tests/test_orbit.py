@@ -290,3 +290,16 @@ def test_sweep_cli_bad_options(capsys, argv, match):
 def test_sweep_cli_plot_suffix_is_checked(capsys):
     assert main(["sweep", "basin", "--plot", "x.pdf"]) == 2
     assert "--plot must end in .png" in capsys.readouterr().err
+
+
+def test_our_controller_tilted_map_has_nontrivial_saltations_matching_fd():
+    """Sequential touchdowns and lift-offs with force steps at the events."""
+    hopper = build_hopper(controller=make_controller_named(OURS))
+    from certify.orbit.hopper import apex_map
+
+    rmap = apex_map(hopper)
+    y = rmap.coords(np.array([3.0, 0.1, -0.05, 0.0, 0.3, 0.2]))
+    point = rmap.evaluate(y)
+    assert len(point.passage.events) >= 4 and point.passage.differentiable
+    scale = max(1.0, float(np.abs(point.jacobian).max()))
+    np.testing.assert_allclose(rmap.jacobian_fd(y), point.jacobian, rtol=0, atol=1e-7 * scale)

@@ -1,0 +1,49 @@
+"""Benchmark of the basin sweep: one process, all local cores, and a Dask LocalCluster.
+
+Prints the wall time of the same ``N x N`` basin map of the ``symhop`` gait (or of the
+uncontrolled hopper if ``symhop`` is not registered) for each engine and checks the
+three give identical outcomes.  ``python bench/bench_sweep.py [N]`` (default 15).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+
+
+def main(n: int = 15) -> int:
+    from distributed import LocalCluster
+
+    from certify.orbit.basin import basin_map, hopper_for
+    from certify.orbit.fixedpoint import find_fixed_point
+    from certify.orbit.hopper import apex_map
+    from symhop.hopper.controllers import CONTROLLERS
+
+    name = "symhop" if "symhop" in CONTROLLERS else "none"
+    hopper = hopper_for(name)
+    target = find_fixed_point(apex_map(hopper), hopper.initial_state(3.5)).x
+    kw = dict(n=n, extent=1.0, t_end=12.0, progress=False)
+    cores = os.cpu_count() or 1
+    runs = {}
+    start = time.perf_counter()
+    runs["1 process"] = basin_map(name, target, workers=1, **kw)
+    runs[f"{cores} local processes"] = basin_map(name, target, **kw)
+    with LocalCluster(n_workers=cores, threads_per_worker=1, dashboard_address=None) as cl:
+        runs[f"dask LocalCluster ({cores} workers)"] = basin_map(
+            name, target, scheduler=cl.scheduler_address, **kw)
+    print(f"{n}x{n} basin of the {name} gait ({n * n} drops of 12 s), {cores} cores:")
+    for label, b in runs.items():
+        print(f"  {label:32s} {b.wall_time:7.2f} s  ({b.counts()})")
+    first = next(iter(runs.values()))
+    same = all(np.array_equal(first.outcome, b.outcome) and
+               np.array_equal(first.distance, b.distance, equal_nan=True)
+               for b in runs.values())
+    print(f"identical results across engines: {same}; total {time.perf_counter() - start:.1f} s")
+    return 0 if same else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(int(sys.argv[1]) if len(sys.argv) > 1 else 15))
