@@ -24,7 +24,7 @@ from symhop.hopper import build_hopper, make_controller
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None or shutil.which("make") is None,
                                 reason="needs a C compiler and make")
-FAST = "-std=c99 -Wall -Wextra -Werror -O1"  # quicker builds where -O2 is tested elsewhere
+FAST = "-std=c99 -Wall -Wextra -Werror -O0"  # quicker builds where -O2 is tested elsewhere
 
 
 @pytest.fixture(scope="module")
