@@ -2,7 +2,8 @@
 
 Prints the wall time of the same ``N x N`` basin map of the ``symhop`` gait (or of the
 uncontrolled hopper if ``symhop`` is not registered) for each engine and checks the
-three give identical outcomes.  ``python bench/bench_sweep.py [N]`` (default 15).
+three give identical outcomes and distances equal to rounding.
+``python bench/bench_sweep.py [N]`` (default 15).
 """
 
 from __future__ import annotations
@@ -38,12 +39,13 @@ def main(n: int = 15) -> int:
     for label, b in runs.items():
         print(f"  {label:32s} {b.wall_time:7.2f} s  ({b.counts()})")
     first = next(iter(runs.values()))
-    same = all(np.array_equal(first.outcome, b.outcome) and
-               np.array_equal(first.distance, b.distance, equal_nan=True)
-               for b in runs.values())
-    print(f"identical results across engines: {same}; total {time.perf_counter() - start:.1f} s")
-    return 0 if same else 1
-
+    same = all(np.array_equal(first.outcome, b.outcome) for b in runs.values())
+    diff = max(float(np.nanmax(np.abs(first.distance - b.distance))) for b in runs.values())
+    # outcomes must agree exactly; distances agree to rounding (a sum over a frozenset of
+    # legs in a controller iterates in string-hash order, which differs by process)
+    print(f"identical outcomes across engines: {same}; max distance difference {diff:.1e}; "
+          f"total {time.perf_counter() - start:.1f} s")
+    return 0 if same and diff < 1e-9 else 1
 
 if __name__ == "__main__":
     raise SystemExit(main(int(sys.argv[1]) if len(sys.argv) > 1 else 15))
