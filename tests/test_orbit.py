@@ -20,7 +20,7 @@ from certify.orbit import (
 )
 from symhop.examples import bouncing_ball, switched_linear
 from symhop.hopper import build_hopper
-from symhop.hybrid import HybridSystem, Mode
+from symhop.hybrid import Guard, HybridSystem, Mode
 
 
 def van_der_pol(mu: float = 1.0) -> HybridSystem:
@@ -303,3 +303,34 @@ def test_our_controller_tilted_map_has_nontrivial_saltations_matching_fd():
     assert len(point.passage.events) >= 4 and point.passage.differentiable
     scale = max(1.0, float(np.abs(point.jacobian).max()))
     np.testing.assert_allclose(rmap.jacobian_fd(y), point.jacobian, rtol=0, atol=1e-7 * scale)
+
+
+def _corner(a=0.5, b=-0.3, c=0.7):
+    """Two guards meeting at (1, 0): the order of the simultaneous pair matters."""
+    x, u, p = ca.SX.sym("x", 2), ca.SX.sym("u", 0), ca.SX.sym("p", 0)
+
+    def flow(name, vy):
+        return ca.Function(name, [x, u, p], [ca.vertcat(1.0 + 0.0 * x[0], vy + 0.2 * x[1])])
+    g1 = ca.Function("g1", [x, p], [1 - x[0]])
+    g2 = ca.Function("g2", [x, p], [1 - x[0] - x[1]])
+    modes = (Mode("A", flow("fA", 0.0)), Mode("B", flow("fB", a)), Mode("C", flow("fC", b)),
+             Mode("D", flow("fD", a + b + c)))
+    guards = (Guard("A1", "A", "B", g1, "e1"), Guard("A2", "A", "C", g2, "e2"),
+              Guard("B2", "B", "D", g2, "e2"), Guard("C1", "C", "D", g1, "e1"))
+    return HybridSystem("corner", ("x", "y"), (), (), modes, guards)
+
+
+def test_simultaneous_events_with_order_dependent_saltation_give_the_one_sided_pieces():
+    from certify.orbit import Section
+
+    system = _corner()
+    xs, ps = ca.SX.sym("x", 2), ca.SX.sym("p", 0)
+    section = Section(ca.Function("s", [xs, ps], [2 - xs[0]]), modes=("D",))
+    rmap = ReturnMap(system, section, eliminate="x", step=1e-2)
+    nominal = rmap.passage(np.array([0.0, 0.0]), mode="A")
+    assert not nominal.differentiable and "2 distinct saltation products" in nominal.reasons[0]
+    pieces = sorted(p[1, 1] for p in nominal.pieces())
+    eps = 1e-7
+    sides = sorted((rmap.passage(np.array([0.0, s * eps]), mode="A", jacobian=False).x1[1]
+                    - nominal.x1[1]) / (s * eps) for s in (1, -1))
+    np.testing.assert_allclose(sides, pieces, rtol=1e-6)
