@@ -128,7 +128,11 @@ def find_fixed_point(rmap: ReturnMap, x_guess: np.ndarray, *, mode: str | None =
         raise ValueError(f"tol must be > 0, got {tol}")
     y = rmap.coords(np.asarray(x_guess, dtype=float))
     converged, message, it = False, "", 0
-    point = rmap.evaluate(y, mode=mode)
+    try:
+        point = rmap.evaluate(y, mode=mode)
+    except ReturnMapError as exc:
+        raise ReturnMapError(f"the return map is undefined at the initial guess "
+                             f"{np.asarray(x_guess).tolist()}: {exc}") from None
     for it in range(max_iter + 1):
         r = point.y1 - y
         res = float(np.max(np.abs(r)))

@@ -428,7 +428,9 @@ class ReturnMap:
                 factors.append(list(record.saltations))
                 modes.append(system.modes[m].name)
             else:
-                raise ReturnMapError(f"endless cascade of events at t = {t:.6g} s")
+                recent = ", ".join(dict.fromkeys(e.guards[0] for e in events[-6:]))
+                raise ReturnMapError(f"endless cascade of events (Zeno) at t = {t:.6g} s: "
+                                     f"{recent}")
 
     def _finish(self, x0: np.ndarray, x1: np.ndarray, m: int, t: float, modes: list[str],
                 events: list[EventRecord], factors: list[list[np.ndarray]],
