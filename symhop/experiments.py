@@ -246,21 +246,20 @@ def run_test(test: Experiment | str, controller: str = "symhop", psi: str = "sig
              hopper: Hopper | None = None) -> Run:
     """Simulate ``test`` for ``controller`` (``psi`` for ``paper``) and measure it.
 
-    ``params`` is a :class:`HopperParams` or overrides by name; pass ``hopper`` to reuse
-    an already built system (its controller and kinematics are then used).
+    ``params`` is a :class:`HopperParams` or overrides by name of the defaults; pass
+    ``hopper`` to reuse an already built system (its controller and kinematics are then
+    used, with ``params`` as the run's parameter vector).
     """
     test = experiment_named(test) if isinstance(test, str) else test
     if not (np.isfinite(t_end) and t_end > 0):
         raise ValueError(f"t_end must be a finite number > 0 [s], got {t_end}")
     if not (np.isfinite(height) and height > 0):
         raise ValueError(f"height must be a finite number > 0 [m], got {height}")
+    p = params if isinstance(params, HopperParams) else HopperParams().with_overrides(params or {})
     if hopper is None:
-        if isinstance(params, HopperParams):
-            p = params
-        else:
-            p = HopperParams().with_overrides(params or {})
         hopper = build_hopper(p, make_controller(controller, psi), kinematics)
-    traj = simulate(hopper.system, hopper.initial_state(height, test.theta0, test.phi0), t_end)
+    x0 = hopper.initial_state(height, test.theta0, test.phi0)
+    traj = simulate(hopper.system, x0, t_end, params=p.vector())
     label = hopper.controller.name
     if label == "paper":
         label += f" psi={getattr(hopper.controller, 'psi', psi)}"

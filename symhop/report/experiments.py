@@ -215,6 +215,35 @@ def _grid(progress: Progress) -> tuple[list[str], int, int]:
     return rows, n_ok, n_all
 
 
+SENSITIVITY = (("I", 0.015), ("I", 0.025), ("M", 2.2), ("M", 3.0), ("k", 900.0),
+               ("k", 1300.0), ("l", 0.12), ("l", 0.18), ("d", 0.08), ("d", 0.12))
+
+
+def _sensitivity(progress: Progress) -> tuple[list[str], int, int]:
+    """symhop on test 3 with one model parameter changed (the controller gains fixed)."""
+    rows = ["| parameter (default) | value | small | exact |", "|---|---|---|---|"]
+    hoppers = {k: build_hopper(HopperParams(), make_controller("symhop"), k)
+               for k in ("small", "exact")}
+    n_ok = n_all = 0
+    for name, value in SENSITIVITY:
+        cells = []
+        for hopper in hoppers.values():
+            run = run_test(TESTS[2], hopper=hopper, params={name: value}, t_end=GRID_T_END)
+            m = run.measures
+            n_all += 1
+            if m.targets_met and m.converged is not None:
+                n_ok += 1
+                cells.append(f"{m.converged[0]:.2f} s (hop {m.converged[1]})")
+            else:
+                ang, rate = m.final_attitude
+                cells.append(f"**{m.status if m.status != 'completed' else 'not met'}** "
+                             f"(final {ang:.1e} rad, {rate:.1e} rad/s)")
+        rows.append(f"| `{name}` ({getattr(HopperParams(), name):g}) | {value:g} | "
+                    + " | ".join(cells) + " |")
+    progress("  sensitivity done")
+    return rows, n_ok, n_all
+
+
 def build(out: Path, progress: Progress) -> Section:
     files: list[str] = []
     # -- the literal law -----------------------------------------------------------------
@@ -301,6 +330,7 @@ def build(out: Path, progress: Progress) -> Section:
     # -- grid -------------------------------------------------------------------------------
     progress("  symhop grid of initial tilts")
     grid_rows, n_ok, n_all = _grid(progress)
+    sens_rows, s_ok, s_all = _sensitivity(progress)
     # -- parameters -------------------------------------------------------------------------
     names = ("M", "k", "I", "l", "d", "z0", "z_m", "u_max", "c_max", "Gamma11", "Gamma12",
              "Gamma2", "psi_width", "psi_width_T", "Kp_theta", "Kd_theta", "Kp_phi", "Kd_phi",
@@ -374,6 +404,15 @@ grid was not used for the choice. Large roll (`|phi0| = 1`) is outside what the 
 `d = 0.1 m` can catch in one stance: the body lifts off spinning and tumbles in flight.
 
 {chr(10).join(grid_rows)}
+
+### Sensitivity to the model parameters (symhop, test 3)
+
+The paper does not give `I`, `l`, `d` (and `M`, `k` may differ on a real robot). Test 3
+from 3.5 m, {GRID_T_END:g} s, with one model parameter changed and the controller gains
+unchanged; each cell gives when all targets hold to the end. {s_ok} of {s_all} runs meet
+the targets.
+
+{chr(10).join(sens_rows)}
 
 ### Parameters
 
