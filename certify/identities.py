@@ -27,11 +27,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 from enum import Enum
+from fractions import Fraction
 from functools import lru_cache
 from itertools import product
 from typing import Any, Callable
 
 import casadi as ca
+import mpmath
 import numpy as np
 import sympy
 from sympy import QQ
@@ -51,7 +53,7 @@ from symhop.hopper.model import (
 )
 from symhop.hopper.params import PARAM_NAMES, HopperParams
 
-from .symbolic import exact_rational, function_to_sympy, numpy_evaluator
+from .symbolic import exact_evaluator, exact_rational, function_to_sympy, numpy_evaluator
 
 X_SYM: tuple[sympy.Symbol, ...] = tuple(sympy.Symbol(n) for n in STATE_NAMES)
 U_SYM: tuple[sympy.Symbol, ...] = tuple(sympy.Symbol(n) for n in INPUT_NAMES)
@@ -377,10 +379,22 @@ def _cached_samples(params: HopperParams) -> np.ndarray:
     return _SAMPLES[key]
 
 
+_TINY = mpmath.mpf(10) ** -30  # far above the 50-digit rounding of mpmath branches
+
+
+_IN_REGION: dict[int, int] = {}  # id(setting) -> sampled states inside its region
+
+
 def _counterexample(setting: Setting, diff: ca.SX, claim: Claim, params: HopperParams,
-                    exact_diff: sympy.Matrix, exact_region: sympy.Matrix,
                     assume: bool = False) -> tuple[dict[str, float], float] | None:
-    """A rational state in the region where the claim fails, re-verified exactly."""
+    """A rational state in the region where the claim fails, verified exactly.
+
+    Candidates are screened in floats (numpy replay of the CasADi graph on 30000
+    states); the most plausible violating ones (near the rest length, small angles and
+    rates) are rounded to 4 decimals and re-evaluated in exact rational arithmetic
+    (:func:`certify.symbolic.exact_evaluator`, parameters as decimal rationals): the
+    point is returned only if it is inside the region and violates the claim exactly
+    (50-digit mpmath where ``sin``/``cos`` occur)."""
     m = setting.model
     xs = ca.vertcat(m.x, m.u)
     region = ca.vertcat(*setting.region)
@@ -394,6 +408,8 @@ def _counterexample(setting: Setting, diff: ca.SX, claim: Claim, params: HopperP
     with np.errstate(all="ignore"):
         d, r = numpy_evaluator(f)(pts, params.vector())
     ok = np.all(r >= 1e-9, axis=0)
+    if not assume:
+        _IN_REGION[id(setting)] = int(ok.sum())
     score = np.max(d, axis=0) if claim.kind == "le0" else np.max(np.abs(d), axis=0)
     bad = ok & (score > 1e-9)
     if np.any(bad & (score > 1e-4)):  # a residual well above rounding, if there is one
@@ -403,21 +419,20 @@ def _counterexample(setting: Setting, diff: ca.SX, claim: Claim, params: HopperP
             + np.abs(pts[3]) / 10 + (np.abs(pts[4]) + np.abs(pts[5])) / 5)
     cost = np.where(bad, cost, np.inf)
     order = np.argsort(cost)[:20]
-    subs_p = _params_exact(params)
-    syms = X_SYM + U_SYM
+    p_exact = [Fraction(repr(float(v))) for v in params.vector()]
+    exact = exact_evaluator(f)
     for j in order:
         if not np.isfinite(cost[j]):
             break
-        point = {s: sympy.Rational(f"{pts[k, j]:.4f}") for k, s in enumerate(syms)}
-        at = {**point, **subs_p}
-        reg = [sympy.N(e.xreplace(at), 30) for e in exact_region]
-        val = [sympy.N(e.xreplace(at), 30) for e in exact_diff]
-        if min(reg, default=1) < 0:
+        point = [Fraction(f"{pts[k, j]:.4f}") for k in range(pts.shape[0])]
+        val, reg = exact(point, p_exact)
+        if any(v < 0 or (not isinstance(v, Fraction) and v < _TINY) for v in reg):
             continue
         worst = max(val) if claim.kind == "le0" else max(val, key=abs)
-        if (claim.kind == "le0" and worst > 0) or (claim.kind == "eq" and worst != 0):
+        size = worst if claim.kind == "le0" else abs(worst)
+        if size > 0 and (isinstance(size, Fraction) or size > _TINY):
             names = STATE_NAMES + (tuple(INPUT_NAMES) if claim.open_loop else ())
-            return {nm: float(point[s]) for nm, s in zip(names, syms)}, float(worst)
+            return {nm: float(v) for nm, v in zip(names, point)}, float(worst)
     return None
 
 
@@ -457,15 +472,14 @@ def decide(claim: Claim, setting: Setting, params: HopperParams | None = None) -
                    params={"l": params.l, "d": params.d} if cex else None, residual=res)
     lhs, rhs = claim.build(setting)
     diff = lhs - rhs if claim.kind == "eq" else lhs
-    exact = _sympy_of(setting, diff)
     gens = set(X_SYM) | set(U_SYM)
-    known = _known_signs(setting)
-    region = _region_sympy(setting)
-    # an exactly verified counterexample settles "fails" at once; the (slower) exact
-    # identity test and sign proof run only when the search finds none
-    found = _counterexample(setting, diff, claim, params, exact, region)
+    # an exactly verified counterexample settles "fails" at once; the (slower) sympy
+    # translation, identity test and sign proof run only when the search finds none
+    found = _counterexample(setting, diff, claim, params)
     pvals = dict(zip(PARAM_NAMES, map(float, params.vector())))
     if found is None:
+        exact = _sympy_of(setting, diff)
+        known = _known_signs(setting)
         try:
             nums = [_numerator(e)[0] for e in exact]
         except ValueError as err:
@@ -479,20 +493,20 @@ def decide(claim: Claim, setting: Setting, params: HopperParams | None = None) -
             if sgn < 0:
                 return out(status=Status.HOLDS, detail="<= 0: " + info)
     if claim.assume:
-        zero = {sympy.Symbol(n): 0 for n in claim.assume}
-        sub = exact.xreplace(zero)
-        cex_assumed = _counterexample(setting, diff, claim, params, sub, region, assume=True)
+        cex_assumed = _counterexample(setting, diff, claim, params, assume=True)
         if cex_assumed is not None:
             return out(status=Status.FAILS, counterexample=cex_assumed[0],
-                           detail=f"fails even if {claim.assumption}", params=pvals,
-                           residual=cex_assumed[1])
-        if _under_assumption(claim, sub, known, gens, zero):
+                       detail=f"fails even if {claim.assumption}", params=pvals,
+                       residual=cex_assumed[1])
+        zero = {sympy.Symbol(n): 0 for n in claim.assume}
+        sub = _sympy_of(setting, diff).xreplace(zero)
+        if _under_assumption(claim, sub, _known_signs(setting), gens, zero):
             return out(status=Status.HOLDS_IF, condition=claim.assumption,
-                           detail=f"holds if {claim.assumption}"
-                           + ("; fails without it" if found else ""),
-                           counterexample=found[0] if found else None,
-                           params=pvals if found else None,
-                           residual=found[1] if found else None)
+                       detail=f"holds if {claim.assumption}"
+                       + ("; fails without it" if found else ""),
+                       counterexample=found[0] if found else None,
+                       params=pvals if found else None,
+                       residual=found[1] if found else None)
     if found is not None:
         detail = "nonzero residual" if claim.kind == "eq" else "positive at a state of the mode"
         return out(status=Status.FAILS, detail=detail, counterexample=found[0],
@@ -800,3 +814,90 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
           "tilted rest state is a transverse equilibrium: theta is not driven)", "eq",
           _eq35_rest),
 )
+
+
+# -- presentation ---------------------------------------------------------------------------
+
+CODES: dict[Status, str] = {Status.HOLDS: "H", Status.FAILS: "F", Status.HOLDS_IF: "C",
+                            Status.UNDECIDED: "?", Status.OUTSIDE: "-"}
+LEGEND = ("H holds exactly (for every positive parameter value), F fails (exactly verified "
+          "counterexample), C holds under the claim's printed assumption, ? undecided, "
+          "- outside what is decided exactly")
+
+
+def _columns(audit: Audit) -> list[tuple[int, str, list[str]]]:
+    """(label, mode, branch names) in label order."""
+    seen: dict[str, tuple[int, list[str]]] = {}
+    for v in audit.verdicts:
+        label, names = seen.setdefault(v.mode, (v.label, []))
+        if v.branch not in names:
+            names.append(v.branch)
+    return sorted((label, mode, names) for mode, (label, names) in seen.items())
+
+
+def summary_counts(audit: Audit) -> dict[str, dict[str, int]]:
+    """Per claim: how many (mode, branch) cells have each status."""
+    out: dict[str, dict[str, int]] = {c.key: {s.value: 0 for s in Status} for c in audit.claims}
+    for v in audit.verdicts:
+        out[v.claim][v.status.value] += 1
+    return out
+
+
+def format_text(audit: Audit) -> str:
+    """The claim x mode table as plain text (one letter per psi branch)."""
+    cols = _columns(audit)
+    table = audit.table()
+    branch_names = cols[0][2] if cols else []
+    width = max(2, len(branch_names))
+    lines = [
+        f"Symbolic audit of the paper's identities: kinematics={audit.kinematics}, "
+        f"psi={audit.psi}, literal paper controller (eqs 12, 21, 32)",
+        "Parameters symbolic; counterexamples at the default parameters.",
+        LEGEND + ".",
+        f"Columns: mode label (paper's 1-8; 9-16 unnamed); one letter per branch "
+        f"({', '.join(branch_names)}).",
+        "",
+        f"{'claim':14s} {'eq':9s} " + " ".join(f"{lab:<{width}d}" for lab, _, _ in cols)
+        + "  H/F/C/?",
+    ]
+    counts = summary_counts(audit)
+    for c in audit.claims:
+        cells = []
+        for _, mode, names in cols:
+            cells.append("".join(CODES[table[(c.key, mode, b)].status] for b in names)
+                         .ljust(width))
+        n = counts[c.key]
+        lines.append(f"{c.key:14s} {c.equation:9s} " + " ".join(cells)
+                     + f"  {n['holds']}/{n['fails']}/{n['holds-if']}/{n['undecided']}")
+    lines += ["", "Modes: " + ", ".join(f"{lab}={mode}" for lab, mode, _ in cols), "",
+              "Claims (printed form; reading chosen):"]
+    for c in audit.claims:
+        extra = f" [assumption: {c.assumption}]" if c.assumption else ""
+        lines.append(f"  {c.key}: {c.printed}  ({c.reading}){extra}")
+    lines += ["", "One counterexample per failing claim (all of them: --json):"]
+    for c in audit.claims:
+        v = min((v for v in audit.verdicts if v.claim == c.key and v.counterexample),
+                key=lambda v: v.label, default=None)
+        if v is None or v.counterexample is None:
+            continue
+        state = ", ".join(f"{k}={val:g}" for k, val in v.counterexample.items())
+        res = "" if v.residual is None else f"; residual {v.residual:.6g}"
+        lines.append(f"  {c.key} in {v.mode} ({v.branch}), {v.status.value}: {state}{res}")
+    return "\n".join(lines)
+
+
+def format_markdown(audit: Audit) -> str:
+    """The claim x mode table as a markdown table."""
+    cols = _columns(audit)
+    table = audit.table()
+    counts = summary_counts(audit)
+    head = "| claim | eq | " + " | ".join(str(lab) for lab, _, _ in cols) + " | H/F/C/? |"
+    rule = "|---|---|" + "---|" * len(cols) + "---|"
+    rows = [head, rule]
+    for c in audit.claims:
+        cells = ["".join(CODES[table[(c.key, m, b)].status] for b in names)
+                 for _, m, names in cols]
+        n = counts[c.key]
+        rows.append(f"| `{c.key}` | {c.equation} | " + " | ".join(cells)
+                    + f" | {n['holds']}/{n['fails']}/{n['holds-if']}/{n['undecided']} |")
+    return "\n".join(rows)

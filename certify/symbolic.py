@@ -28,9 +28,11 @@ expands to the zero polynomial).
 from __future__ import annotations
 
 import math
-from typing import Callable, Mapping, Sequence
+from fractions import Fraction
+from typing import Any, Callable, Mapping, Sequence, TypeAlias
 
 import casadi as ca
+import mpmath
 import numpy as np
 import sympy
 
@@ -45,6 +47,7 @@ __all__ = [
     "is_polynomial_in",
     "lambdify_numeric",
     "numpy_evaluator",
+    "exact_evaluator",
 ]
 
 CONSTANT_MODES: tuple[str, ...] = ("exact", "decimal")
@@ -393,5 +396,93 @@ def numpy_evaluator(f: ca.Function) -> Callable[..., list[np.ndarray]]:
             else:
                 work[res[0]] = _NP_BINARY[op](work[ins[0]], work[ins[1]])
         return outs
+
+    return evaluate
+
+
+Exact: TypeAlias = Any  # a Fraction, or an mpmath.mpf once a transcendental op occurred
+
+
+def _mp(a: Exact) -> mpmath.mpf:
+    return mpmath.mpf(a.numerator) / a.denominator if isinstance(a, Fraction) else a
+
+
+def _exact_pow(a: Exact, b: Exact) -> Exact:
+    if isinstance(a, Fraction) and isinstance(b, Fraction) and b.denominator == 1:
+        return a ** int(b)
+    return _mp(a) ** _mp(b)
+
+
+def _select(cond: bool) -> Fraction:
+    return Fraction(1) if cond else Fraction(0)
+
+
+_EX_UNARY: dict[int, Callable[[Exact], Exact]] = {
+    ca.OP_NEG: lambda a: -a, ca.OP_SQ: lambda a: a * a, ca.OP_TWICE: lambda a: 2 * a,
+    ca.OP_INV: lambda a: 1 / a, ca.OP_ASSIGN: lambda a: a, ca.OP_FABS: abs,
+    ca.OP_SIGN: lambda a: Fraction((a > 0) - (a < 0)),
+    ca.OP_SQRT: lambda a: mpmath.sqrt(_mp(a)), ca.OP_SIN: lambda a: mpmath.sin(_mp(a)),
+    ca.OP_COS: lambda a: mpmath.cos(_mp(a)), ca.OP_TAN: lambda a: mpmath.tan(_mp(a)),
+    ca.OP_TANH: lambda a: mpmath.tanh(_mp(a)), ca.OP_EXP: lambda a: mpmath.exp(_mp(a)),
+    ca.OP_LOG: lambda a: mpmath.log(_mp(a)),
+}
+def _mixed(fn: Callable[[Exact, Exact], Exact]) -> Callable[[Exact, Exact], Exact]:
+    """``fn`` on two Fractions, or on both converted to mpmath when either is not one
+    (Fraction and mpf do not mix)."""
+    def apply(a: Exact, b: Exact) -> Exact:
+        if isinstance(a, Fraction) and isinstance(b, Fraction):
+            return fn(a, b)
+        return fn(_mp(a), _mp(b))
+    return apply
+
+
+_EX_RAW: dict[int, Callable[[Exact, Exact], Exact]] = {
+    ca.OP_ADD: lambda a, b: a + b, ca.OP_SUB: lambda a, b: a - b,
+    ca.OP_MUL: lambda a, b: a * b, ca.OP_DIV: lambda a, b: a / b,
+    ca.OP_POW: _exact_pow, ca.OP_CONSTPOW: _exact_pow, ca.OP_FMIN: min, ca.OP_FMAX: max,
+    ca.OP_LT: lambda a, b: _select(a < b), ca.OP_LE: lambda a, b: _select(a <= b),
+    ca.OP_EQ: lambda a, b: _select(a == b), ca.OP_NE: lambda a, b: _select(a != b),
+    ca.OP_IF_ELSE_ZERO: lambda c, a: a if c != 0 else Fraction(0),
+}
+_EX_BINARY = {op: _mixed(fn) for op, fn in _EX_RAW.items()}
+
+
+def exact_evaluator(f: ca.Function, digits: int = 50) -> Callable[..., list[list[Exact]]]:
+    """Evaluate an SX ``Function`` in exact rational arithmetic at rational inputs.
+
+    The instructions are replayed on :class:`fractions.Fraction` (CasADi constants as the
+    exact binary fractions they are), so a polynomial or rational graph gives the exact
+    rational value; a transcendental op (``sin``, ``sqrt``, ...) switches that branch of
+    the computation to ``mpmath`` with ``digits`` significant digits.  ``ev(*inputs)``
+    takes one sequence of ``Fraction`` (or int) per input and returns the nonzeros of
+    each output.  This is how a counterexample is verified without trusting floats."""
+    if not isinstance(f, ca.Function) or not f.is_a("SXFunction"):
+        raise ConversionError("f must be a casadi SX Function (built from ca.SX expressions)")
+    program = []
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        if op not in (ca.OP_CONST, ca.OP_INPUT, ca.OP_OUTPUT) and op not in _EX_UNARY \
+                and op not in _EX_BINARY:
+            raise ConversionError(f"unsupported CasADi operation {_OP_NAMES.get(op, op)}")
+        const = Fraction(f.instruction_constant(k)) if op == ca.OP_CONST else Fraction(0)
+        program.append((op, f.instruction_input(k), f.instruction_output(k), const))
+    n_out = [f.nnz_out(i) for i in range(f.n_out())]
+
+    def evaluate(*inputs: Sequence[Fraction | int]) -> list[list[Exact]]:
+        with mpmath.workdps(digits):
+            work: dict[int, Exact] = {}
+            outs: list[list[Exact]] = [[Fraction(0)] * n for n in n_out]
+            for op, ins, res, const in program:
+                if op == ca.OP_CONST:
+                    work[res[0]] = const
+                elif op == ca.OP_INPUT:
+                    work[res[0]] = Fraction(inputs[ins[0]][ins[1]])
+                elif op == ca.OP_OUTPUT:
+                    outs[res[0]][res[1]] = work[ins[0]]
+                elif op in _EX_UNARY:
+                    work[res[0]] = _EX_UNARY[op](work[ins[0]])
+                else:
+                    work[res[0]] = _EX_BINARY[op](work[ins[0]], work[ins[1]])
+            return outs
 
     return evaluate

@@ -175,3 +175,25 @@ def test_saturation_branches_and_validation():
     s = make_setting(model, FOUR, b)
     assert decide(CLAIMS["eq14"], s).status is Status.HOLDS
     assert decide(CLAIMS["eq12-force"], s).status is Status.FAILS
+
+
+def test_cli_prints_json_for_a_claim_and_rejects_unknown_keys(capsys):
+    import json
+
+    from symhop.cli import main
+
+    assert main(["identities", "--claim", "eq35-V1", "--json"]) == 0
+    data = json.loads(capsys.readouterr().out)
+    assert {v["status"] for v in data["verdicts"]} == {"holds"}
+    assert len(data["verdicts"]) == 32
+    assert main(["identities", "--claim", "eq99"]) == 2
+    assert "--claim must be one of" in capsys.readouterr().err
+
+
+def test_text_table_has_one_row_per_claim(audit):
+    from certify.identities import format_text
+
+    text = format_text(audit)
+    for c in PAPER_CLAIMS:
+        assert f"\n{c.key:14s} " in text
+    assert "16=l2+r1+r2" in text

@@ -10,6 +10,7 @@ import sympy
 from certify.symbolic import (
     ConversionError,
     as_poly,
+    exact_evaluator,
     exact_rational,
     function_to_sympy,
     is_identically_zero,
@@ -157,3 +158,17 @@ def test_numpy_replay_agrees_with_casadi_on_many_points():
     with pytest.raises(ConversionError, match="SX Function"):
         a = ca.MX.sym("a")
         numpy_evaluator(ca.Function("g", [a], [a * 2]))
+
+
+def test_exact_evaluator_is_rational_where_the_graph_is():
+    from fractions import Fraction
+
+    a, b = ca.SX.sym("a"), ca.SX.sym("b")
+    f = ca.Function("f", [a, b], [0.5 * a + b**2 / 3, ca.sin(a) + b, ca.fmin(a, b)])
+    poly, trig, low = exact_evaluator(f)([Fraction(1, 3)], [Fraction(2)])
+    assert poly == [Fraction(1, 6) + Fraction(4, 3)]
+    assert abs(float(trig[0]) - (np.sin(1 / 3) + 2)) < 1e-15
+    assert low == [Fraction(1, 3)]
+    # a decimal constant is the double CasADi stores, not the decimal
+    g = ca.Function("g", [a], [0.1 * a])
+    assert exact_evaluator(g)([Fraction(1)])[0] == [Fraction(0.1)]

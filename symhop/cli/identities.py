@@ -1,0 +1,46 @@
+"""``symhop identities``: the exact audit of the paper's printed identities."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from ..hopper.model import KINEMATICS
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from certify.identities import PSI_MODES
+
+    p = sub.add_parser(
+        "identities", help="decide the paper's identities exactly in every contact mode",
+        description="Decide each printed identity of the paper (eqs 12-35, the leg table) "
+                    "in each of the 16 contact modes and each psi branch of the literal "
+                    "paper law: holds exactly / fails (with a counterexample) / holds under "
+                    "the printed assumption / undecided.")
+    p.add_argument("--kinematics", choices=KINEMATICS, default="small",
+                   help="leg heights: small-angle (paper, default) or exact (sin/cos are "
+                        "reduced exactly modulo sin^2 + cos^2 = 1)")
+    p.add_argument("--psi", choices=PSI_MODES, default="sign",
+                   help="psi of the law: sign (2 branches, default) or sat (12 branches)")
+    p.add_argument("--claim", action="append", default=None, metavar="KEY",
+                   help="only this claim (repeatable); see the table for the keys")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from certify.identities import PAPER_CLAIMS, format_text, run_audit
+
+    known = [c.key for c in PAPER_CLAIMS]
+    for key in args.claim or []:
+        if key not in known:
+            raise ValueError(f"--claim must be one of {', '.join(known)}, got {key!r}")
+    keys = tuple(args.claim) if args.claim else None
+    audit = run_audit(args.kinematics, args.psi, keys)
+    if args.json:
+        json.dump(audit.as_dict(), sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print(format_text(audit))
+    return 0

@@ -1,0 +1,83 @@
+"""Report section: the exact audit of the paper's printed identities, mode by mode."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from . import Progress, Section, write_text
+
+ORDER = 30
+
+RUNS: tuple[tuple[str, str], ...] = (("small", "sign"), ("exact", "sign"))
+
+
+def _where(audit, key: str) -> str:
+    """Which mode labels have which status, for one claim (computed from the verdicts)."""
+    from certify.identities import Status
+
+    parts = []
+    for status in (Status.HOLDS, Status.HOLDS_IF, Status.FAILS, Status.UNDECIDED,
+                   Status.OUTSIDE):
+        cells = sorted({(v.label, v.branch) for v in audit.verdicts
+                        if v.claim == key and v.status is status})
+        if not cells:
+            continue
+        labels = sorted({lab for lab, _ in cells})
+        total = len([v for v in audit.verdicts if v.claim == key])
+        parts.append(f"{status.value} in {len(cells)}/{total} cells "
+                     f"(modes {', '.join(map(str, labels))})")
+    return "; ".join(parts)
+
+
+def build(out: Path, progress: Progress) -> Section:
+    from certify.identities import LEGEND, format_markdown, run_audit
+
+    blocks = []
+    files = []
+    for kinematics, psi in RUNS:
+        progress(f"  identities: {kinematics} kinematics, psi={psi}")
+        audit = run_audit(kinematics, psi)
+        name = f"identities_{kinematics}_{psi}.json"
+        write_text(out / name, json.dumps(audit.as_dict(), indent=1))
+        files.append(name)
+        blocks.append(f"### {kinematics} kinematics, psi = {psi}\n\n"
+                      + format_markdown(audit)
+                      + f"\n\nAll verdicts with their counterexamples: [{name}]({name}).")
+        if (kinematics, psi) == RUNS[0]:
+            first = audit
+    modes = sorted({(v.label, v.mode) for v in first.verdicts})
+    claims = "\n".join(
+        f"- `{c.key}` (eq {c.equation}): *{c.printed}*. Reading: {c.reading}."
+        + (f" Assumption: {c.assumption}." if c.assumption else "")
+        + f" Small-angle verdicts: {_where(first, c.key)}."
+        for c in first.claims)
+    text = (
+        "Each printed identity of the paper is a claim `A == B` or `A <= 0` decided in each "
+        "of the 16 contact modes and each branch of `psi` of the literal `paper` law "
+        "(`symhop identities`, `certify/identities.py`). The CasADi expressions (flows, "
+        "energies, CasADi derivatives along the mode's flow) are translated exactly into "
+        "sympy (`certify/symbolic.py`: the SX instruction list replayed, float constants as "
+        "the exact binary fractions they are), with the parameters as symbols: `holds` means "
+        "the numerator of `A - B` is the zero polynomial, for every parameter value. Exact "
+        "kinematics: `sin`/`cos` become variables reduced modulo `s^2 + c^2 - 1`, which is "
+        "also exact. A `fails` comes with a state inside the mode's domain (legs in contact "
+        "compressed under the law, the others not) and the branch (`psi = +1`: "
+        "`V >= V_LC*`), at the default parameters, where the residual is verified exactly "
+        "in rational arithmetic (and re-evaluated in floats by CasADi in the tests). "
+        "`<= 0` is proved by a sign certificate (factors: positive parameters, even powers, "
+        "even-monomial polynomials of one sign, the branch's defining polynomial). "
+        f"Legend: {LEGEND}. Columns: mode label; one letter per branch (`psi=+1`, "
+        "`psi=-1`).\n\nModes: " + ", ".join(f"{lab} = `{m}`" for lab, m in modes) + ".\n\n"
+        + "\n\n".join(blocks)
+        + "\n\nThe claims, the reading chosen where the print is garbled, and where each "
+        "holds:\n\n" + claims + "\n\n"
+        "`eq35-V1` and `eq35-rest` test the paper's conclusion `theta -> 0`: `V1` does not "
+        "depend on the angles (so `V1 -> 0` constrains only the rates), and `eq35-rest` "
+        "asks whether every tilted state at rest is a transverse equilibrium. "
+        "`symhop identities --psi sat` gives the saturation branches (12 per mode: the "
+        "energy error saturated at +1, -1 or linear, each transverse energy saturated or "
+        "linear); it is not in this report because its thin linear regions leave some cells "
+        "undecided by the counterexample search.\n"
+    )
+    return Section("Symbolic audit of the paper's identities", text, files)
