@@ -197,3 +197,45 @@ def test_text_table_has_one_row_per_claim(audit):
     for c in PAPER_CLAIMS:
         assert f"\n{c.key:14s} " in text
     assert "16=l2+r1+r2" in text
+
+
+def test_four_leg_counterexample_residual_is_u_lc_itself(audit):
+    """Ground truth: with four legs sum(u_i) - u_LC = 2 u_LC - u_LC = u_LC."""
+    v = audit.table()[("eq12-force", contact_name(FOUR), "psi=+1")]
+    s = _setting("small", v.mode, v.branch)
+    f = ca.Function("u_lc", [s.model.x, s.model.p], [s.u_parts()["u_LC"]])
+    x = [v.counterexample[n] for n in ("z", "theta", "phi", "zdot", "thetadot", "phidot")]
+    assert float(f(x, HopperParams().vector())) == pytest.approx(v.residual, rel=1e-9)
+
+
+def test_allocation_crosses_the_axes_with_four_legs():
+    """Exact: with all legs down, eq 12 gives pitch moment 2 u_T2 and roll moment -2 u_T1
+    (u_T1 splits left/right, which is the roll axis of the paper's own leg table)."""
+    s = _setting("small", contact_name(FOUR), "psi=-1")
+    m, parts = s.model, s.u_parts()
+    pitch = sum(SIGNS[g][0] * s.law[LEGS.index(g)] for g in LEGS)
+    roll = sum(SIGNS[g][1] * s.law[LEGS.index(g)] for g in LEGS)
+    assert is_identically_zero(to_sympy(pitch - 2 * parts["u_T2"], [m.x, m.p])[0])
+    assert is_identically_zero(to_sympy(roll + 2 * parts["u_T1"], [m.x, m.p])[0])
+
+
+def test_lie_derivative_matches_sympy_and_finite_differences():
+    """The claims' V1dot (CasADi AD along the closed-loop flow) equals sympy's gradient
+    times the flow and a central difference of V1 along the flow."""
+    s = _setting("small", "l1+r2", "psi=+1")
+    m = s.model
+    xs = sympy.symbols("x_0:6")  # the CasADi names of model.x
+    v1dot = to_sympy(s.dot(m.V1()), [m.x, m.p])[0]
+    v1 = to_sympy(m.V1(), [m.x, m.p])[0]
+    flow = to_sympy(s.flow, [m.x, m.p])
+    by_hand = sum(sympy.diff(v1, q) * flow[i] for i, q in enumerate(xs))
+    assert is_identically_zero(v1dot - by_hand)
+    x = np.array([0.45, 0.05, -0.03, -2.0, 1.5, -0.7])
+    p = HopperParams().vector()
+    fv1 = ca.Function("v1", [m.x, m.p], [m.V1()])
+    ff = ca.Function("F", [m.x, m.p], [s.flow])
+    fd = ca.Function("v1dot", [m.x, m.p], [s.dot(m.V1())])
+    h = 1e-6
+    step = np.asarray(ff(x, p)).ravel()
+    central = (float(fv1(x + h * step, p)) - float(fv1(x - h * step, p))) / (2 * h)
+    assert float(fd(x, p)) == pytest.approx(central, rel=1e-6)
