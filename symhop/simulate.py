@@ -199,10 +199,13 @@ class _Run:
         return best
 
     def bag(self, g: np.ndarray, gd: np.ndarray, nrow: int) -> np.ndarray:
-        """Rows that fire now: past zero, or at zero (to ``event_tol`` s) and falling."""
+        """Rows that fire now: at zero (to ``event_tol`` s of travel) and falling, or past
+        zero by more than that band.  A guard inside the band but rising does not fire:
+        it is a leg that has just touched (or left) a hair before its neighbour."""
         g, gd = g[:nrow], gd[:nrow]
-        near = np.abs(g) <= self.event_tol * np.abs(gd) + 1e-13
-        return np.flatnonzero((g < -1e-13) | (near & (gd < 0.0)))
+        band = self.event_tol * np.abs(gd) + 1e-13
+        near = np.abs(g) <= band
+        return np.flatnonzero((g < -band) | (near & (gd < 0.0)))
 
 
 def simulate(

@@ -146,8 +146,9 @@ int $P_mode_select(const casadi_real *x, const casadi_real *p, $P_work *w);
 /* The mode of a contact bit set and branch bit set, or -1. */
 int $P_mode_of_contact(unsigned contact, unsigned branch);
 /* The bag: rows r < n_rows of `mode` that fire now, written to rows[] in increasing
- * order; returns their number.  A row fires when it is past zero (g < -abs_tol) or at
- * zero (|g| <= event_tol |gdot| + abs_tol) and falling (gdot < 0). */
+ * order; returns their number.  With band = event_tol |gdot| + abs_tol, a row fires
+ * when it is at zero (|g| <= band) and falling (gdot < 0), or past zero (g < -band);
+ * a row inside the band but rising does not fire (symhop.simulate._Run.bag). */
 int $P_bag(int mode, const casadi_real *g, const casadi_real *gdot, casadi_real event_tol,
            casadi_real abs_tol, int *rows);
 /* DEVS delta_ext for one event label: the next mode, or -1. */
@@ -251,11 +252,12 @@ int $P_mode_of_contact(unsigned contact, unsigned branch) {
 
 int $P_bag(int mode, const casadi_real *g, const casadi_real *gdot, casadi_real event_tol,
            casadi_real abs_tol, int *rows) {
-  int r, n = 0, near;
+  int r, n = 0;
+  casadi_real band;
   $PU_CHECK(mode);
   for (r = 0; r < $P_modes[mode].n_rows; ++r) {
-    near = fabs(g[r]) <= event_tol * fabs(gdot[r]) + abs_tol;
-    if (g[r] < -abs_tol || (near && gdot[r] < 0)) rows[n++] = r;
+    band = event_tol * fabs(gdot[r]) + abs_tol;
+    if (g[r] < -band || (fabs(g[r]) <= band && gdot[r] < 0)) rows[n++] = r;
   }
   return n;
 }

@@ -50,7 +50,7 @@ class SymhopController:
         """``H = 1/2 zdot^2 + g z + k/(2M) sum_{i in contact} (z0 - z_i)^2`` [J/kg]."""
         k, mass, z0 = model.par("k"), model.par("M"), model.par("z0")
         h = model.V_LC()
-        for leg in contact:
+        for leg in (leg for leg in LEGS if leg in contact):  # fixed order: reproducible sums
             h = h + k / (2 * mass) * (z0 - model.leg_height(leg)) ** 2
         return h
 
