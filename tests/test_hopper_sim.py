@@ -91,3 +91,12 @@ def test_runs_are_reproducible_bit_for_bit(free):
     a = simulate(free.system, x0, 3.0).final_state
     b = simulate(build_hopper().system, x0, 3.0).final_state
     assert a.tolist() == b.tolist()
+
+
+@pytest.mark.parametrize("theta0", [1e-9, 1e-10])
+def test_nearly_simultaneous_touchdowns_do_not_fake_zeno(free, theta0):
+    """Legs touching 1e-10 s apart: the just-armed lift-off guard of the first leg sits a
+    hair below zero but rises; it must not fire (it did once, and the run ended Zeno)."""
+    traj = simulate(free.system, free.initial_state(3.5, theta0), 5.0)
+    assert traj.status is Status.COMPLETED
+    assert apex_heights(free, traj)[0] == pytest.approx(3.5, abs=1e-6)
