@@ -8,6 +8,7 @@ import sys
 
 from certify.orbit.hopper import analyse_gait, format_fixed_point
 
+from ..hopper.params import parse_assignment
 from .common import add_model_options, hopper_from_args, positive
 
 
@@ -22,6 +23,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--step", type=positive, default=5e-4, help="RK8 step [s] (default 5e-4)")
     p.add_argument("--no-fd", action="store_true",
                    help="skip the finite-difference and step-halving checks")
+    p.add_argument("--roa", action="store_true",
+                   help="also a sampled sublevel-set estimate of the region of attraction "
+                        "(32 directions x 10 radii of the Lyapunov function; all cores)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -30,8 +34,19 @@ def run(args: argparse.Namespace) -> int:
     hopper = hopper_from_args(args)
     result = analyse_gait(hopper, height=args.height, step=args.step, check_fd=not args.no_fd,
                           check_step=not args.no_fd)
+    roa = None
+    if args.roa:
+        if result.certificate is None or not result.certificate.passed:
+            raise ValueError("--roa needs a certified Lyapunov function (a stable cycle)")
+        from certify.orbit.roa import sublevel_estimate
+
+        overrides = tuple(sorted(dict(parse_assignment(t) for t in args.param).items()))
+        roa = sublevel_estimate(args.controller, result.full.y, result.certificate.P,
+                                overrides=overrides, step=args.step, progress=not args.json)
     if args.json:
-        json.dump(result.as_dict(), sys.stdout)
+        data = result.as_dict()
+        data["sublevel_estimate"] = None if roa is None else roa.as_dict()
+        json.dump(data, sys.stdout)
         sys.stdout.write("\n")
         return 0
     print(f"controller {result.controller} ({hopper.system.name}), {result.seconds:.1f} s")
@@ -56,4 +71,8 @@ def run(args: argparse.Namespace) -> int:
         if cert.passed:
             print(f"  V(A dy) <= {cert.contraction:.6g} V(dy); cond(P) = {cert.condition:.3g};"
                   f" survives |dA|_2 < {cert.robust_to:.2e}")
+    if roa is not None:
+        print(f"sampled sublevel set (not certified): V(P(y)) < V(y) at all "
+              f"{roa.directions} directions for every radius sqrt(V) <= {roa.radius:.3g} "
+              f"({roa.wall_time:.0f} s)")
     return 0

@@ -72,6 +72,26 @@ def build(out: Path, progress: Progress) -> Section:
             "certificate. `low_hop` cells lost the gait: the last apex is below half the "
             "cycle's (the hopper ends up barely leaving the ground).\n\n"
             f"![{png}]({png})")
+    roa_text = ""
+    lyap = g_ours.certificate
+    if lyap is not None and lyap.passed:
+        from certify.orbit.roa import sublevel_estimate
+
+        progress(f"  sampled sublevel set of {ours}")
+        roa = sublevel_estimate(ours, g_ours.full.y, lyap.P,
+                                radii=tuple(np.geomspace(0.01, 1.0, 7)), directions=16,
+                                progress=False)
+        cells = ", ".join(f"{r:.3g}: {w:.2g}" for r, w in zip(roa.radii, roa.worst_ratio))
+        roa_text = (
+            f"Lyapunov function of the `{ours}` cycle: `V(dy) = dy^T P dy` on the section "
+            f"(chart {', '.join(g_ours.full.chart_names)}), `P` from the LMI and checked "
+            f"exactly (`cond(P) = {lyap.condition:.3g}`, linearised decrease "
+            f"`V(A dy) <= {lyap.contraction:.3g} V(dy)`, robust to `|dA|_2 < "
+            f"{lyap.robust_to:.2g}`). Sampled sublevel sets of the *nonlinear* map "
+            f"({roa.directions} random directions per radius, {roa.wall_time:.0f} s), worst "
+            f"`V(P(y))/V(y)` by radius `sqrt(V)`: {cells}. Every sample with `sqrt(V) <= "
+            f"{roa.radius:.3g}` maps strictly inside its level set: a sampled estimate, not "
+            "a certified region of attraction (no bound on the map between samples).")
     sweep_text = ""
     if g_ours.full.converged:
         parts = []
@@ -128,7 +148,8 @@ def build(out: Path, progress: Progress) -> Section:
     if ours != "symhop":
         text += ("The `symhop` controller is not registered yet: the basin below is of the "
                  f"`{ours}` controller.\n\n")
-    text += basin_text + ("\n\n" + sweep_text if sweep_text else "")
+    text += (roa_text + "\n\n" if roa_text else "") + basin_text
+    text += "\n\n" + sweep_text if sweep_text else ""
     return Section("Orbital stability of the gait", text, files)
 
 
