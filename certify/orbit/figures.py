@@ -64,10 +64,15 @@ def plot_sweep(sweep: ParamSweep, path: str | os.PathLike[str]) -> Path:
     """Spectral radius of the nontrivial multipliers against the swept parameter."""
     fig, ax = plt.subplots(figsize=(7, 4))
     rho = sweep.spectral_radius
-    ax.semilogy(sweep.values, rho, "o-", lw=1.2)
+    width = max((len(r["moduli"]) for r in sweep.results), default=0)
+    for k in range(width):
+        vals = [r["moduli"][k] if len(r["moduli"]) > k else np.nan for r in sweep.results]
+        ax.semilogy(sweep.values, vals, ".", color="0.55", ms=5,
+                    label="every |lambda|" if k == 0 else None)
+    ax.semilogy(sweep.values, rho, "o-", lw=1.2, label="spectral radius")
     ax.axhline(1.0, color="r", ls="--", lw=0.8, label="|lambda| = 1")
     ax.set_xlabel(f"{sweep.name}")
-    ax.set_ylabel("spectral radius of the apex map")
+    ax.set_ylabel("multiplier moduli of the apex map")
     ax.set_title(f"{sweep.controller}: multipliers against {sweep.name}", fontsize=9)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
