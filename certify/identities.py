@@ -29,7 +29,7 @@ from dataclasses import dataclass, field, replace
 from enum import Enum
 from fractions import Fraction
 from functools import lru_cache
-from itertools import product
+from itertools import combinations, product
 from typing import Any, Callable
 
 import casadi as ca
@@ -206,6 +206,7 @@ class Claim:
     assume: tuple[str, ...] = ()
     assumption: str = ""
     rank: bool = False
+    at_rest: tuple[str, ...] = ()  # states the statement itself sets to 0
 
 
 @dataclass(frozen=True)
@@ -295,6 +296,35 @@ def _positive_in_params(coeff: sympy.Expr) -> int:
     return 0
 
 
+def _quadratic_form_sign(poly: sympy.Poly) -> int:
+    """+1 / -1 when ``poly`` is a quadratic form ``v^T Q v`` with ``Q`` positive / negative
+    semidefinite for every positive parameter value (every principal minor of ``+-Q`` a
+    rational function of one sign in the parameters), else 0."""
+    if not poly.is_homogeneous or poly.total_degree() != 2:
+        return 0
+    gens = poly.gens
+    expr = poly.as_expr()
+    q = sympy.Matrix(len(gens), len(gens),
+                     lambda i, j: sympy.diff(expr, gens[i], gens[j]) / 2)
+    for sign in (1, -1):
+        ok = True
+        for size in range(1, len(gens) + 1):
+            for rows in combinations(range(len(gens)), size):
+                minor = sympy.cancel((sign * q).extract(list(rows), list(rows)).det())
+                if minor == 0:
+                    continue
+                num, den = sympy.fraction(minor)
+                if _positive_in_params(sympy.expand(num)) * \
+                        _positive_in_params(sympy.expand(den)) != 1:
+                    ok = False
+                    break
+            if not ok:
+                break
+        if ok:
+            return sign
+    return 0
+
+
 def _factor_sign(f: sympy.Expr, gens: set[sympy.Symbol],
                  known: list[tuple[sympy.Expr, int]]) -> int:
     """Sign (+1 means >= 0, -1 means <= 0) of one irreducible factor, 0 if unknown."""
@@ -307,6 +337,9 @@ def _factor_sign(f: sympy.Expr, gens: set[sympy.Symbol],
             return 1
         if signs == {-1}:
             return -1
+    quad = _quadratic_form_sign(poly)
+    if quad:
+        return quad
     for r, sgn in known:
         q = sympy.cancel(f / r)
         if not (q.free_symbols & gens):
@@ -330,6 +363,8 @@ def sign_certificate(expr: sympy.Expr, gens: set[sympy.Symbol],
     for part in (num, den):
         const, factors = sympy.factor_list(sympy.expand(part))
         total *= 1 if const > 0 else -1
+        if const != 1:
+            parts.append(f"({const})")
         for f, e in factors:
             if e % 2 == 0:
                 parts.append(f"({f})^{e}")
@@ -398,7 +433,7 @@ def _counterexample(setting: Setting, diff: ca.SX, claim: Claim, params: HopperP
     m = setting.model
     xs = ca.vertcat(m.x, m.u)
     region = ca.vertcat(*setting.region)
-    fixed = {STATE_NAMES.index(n) for n in claim.assume} if assume else set()
+    fixed = {STATE_NAMES.index(n) for n in (claim.assume if assume else ()) + claim.at_rest}
     f = ca.Function("cex", [xs, m.p], [ca.vec(diff), region])
     pts = _cached_samples(params).copy()
     for i in fixed:
@@ -479,7 +514,9 @@ def decide(claim: Claim, setting: Setting, params: HopperParams | None = None) -
     pvals = dict(zip(PARAM_NAMES, map(float, params.vector())))
     if found is None:
         exact = _sympy_of(setting, diff)
-        known = _known_signs(setting)
+        rest = {sympy.Symbol(n): 0 for n in claim.at_rest}
+        exact = exact.xreplace(rest)
+        known = [(sympy.expand(k.xreplace(rest)), sg) for k, sg in _known_signs(setting)]
         try:
             nums = [_numerator(e)[0] for e in exact]
         except ValueError as err:
@@ -754,6 +791,12 @@ def _eq35_rest(s: Setting) -> tuple[ca.SX, ca.SX]:
     return acc, ca.SX.zeros(2)
 
 
+def _eq35_restoring(s: Setting) -> tuple[ca.SX, ca.SX]:
+    m = s.model
+    acc = ca.substitute(s.flow[4:6], m.x[4:6], ca.SX.zeros(2))
+    return m.s("theta") * acc[0] + m.s("phi") * acc[1], ca.SX(0)
+
+
 _RATES = ("thetadot", "phidot")
 _VT0 = "V_T = 0 (thetadot = phidot = 0), as printed: 'when t > t1, (V_T, V_T dot) = (0, 0)'"
 
@@ -812,7 +855,11 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
     Claim("eq35-rest", "35", "theta -> 0 (angles driven to 0)",
           "thetaddot = phiddot = 0 whenever thetadot = phidot = 0 ('holds' means every "
           "tilted rest state is a transverse equilibrium: theta is not driven)", "eq",
-          _eq35_rest),
+          _eq35_rest, at_rest=_RATES),
+    Claim("eq35-restoring", "35", "theta -> 0 (angles pulled back at rest)",
+          "theta thetaddot + phi phiddot <= 0 whenever thetadot = phidot = 0 (the "
+          "transverse acceleration never points away from theta = phi = 0 at rest)", "le0",
+          _eq35_restoring, at_rest=_RATES),
 )
 
 

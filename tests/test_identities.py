@@ -164,6 +164,18 @@ def test_sign_certificate_uses_even_monomials_parameters_and_branch_factors():
     branch = x**2 - w
     assert sign_certificate(-k * y**2 * branch, gens, [(branch, 1)])[0] == -1
     assert sign_certificate(-k * y**2 * branch, gens, [])[0] == 0
+    # a negative definite quadratic form with a cross term: principal minors
+    assert sign_certificate(-(k * x**2 - 2 * k * x * y + 3 * k * y**2), gens, [])[0] == -1
+    assert sign_certificate(-(x**2 - 4 * x * y + y**2), gens, [])[0] == 0  # indefinite
+
+
+def test_four_legs_pull_the_angles_back_at_rest_but_v1_cannot_show_it(audit):
+    t = audit.table()
+    four = contact_name(FOUR)
+    v = t[("eq35-restoring", four, "psi=+1")]
+    assert v.status is Status.HOLDS and "3*d**2*phi**2" in v.detail
+    assert t[("eq35-restoring", "l1", "psi=+1")].status is Status.FAILS
+    assert t[("eq35-rest", four, "psi=+1")].counterexample["thetadot"] == 0.0
 
 
 def test_saturation_branches_and_validation():
