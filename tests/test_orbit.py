@@ -334,3 +334,19 @@ def test_simultaneous_events_with_order_dependent_saltation_give_the_one_sided_p
     sides = sorted((rmap.passage(np.array([0.0, s * eps]), mode="A", jacobian=False).x1[1]
                     - nominal.x1[1]) / (s * eps) for s in (1, -1))
     np.testing.assert_allclose(sides, pieces, rtol=1e-6)
+
+
+def test_sampled_sublevel_estimate_for_our_gait():
+    from certify.orbit.roa import sublevel_estimate
+
+    hopper = build_hopper(controller=make_controller_named(OURS))
+    gait = analyse_gait(hopper, check_fd=False, check_step=False)
+    if gait.certificate is None or not gait.certificate.passed:
+        pytest.skip(f"the {OURS} cycle is not certified: nothing to estimate")
+    est = sublevel_estimate(OURS, gait.full.y, gait.certificate.P, radii=(1e-3, 1e-2),
+                            directions=2, workers=1, progress=False)
+    # near the cycle the nonlinear map contracts V like its linearisation does
+    assert est.radius == pytest.approx(1e-2)
+    assert np.all(est.worst_ratio < gait.certificate.contraction + 1e-3)
+    with pytest.raises(ValueError, match="radii must be positive and increasing"):
+        sublevel_estimate(OURS, gait.full.y, gait.certificate.P, radii=(0.1, 0.01))
