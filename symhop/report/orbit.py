@@ -100,7 +100,7 @@ def build(out: Path, progress: Progress) -> Section:
         defaults = HopperParams()
         chosen: list[str] = [n for n in ("K_E", "Kd_theta", "Kp_theta") if n in PARAM_NAMES]
         chosen = chosen or [n for n in ("Gamma2", "Gamma11") if n in PARAM_NAMES]
-        for pname in chosen[:2]:
+        for pname in chosen[:3]:
             base = getattr(defaults, pname)
             values = np.linspace(0.25 * base, 2.5 * base, 10)
             progress(f"  sweep {pname} of {ours}")
