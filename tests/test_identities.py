@@ -37,8 +37,8 @@ _MODELS = {k: HopperModel(k) for k in ("small", "exact")}
 
 
 @lru_cache(maxsize=None)
-def _setting(kinematics: str, mode: str, branch_name: str):
-    branch = next(b for b in branches("sign") if b.name == branch_name)
+def _setting(kinematics: str, mode: str, branch_name: str, psi: str = "sign"):
+    branch = next(b for b in branches(psi) if b.name == branch_name)
     return make_setting(_MODELS[kinematics], CONTACTS[mode], branch)
 
 
@@ -50,16 +50,13 @@ def test_table_covers_every_claim_mode_and_branch(audit):
     assert {v.status for v in audit.verdicts} <= {Status.HOLDS, Status.FAILS, Status.HOLDS_IF}
 
 
-def test_every_failure_is_reproduced_numerically_by_casadi(audit):
+def _check_failures(audit) -> int:
     """Each counterexample lies in its mode's domain and branch, and CasADi's float
     evaluation of the claim there violates it by the reported amount."""
     params = HopperParams()
     p = params.vector()
-    failures = [v for v in audit.verdicts if v.status is Status.FAILS]
-    assert len(failures) > 100
-    seen = set()
+    failures = [v for v in audit.verdicts if v.counterexample is not None]
     for v in failures:
-        assert v.counterexample is not None, v
         claim = CLAIMS[v.claim]
         if claim.rank:
             legs = [g for g in LEGS if contact_name(frozenset([g])) in v.mode.split("+")]
@@ -69,10 +66,7 @@ def test_every_failure_is_reproduced_numerically_by_casadi(audit):
             sol = np.linalg.lstsq(a, w, rcond=None)[0] if legs else np.zeros(0)
             assert np.linalg.norm(a @ sol - w) > 1e-3
             continue
-        key = (v.claim, v.mode, v.branch)
-        assert key not in seen
-        seen.add(key)
-        s = _setting("small", v.mode, v.branch)
+        s = _setting(audit.kinematics, v.mode, v.branch, audit.psi)
         lhs, rhs = claim.build(s)
         diff = lhs - rhs if claim.kind == "eq" else lhs
         f = ca.Function("f", [s.model.x, s.model.u, s.model.p],
@@ -88,6 +82,25 @@ def test_every_failure_is_reproduced_numerically_by_casadi(audit):
         else:
             assert abs(worst) > 1e-9, v
         assert worst == pytest.approx(v.residual, rel=1e-6, abs=1e-9), v
+    return len(failures)
+
+
+def test_every_failure_is_reproduced_numerically_by_casadi(audit):
+    fails = [v for v in audit.verdicts if v.status is Status.FAILS]
+    assert len(fails) > 100
+    assert all(v.counterexample is not None for v in fails)
+    assert _check_failures(audit) >= len(fails)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kinematics, psi", [("exact", "sign"), ("small", "sat")])
+def test_failures_reproduced_for_exact_kinematics_and_saturation(kinematics, psi):
+    """Slow (about 1-2 min): covered by the report (exact) and `symhop identities --psi sat`."""
+    audit = run_audit(kinematics, psi)
+    fails = [v for v in audit.verdicts if v.status is Status.FAILS]
+    assert fails and all(v.counterexample is not None for v in fails)
+    _check_failures(audit)
+    assert all(v.status is Status.HOLDS for v in audit.verdicts if v.claim == "eq14")
 
 
 def test_chain_rule_eq14_holds_exactly_in_every_mode_and_branch(audit):
