@@ -35,7 +35,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="symhop", description=__doc__.splitlines()[0] if __doc__ else None)
+    parser = _Parser(prog="symhop", description=(
+        "symhop: the four-spring hopper of Rajaoarisoa & M'Sirdi (ICINCO 2007) as a "
+        "symbolic hybrid system: simulate it, audit the paper's identities, certify "
+        "Lyapunov conditions, analyse the gait's orbital stability, export C."))
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     for name in command_modules():
         importlib.import_module(f"{__name__}.{name}").register(sub)
