@@ -72,6 +72,7 @@ class Status(str, Enum):
     FAILS = "fails"
     UNDECIDED = "undecided"
     OUTSIDE = "outside"
+    VACUOUS = "vacuous"  # the claim's states do not meet the branch: nothing to check
 
 
 # -- settings -----------------------------------------------------------------------------
@@ -522,6 +523,11 @@ def decide(claim: Claim, setting: Setting, params: HopperParams | None = None) -
         rest = {sympy.Symbol(n): 0 for n in claim.at_rest}
         exact = exact.xreplace(rest)
         known = [(sympy.expand(k.xreplace(rest)), sg) for k, sg in _known_signs(setting)]
+        for k, _ in known:
+            if not (k.free_symbols & gens) and _positive_in_params(k) == -1:
+                return out(status=Status.VACUOUS,
+                           detail=f"vacuous: the branch needs {k} >= 0, which is false for "
+                                  "positive parameters (e.g. V_T >= width with the rates zero)")
         try:
             nums = [_numerator(e)[0] for e in exact]
         except ValueError as err:
@@ -871,10 +877,11 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
 # -- presentation ---------------------------------------------------------------------------
 
 CODES: dict[Status, str] = {Status.HOLDS: "H", Status.FAILS: "F", Status.HOLDS_IF: "C",
-                            Status.UNDECIDED: "?", Status.OUTSIDE: "-"}
+                            Status.UNDECIDED: "?", Status.OUTSIDE: "-", Status.VACUOUS: "."}
 LEGEND = ("H holds exactly (for every positive parameter value), F fails (exactly verified "
           "counterexample), C holds under the claim's printed assumption, ? undecided, "
-          "- outside what is decided exactly")
+          "- outside what is decided exactly, . vacuous (no state of the claim is in the "
+          "branch)")
 
 
 def _columns(audit: Audit) -> list[tuple[int, str, list[str]]]:

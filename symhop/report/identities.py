@@ -17,8 +17,7 @@ def _where(audit, key: str) -> str:
     from certify.identities import Status
 
     parts = []
-    for status in (Status.HOLDS, Status.HOLDS_IF, Status.FAILS, Status.UNDECIDED,
-                   Status.OUTSIDE):
+    for status in Status:
         cells = sorted({(v.label, v.branch) for v in audit.verdicts
                         if v.claim == key and v.status is status})
         if not cells:
