@@ -252,6 +252,7 @@ def build(out: Path, progress: Progress) -> Section:
                "(restarted 1 us later) | why they differ |",
                "|---|---|---|---|---|---|---|"]
     paper_runs: dict[str, list[Run]] = {}
+    counts: dict[str, int] = {}
     for test in TESTS:
         runs: list[Run] = []
         for psi in ("sign", "sat"):
@@ -260,6 +261,7 @@ def build(out: Path, progress: Progress) -> Section:
             cont = continue_past_touchdown(run)
             runs.append(run)
             m = run.measures
+            counts[m.status] = counts.get(m.status, 0) + 1
             status = f"**{m.status}** at t = {m.t_final:.4f} s: {m.message}"
             after = "-"
             if cont is not None:
@@ -343,6 +345,7 @@ def build(out: Path, progress: Progress) -> Section:
                                      "a_sat", "u_eps") else
                 "both" if name == "psi_width" else "model")
         ptab.append(f"| `{name}` | {getattr(p, name):g} | {spec.unit} | {used} | {spec.note} |")
+    paper_statuses = ", ".join(f"{k} x{v}" for k, v in sorted(counts.items()))
     text = f"""
 The three tests of the paper's section 4: `(theta0, phi0)` = (0, 0), (0.5, 0), (1, 0.5) rad.
 The paper does not give the initial height or velocity; every run here drops the hopper at
@@ -365,14 +368,11 @@ every run is also restarted 1 microsecond after the touchdown in the new contact
 {chr(10).join(verdict)}
 
 Verdict: **none of the paper's Figures 3-11 is reproduced by its literal law.** No run
-completes a single stance phase: in five of the six runs the law leaves the legs no positive
-compression and the supervisor chatters at the first touchdown (Zeno); in test 3 with
-saturation the stance starts, but the commanded strokes leave `|u| <= u_max` within
-milliseconds. For test 3 with `psi = sat` the simulator's own status is "zeno" although
-`dc/dt > 0`: the touchdown leaves `c = -1.5e-13 m` and the simulator's bag rule fires
-any guard below -1e-13 even when it is rising (a simulator issue reported to the lead);
-the restart shows what the law does next. The orbit panel shows only the fall before
-the first touchdown.
+completes a single stance phase. Simulator statuses of the six runs: {paper_statuses}.
+A `zeno` run is the law leaving the legs no positive compression at the first touchdown
+(the supervisor chatters between touchdown and lift-off at one instant); a `constraint`
+run starts a stance, but the commanded strokes leave `|u| <= u_max` within milliseconds.
+The orbit panel shows only the fall before the first touchdown.
 
 ![paper test 1](exp_paper_test1.png)
 ![paper test 2](exp_paper_test2.png)
