@@ -917,7 +917,7 @@ def format_text(audit: Audit) -> str:
         f"({', '.join(branch_names)}).",
         "",
         f"{'claim':14s} {'eq':9s} " + " ".join(f"{lab:<{width}d}" for lab, _, _ in cols)
-        + "  H/F/C/?",
+        + "  H/F/C/?/.",
     ]
     counts = summary_counts(audit)
     for c in audit.claims:
@@ -927,7 +927,8 @@ def format_text(audit: Audit) -> str:
                          .ljust(width))
         n = counts[c.key]
         lines.append(f"{c.key:14s} {c.equation:9s} " + " ".join(cells)
-                     + f"  {n['holds']}/{n['fails']}/{n['holds-if']}/{n['undecided']}")
+                     + f"  {n['holds']}/{n['fails']}/{n['holds-if']}/{n['undecided']}"
+                     f"/{n['vacuous']}")
     lines += ["", "Modes: " + ", ".join(f"{lab}={mode}" for lab, mode, _ in cols), "",
               "Claims (printed form; reading chosen):"]
     for c in audit.claims:
@@ -950,7 +951,7 @@ def format_markdown(audit: Audit) -> str:
     cols = _columns(audit)
     table = audit.table()
     counts = summary_counts(audit)
-    head = "| claim | eq | " + " | ".join(str(lab) for lab, _, _ in cols) + " | H/F/C/? |"
+    head = "| claim | eq | " + " | ".join(str(lab) for lab, _, _ in cols) + " | H/F/C/?/. |"
     rule = "|---|---|" + "---|" * len(cols) + "---|"
     rows = [head, rule]
     for c in audit.claims:
@@ -958,5 +959,6 @@ def format_markdown(audit: Audit) -> str:
                  for _, m, names in cols]
         n = counts[c.key]
         rows.append(f"| `{c.key}` | {c.equation} | " + " | ".join(cells)
-                    + f" | {n['holds']}/{n['fails']}/{n['holds-if']}/{n['undecided']} |")
+                    + f" | {n['holds']}/{n['fails']}/{n['holds-if']}/{n['undecided']}"
+                    f"/{n['vacuous']} |")
     return "\n".join(rows)
