@@ -558,10 +558,13 @@ def decide(claim: Claim, setting: Setting, params: HopperParams | None = None) -
     if found is not None:
         detail = "nonzero residual" if claim.kind == "eq" else "positive at a state of the mode"
         return out(status=Status.FAILS, detail=detail, counterexample=found[0],
-                       params=pvals, residual=found[1])
-    what = "not an identity, but" if claim.kind == "eq" else "no sign proof and"
-    return out(status=Status.UNDECIDED,
-                   detail=f"{what} no counterexample found in the mode's domain and branch")
+                   params=pvals, residual=found[1])
+    what = "not an identity, but" if claim.kind == "eq" else "no sign proof, and"
+    inside = _IN_REGION.get(id(setting), 0)
+    where = (f"none of the {inside} sampled states in the mode's domain and branch violates "
+             "it" if inside else "no sampled state lies in the mode's domain and branch (it "
+             "may be empty or thin)")
+    return out(status=Status.UNDECIDED, detail=f"{what} {where}")
 
 
 # per-setting sympy translations, keyed by id (CasADi SX fields are not hashable); the
