@@ -938,6 +938,13 @@ def format_text(audit: Audit) -> str:
         extra = f" [assumption: {c.assumption}]" if c.assumption else ""
         lines.append(f"  {c.key}: {c.printed}  ({c.reading}){extra}")
     lines += ["", "One counterexample per failing claim (all of them: --json):"]
+    lines += [f"  {line}" for line in counterexample_lines(audit)]
+    return "\n".join(lines)
+
+
+def counterexample_lines(audit: Audit) -> list[str]:
+    """One counterexample per claim (the lowest mode label that has one), as text."""
+    lines = []
     for c in audit.claims:
         v = min((v for v in audit.verdicts if v.claim == c.key and v.counterexample),
                 key=lambda v: v.label, default=None)
@@ -945,8 +952,8 @@ def format_text(audit: Audit) -> str:
             continue
         state = ", ".join(f"{k}={val:g}" for k, val in v.counterexample.items())
         res = "" if v.residual is None else f"; residual {v.residual:.6g}"
-        lines.append(f"  {c.key} in {v.mode} ({v.branch}), {v.status.value}: {state}{res}")
-    return "\n".join(lines)
+        lines.append(f"{c.key} in {v.mode} ({v.branch}), {v.status.value}: {state}{res}")
+    return lines
 
 
 def format_markdown(audit: Audit) -> str:

@@ -30,7 +30,7 @@ def _where(audit, key: str) -> str:
 
 
 def build(out: Path, progress: Progress) -> Section:
-    from certify.identities import LEGEND, format_markdown, run_audit
+    from certify.identities import LEGEND, counterexample_lines, format_markdown, run_audit
 
     blocks = []
     files = []
@@ -42,7 +42,9 @@ def build(out: Path, progress: Progress) -> Section:
         files.append(name)
         blocks.append(f"### {kinematics} kinematics, psi = {psi}\n\n"
                       + format_markdown(audit)
-                      + f"\n\nAll verdicts with their counterexamples: [{name}]({name}).")
+                      + "\n\nOne counterexample per claim (default parameters; all of them "
+                      f"in [{name}]({name})):\n\n"
+                      + "\n".join(f"- {line}" for line in counterexample_lines(audit)))
         if (kinematics, psi) == RUNS[0]:
             first = audit
     modes = sorted({(v.label, v.mode) for v in first.verdicts})
