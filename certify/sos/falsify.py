@@ -61,29 +61,30 @@ def find_violation(objective: Poly, constraints: Sequence[Poly], box: np.ndarray
             pt = rationalize(list(x[k]), den)
             if exact_holds(pt, objective, constraints):
                 return pt
-    for k in order[:polish]:
-        for cand in _candidates(x[k], obj, cons, lo, hi):
-            for den in (10**3, 10**6, 10**9):
-                pt = rationalize(cand, den)
-                if exact_holds(pt, objective, constraints):
-                    return pt
+    # polish from the best merits and from the least infeasible samples
+    starts = list(dict.fromkeys(list(order[:polish]) + list(np.lexsort((merit, viol))[:polish])))
+    for k in starts:
+        cand = _polish(x[k], obj, cons, lo, hi, scale)
+        for den in (10**3, 10**6, 10**9):
+            pt = rationalize(cand, den)
+            if exact_holds(pt, objective, constraints):
+                return pt
     return None
 
 
-def _candidates(x0: np.ndarray, obj: FastPoly, cons: list[FastPoly], lo: np.ndarray,
-                hi: np.ndarray) -> list[np.ndarray]:
-    out = [x0]
+def _polish(x0: np.ndarray, obj: FastPoly, cons: list[FastPoly], lo: np.ndarray,
+            hi: np.ndarray, scale: float) -> np.ndarray:
+    """SLSQP: minimise the objective subject to the constraints (with a small slack)."""
     span = np.maximum(hi - lo, 1e-12)
 
     def f(y: np.ndarray) -> float:
-        return float(obj(lo + span * y)[0])
+        return float(obj(lo + span * y)[0]) / scale
 
     res = minimize(f, (x0 - lo) / span, method="SLSQP", bounds=[(0.0, 1.0)] * len(lo),
-                   constraints=[{"type": "ineq", "fun": _slack(c, lo, span, 1e-9)}
+                   constraints=[{"type": "ineq", "fun": _slack(c, lo, span, 1e-6)}
                                 for c in cons],
                    options={"maxiter": 200, "ftol": 1e-12})
-    out.append(lo + span * np.clip(res.x, 0, 1))
-    return out
+    return lo + span * np.clip(res.x, 0, 1)
 
 
 def _slack(c: FastPoly, lo: np.ndarray, span: np.ndarray, eps: float
@@ -127,7 +128,7 @@ def find_equilibrium(field_: Sequence[Poly], constraints: Sequence[Poly], box: n
     for k in np.argsort(norms)[:4]:
         res = minimize(resid, (x[k] - lo) / span, method="SLSQP",
                        bounds=[(0.0, 1.0)] * len(lo), constraints=ineqs,
-                       options={"maxiter": 300, "ftol": 1e-16})
+                       options={"maxiter": 100, "ftol": 1e-14})
         cand = lo + span * np.clip(res.x, 0, 1)
         for den in (10**3, 10**6, 10**9):
             pt = rationalize(cand, den)

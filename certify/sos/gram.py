@@ -80,7 +80,7 @@ def ldl_psd(q: Matrix, strict: bool = False) -> tuple[bool, str]:
         p = max(active, key=lambda i: a[i][i])
         piv = a[p][p]
         if piv < 0:
-            return False, f"negative pivot {piv} (diagonal {p}): not PSD"
+            return False, f"negative pivot {float(piv):.3e} (diagonal {p}): not PSD"
         if piv == 0:
             if strict:
                 return False, f"zero pivot at diagonal {p}: not positive definite"
@@ -107,8 +107,8 @@ def is_diagonally_dominant(q: Matrix, margin: Fraction = Fraction(0)) -> tuple[b
     for i, row in enumerate(q):
         off = sum((abs(v) for j, v in enumerate(row) if j != i), Fraction(0))
         if row[i] - margin < off:
-            return False, (f"row {i}: Q_ii = {row[i]} < sum_j |Q_ij| = {off}: "
-                           "not diagonally dominant")
+            return False, (f"row {i}: Q_ii = {float(row[i]):.6g} < sum_j |Q_ij| = "
+                           f"{float(off):.6g}: not diagonally dominant")
     return True, ""
 
 

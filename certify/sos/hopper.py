@@ -23,7 +23,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Callable
+from typing import Callable, Sequence
 
 import numpy as np
 
@@ -38,6 +38,9 @@ from .system import PolySystem, from_hybrid, poly_of_casadi
 #: Where counterexamples are searched: z, theta, phi [m, rad], rates [m/s, rad/s].
 BOX = np.array([[0.0, 4.0], [-0.5, 0.5], [-0.5, 0.5], [-10.0, 10.0], [-3.0, 3.0], [-3.0, 3.0]])
 LEAVE_EPS = Fraction(1, 100)
+#: The bounds checked on the sublevel set: actuator stroke and leg compression (the
+#: body-above-ground constraint is implied in contact modes by the compression one).
+BOUND_PREFIXES: tuple[str, ...] = ("stroke_", "compression_")
 
 
 @dataclass
@@ -81,14 +84,23 @@ class HopperCertification:
         }
 
 
-def hopper_polysystem(hopper: Hopper) -> tuple[PolySystem, dict[str, Poly]]:
-    """Exact closed-loop data of a :class:`symhop.hopper.system.Hopper` and ``V1, V2``."""
+def hopper_polysystem(hopper: Hopper, modes: Sequence[str] | None = None
+                      ) -> tuple[PolySystem, dict[str, Poly]]:
+    """Exact closed-loop data of a :class:`symhop.hopper.system.Hopper` and ``V1, V2``.
+
+    ``modes`` restricts the extraction to those modes (and the guards between them).
+    """
     system, model = hopper.system, hopper.model
+    if modes is not None:
+        known = [m.name for m in system.modes]
+        for name in modes:
+            if name not in known:
+                raise ValueError(f"mode must be one of {', '.join(known)}; got {name!r}")
     if model.kinematics != "small":
         raise ValueError("kinematics must be 'small' for certification: the exact kinematics "
                          "has sin/cos, not polynomial")
     try:
-        ps = from_hybrid(system)
+        ps = from_hybrid(system, modes=modes)
     except ValueError as exc:
         raise ValueError(f"cannot certify this controller per branch: {exc} (psi='sat' is a "
                          "saturation, not polynomial; use psi='sign')") from None
@@ -111,6 +123,8 @@ def hopper_conditions(ps: PolySystem, funcs: dict[str, Poly], level: Fraction,
             conds.append(Condition("decrease", f, m.name, valid=True))
         conds.append(Condition("leave", "W", m.name, eps=LEAVE_EPS, ball=ball, valid=True))
         for name, c in zip(m.constraint_names, m.constraints):
+            if not name.startswith(BOUND_PREFIXES):
+                continue
             conds.append(Condition("bound", "V2", m.name, level=level, constraint=c,
                                    constraint_name=name))
     for g in ps.guards:
@@ -120,14 +134,15 @@ def hopper_conditions(ps: PolySystem, funcs: dict[str, Poly], level: Fraction,
 
 
 def certify_hopper(hopper: Hopper, cone: str = "sos", level: Fraction | None = None,
-                   progress: Callable[[str], None] | None = None) -> HopperCertification:
+                   progress: Callable[[str], None] | None = None,
+                   modes: Sequence[str] | None = None) -> HopperCertification:
     """Run every claim on every mode of ``hopper``.
 
     ``level`` defaults to ``V2`` of a rest state half a metre below the desired apex,
     ``(g/2)^2 / 2`` [J^2/kg^2].
     """
     t0 = time.perf_counter()
-    ps, funcs = hopper_polysystem(hopper)
+    ps, funcs = hopper_polysystem(hopper, modes)
     params = hopper.params
     g = to_fraction(params.g)
     lvl = (g / 2) ** 2 / 2 if level is None else to_fraction(level)
@@ -136,7 +151,27 @@ def certify_hopper(hopper: Hopper, cone: str = "sos", level: Fraction | None = N
         progress(f"extracted {len(ps.modes)} modes, {len(ps.guards)} guards in {t1 - t0:.1f} s")
     conds = hopper_conditions(ps, funcs, lvl, params)
     functions = {f: {m.name: p for m in ps.modes} for f, p in funcs.items()}
-    run = certify(ps, conds, functions, cone=cone, box=BOX, exit_template=Template(2, 1))
+    first = [c for c in conds if c.kind != "bound"]
+    run = certify(ps, first, functions, cone=cone, box=BOX, exit_template=Template(2, 1))
+    if progress:
+        progress(f"{len(first)} decrease/positivity/jump/leave claims in "
+                 f"{time.perf_counter() - t1:.1f} s")
+    # A bound "on the certified sublevel set" needs that set certified: V2 must decrease
+    # in the mode.  Elsewhere only exact counterexamples are sought.
+    decreasing = {r.condition.mode for r in run.results
+                  if r.condition.kind == "decrease" and r.condition.function == "V2"
+                  and r.passed}
+    results = {id(r.condition): r for r in run.results}
+    for m in ps.modes:
+        bounds = [c for c in conds if c.kind == "bound" and c.mode == m.name]
+        if not bounds:
+            continue
+        why = "" if m.name in decreasing else (
+            "no SOS attempt: V2 decrease is not certified in this mode, so its sublevel set "
+            "is not a certified invariant set; no counterexample found either")
+        sub = certify(ps, bounds, functions, cone=cone, box=BOX, no_solve=why)
+        results.update({id(r.condition): r for r in sub.results})
+    run = Run(ps, [results[id(c)] for c in conds], run.functions)
     t2 = time.perf_counter()
     controller = hopper.controller.name
     psi = str(getattr(hopper.controller, "psi", "-"))

@@ -28,7 +28,7 @@ from .gram import check_cone_name, pair_index
 from .polynomial import Monomial
 
 SOLVERS: tuple[str, ...] = ("CLARABEL", "SCS")
-SCS_MAX_ITERS = 20000  # the fallback must fail fast; an inaccurate answer is not a proof
+SCS_MAX_ITERS = 5000  # the fallback must fail fast; an inaccurate answer is not a proof
 
 
 @dataclass(frozen=True)
@@ -209,15 +209,15 @@ class SOSProgram:
 
     def solve(self, solver: str = "CLARABEL", fallback: bool = True,
               verbose: bool = False) -> Solution:
-        """Solve the feasibility problem; on a failed or inaccurate solve try SCS."""
+        """Solve the feasibility problem; on a solver error or inaccurate solve try SCS."""
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
         order = [solver] + ([s for s in SOLVERS if s != solver] if fallback else [])
         last: Solution | None = None
         for name in order:
             sol = self._solve_once(name, verbose)
-            if sol.status == "optimal":
-                return sol
+            if sol.status in ("optimal", "infeasible", "unbounded"):
+                return sol  # a clean verdict: no fallback (an infeasible SDP stays infeasible)
             if last is None or (sol.ok and not last.ok):
                 last = sol
         assert last is not None  # order is never empty

@@ -26,7 +26,7 @@ from .gram import Matrix, in_cone, pair_index, sdd_scaling
 from .polynomial import Monomial
 from .program import GramBlock, SOSProgram
 
-MAX_PURE_ROWS = 400
+MAX_PURE_ROWS = 80
 
 
 @dataclass
@@ -52,7 +52,7 @@ def round_value(x: float, denominator: int) -> Fraction:
 
 
 #: Rounding attempts, coarse (rational recovery) to fine.
-DENOMINATORS: tuple[int, ...] = (-1, -12, -1000, -10**6, 2**20, 2**32, 2**48)
+DENOMINATORS: tuple[int, ...] = (-1, -12, -1000, 2**20, 2**36)
 
 
 def block_matrix(block: GramBlock, values: dict[int, Fraction]) -> Matrix:
@@ -214,6 +214,13 @@ def _try(prog: SOSProgram, w: np.ndarray, den: int, bases: dict[str, list[Monomi
                 return ExactSolution(False, f"{b.name}: no diagonal scaling makes the rounded "
                                      "Gram matrix diagonally dominant", denominator=den)
             scalings[b.name] = scale
+        if b.cone == "sos" and len(q) > 1:
+            # a float screen only ever *rejects*; acceptance needs the exact LDL below
+            qf = np.array([[float(v) for v in row] for row in q])
+            low = float(np.linalg.eigvalsh(qf)[0])
+            if low < -1e-9 * max(1.0, float(np.abs(qf).max())):
+                return ExactSolution(False, f"{b.name}: rounded Gram matrix has eigenvalue "
+                                     f"{low:.3e} < 0", denominator=den)
         ok, why = in_cone(q, b.cone, scale)
         if not ok:
             return ExactSolution(False, f"{b.name}: {why}", denominator=den)

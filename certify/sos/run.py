@@ -185,7 +185,8 @@ def certify(system: PolySystem, conditions: Sequence[Condition],
             functions: Mapping[str, Mapping[str, Poly]] | None = None,
             templates: Mapping[str, Template] | None = None, cone: str = "sos",
             box: np.ndarray | None = None, falsify: bool = True,
-            exit_template: Template = Template(2, 1), solver: str = "CLARABEL") -> Run:
+            exit_template: Template = Template(2, 1), solver: str = "CLARABEL",
+            no_solve: str = "") -> Run:
     """Certify, refute or leave undecided each condition.
 
     Parameters
@@ -203,6 +204,9 @@ def certify(system: PolySystem, conditions: Sequence[Condition],
         Search exact counterexamples for given functions before solving.
     exit_template : Template
         Template of ``W`` for a ``leave`` condition whose function is not given.
+    no_solve : str
+        If not empty: do not attempt SOS proofs (only exact counterexamples); a condition
+        without a counterexample is undecided with this reason.
     """
     check_cone_name(cone)
     given = {k: dict(v) for k, v in (functions or {}).items()}
@@ -223,7 +227,8 @@ def certify(system: PolySystem, conditions: Sequence[Condition],
             results[id(c)] = r
         out_functions.update(solved)
     for c in single:
-        results[id(c)] = _single(system, c, given, cone, box, falsify, exit_template, solver)
+        results[id(c)] = _single(system, c, given, cone, box, falsify, exit_template, solver,
+                                 no_solve)
     return Run(system, [results[id(c)] for c in conditions], out_functions)
 
 
@@ -239,8 +244,8 @@ def _lookup(given: Mapping[str, Mapping[str, Poly]], extra: Mapping[tuple[str, s
 
 
 def _single(system: PolySystem, cond: Condition, given: Mapping[str, Mapping[str, Poly]],
-            cone: str, box: np.ndarray, falsify: bool, exit_template: Template, solver: str
-            ) -> ConditionResult:
+            cone: str, box: np.ndarray, falsify: bool, exit_template: Template, solver: str,
+            no_solve: str = "") -> ConditionResult:
     t0 = time.perf_counter()
     prog = SOSProgram(system.nx, cone)
     extra: dict[tuple[str, str], Affine] = {}
@@ -256,16 +261,18 @@ def _single(system: PolySystem, cond: Condition, given: Mapping[str, Mapping[str
                       proof={"multipliers": [], "sos": {"basis": [], "gram": []}})
         return ConditionResult(cond, "certified", rec["reason"], cone, "", "exact",  # type: ignore[arg-type]
                                time.perf_counter() - t0, 0, rec)
-    if falsify:
-        cex = _counterexample(system, cond, base, fn, box)
-        if cex is not None:
-            reason = cex.pop("reason")
-            rec = _record(cond, "refuted", str(reason), cone, counterexample=cex)
-            return ConditionResult(cond, "refuted", str(reason), cone, "", "exact",
-                                   time.perf_counter() - t0, 0, rec)
+    # a leave condition's proof search is cheap and its refutation search is not
+    sos_first = cond.kind == "leave" and not no_solve
+    if falsify and not sos_first:
+        refuted = _refute(system, cond, base, fn, box, cone, t0)
+        if refuted is not None:
+            return refuted
+    if no_solve:
+        rec = _record(cond, "undecided", no_solve, cone)
+        return ConditionResult(cond, "undecided", no_solve, cone, "", "not attempted",
+                               time.perf_counter() - t0, 0, rec)
     builder = _Builder(prog, cond, system, fn, cond.id)
     sol, ex = _solve(prog, solver)
-    dt = time.perf_counter() - t0
     status_text = getattr(sol, "status", "")
     solver_name = getattr(sol, "solver", "")
     if ex.ok:
@@ -276,12 +283,28 @@ def _single(system: PolySystem, cond: Condition, given: Mapping[str, Mapping[str
         rec = _record(cond, "certified", "exact identity and cone membership proven", cone,
                       proof=proof, solver={"name": solver_name, "status": status_text})
         return ConditionResult(cond, "certified", str(rec["reason"]), cone, solver_name,
-                               status_text, dt, prog.n_gram_variables, rec)
+                               status_text, time.perf_counter() - t0, prog.n_gram_variables,
+                               rec)
+    if falsify and sos_first:
+        refuted = _refute(system, cond, base, fn, box, cone, t0)
+        if refuted is not None:
+            return refuted
     reason = f"no {cone.upper()} certificate of this degree: {ex.reason}"
     rec = _record(cond, "undecided", reason, cone,
                   solver={"name": solver_name, "status": status_text})
-    return ConditionResult(cond, "undecided", reason, cone, solver_name, status_text, dt,
-                           prog.n_gram_variables, rec)
+    return ConditionResult(cond, "undecided", reason, cone, solver_name, status_text,
+                           time.perf_counter() - t0, prog.n_gram_variables, rec)
+
+
+def _refute(system: PolySystem, cond: Condition, base: Affine, fn: object, box: np.ndarray,
+            cone: str, t0: float) -> ConditionResult | None:
+    cex = _counterexample(system, cond, base, fn, box)
+    if cex is None:
+        return None
+    reason = str(cex.pop("reason"))
+    rec = _record(cond, "refuted", reason, cone, counterexample=cex)
+    return ConditionResult(cond, "refuted", reason, cone, "", "exact",
+                           time.perf_counter() - t0, 0, rec)
 
 
 def _counterexample(system: PolySystem, cond: Condition, base: Affine, fn: object,

@@ -1,0 +1,69 @@
+"""``symhop certify``: the paper's Lyapunov claims on the hopper, proven or refuted exactly."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .common import add_model_options, hopper_from_args
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "certify", help="certify V1/V2 decrease, lift-off and bounds per mode (exact SOS)",
+        description="For every contact mode and psi branch of the hopper: positivity and "
+        "decrease of the paper's V1 and V2, non-increase across guards, whether the mode is "
+        "left in finite time, and the constraint bounds on a V2 sublevel set.  Each claim is "
+        "certified (exact SOS proof), refuted (exact counterexample) or undecided.")
+    add_model_options(p)
+    p.set_defaults(controller="paper")
+    p.add_argument("--cone", choices=("sos", "sdsos", "dsos"), default="sos",
+                   help="Gram-matrix cone: SDP, SOCP or LP (default sos)")
+    p.add_argument("--level", metavar="P/Q", default=None,
+                   help="V2 sublevel of the bound checks (default (g/2)^2/2)")
+    p.add_argument("--mode", action="append", default=None, metavar="NAME",
+                   help="certify only this mode (repeatable), e.g. 'l1+l2+r1+r2|energy-'")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--out", metavar="CERT.json", help="write the certificate file")
+    p.set_defaults(func=run)
+
+
+COLUMNS = ("positivity V1", "decrease V1", "positivity V2", "decrease V2", "jump V1", "jump V2",
+           "mode left")
+
+
+def run(args: argparse.Namespace) -> int:
+    from certify.sos.certificate import write_certificate
+    from certify.sos.hopper import certify_hopper
+    from certify.sos.polynomial import to_fraction
+
+    if args.out is not None and not args.out.lower().endswith(".json"):
+        raise ValueError(f"--out must end in .json, got {args.out!r}")
+    level = None if args.level is None else to_fraction(args.level)
+    hopper = hopper_from_args(args)
+    res = certify_hopper(hopper, cone=args.cone, level=level, modes=args.mode)
+    if args.out:
+        write_certificate(res.run.certificate(), args.out)
+    summary = res.summary()
+    if args.json:
+        json.dump(summary, sys.stdout)
+        sys.stdout.write("\n")
+        return 0
+    print(f"controller {res.controller} (psi={res.psi}), cone {res.cone}: "
+          + ", ".join(f"{k} {v}" for k, v in res.run.counts().items())
+          + f"  [{res.convert_time:.1f} s extract, {res.certify_time:.1f} s certify]")
+    table = res.table()
+    print("| mode | " + " | ".join(COLUMNS) + " | bounds c/r/u |")
+    for mode, row in table.items():
+        bounds = row.get("bounds", "").split()
+        tally = "/".join(str(sum(b.endswith(s) for b in bounds))
+                         for s in ("certified", "refuted", "undecided"))
+        print(f"| {mode} | " + " | ".join(row.get(c, "-") for c in COLUMNS) + f" | {tally} |")
+    print("\nreasons (decrease and mode-left claims that are not certified):")
+    for r in res.run.results:
+        if r.condition.kind in ("decrease", "leave") and not r.passed:
+            print(f"  {r.condition.id}: {r.status}: {r.reason}")
+    if args.out:
+        print(f"\ncertificate written to {args.out} (check it with `symhop verify {args.out}`)")
+    return 0
