@@ -41,9 +41,9 @@ def build(out: Path, progress: Progress) -> Section:
     names = ps.state_names
     loops = []
     for name in ("l1+l2+r1+r2|energy+", "l1+l2+r1+r2|energy-"):
-        mode = ps.mode(name)
-        loops.append(f"* `{name}`: zddot = `{mode.flow[3].to_text(names)}`, thetaddot = "
-                     f"`{mode.flow[4].to_text(names)}`, phiddot = `{mode.flow[5].to_text(names)}`")
+        flow = ps.mode(name).flow
+        loops.append(f"* `{name}`: zddot = `{flow[3].to_text(names)}`, thetaddot = "
+                     f"`{flow[4].to_text(names)}`, phiddot = `{flow[5].to_text(names)}`")
     key = [r for r in res.run.results if r.condition.kind in ("decrease", "leave")
            and r.condition.mode in ("flight|energy-", "l1+l2+r1+r2|energy-", "l1|energy-")]
     reasons = "\n".join(f"* `{r.condition.id}`: **{r.status}**: {r.reason}" for r in key)
