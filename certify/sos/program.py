@@ -27,7 +27,8 @@ from .basis import monomials, newton_basis
 from .gram import check_cone_name, pair_index
 from .polynomial import Monomial
 
-SOLVERS: tuple[str, ...] = ("CLARABEL", "SCS")
+SOLVERS: tuple[str, ...] = ("CLARABEL", "SCS", "CVXOPT")
+FALLBACKS: tuple[str, ...] = ("CLARABEL", "SCS")
 SCS_MAX_ITERS = 5000  # the fallback must fail fast; an inaccurate answer is not a proof
 
 
@@ -212,7 +213,7 @@ class SOSProgram:
         """Solve the feasibility problem; on a solver error or inaccurate solve try SCS."""
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {', '.join(SOLVERS)}, got {solver!r}")
-        order = [solver] + ([s for s in SOLVERS if s != solver] if fallback else [])
+        order = [solver] + ([s for s in FALLBACKS if s != solver] if fallback else [])
         last: Solution | None = None
         for name in order:
             sol = self._solve_once(name, verbose)

@@ -1,0 +1,149 @@
+"""Benchmark: build + solve time of certify.sos vs SumOfSquares.py (picos), same programs.
+
+Programs (identical polynomials for both tools):
+
+* ``sos(n, 2d)``: is ``p = sum_k q_k^2`` SOS, for ``n + 1`` random integer polynomials
+  ``q_k`` of degree ``d`` in ``n`` variables (a dense Gram matrix of size C(n+d, d));
+* ``lyap(deg)``: SOSTOOLS sosdemo2 (x3^2 + 1 times its rational field), search ``V`` of
+  degree ``deg`` with ``V - |x|^2/100`` and ``-Vdot`` SOS.
+
+Both are timed end to end from the polynomial data to a solver answer (ours: basis,
+coefficient matching, cvxpy canonicalisation, solve; theirs: sympy expressions, picos
+problem, solve).  picos has no Clarabel interface here, so both run CVXOPT (the same
+solver); ours with its default Clarabel is reported too.  Sizes are the number of Gram
+matrix variables (upper triangles) of our program.  Then the hopper's full certification
+run (every mode, every claim, exact rounding and verification) is timed.
+
+Run: ``.venv/bin/python bench/bench_sos.py [--quick]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from fractions import Fraction
+
+import numpy as np
+import sympy
+
+from certify.sos.affine import Affine, lie
+from certify.sos.basis import monomials
+from certify.sos.polynomial import Poly
+from certify.sos.program import SOSProgram
+
+
+def random_sos(n: int, d: int, seed: int = 0) -> Poly:
+    rng = np.random.default_rng(seed)
+    basis = monomials(n, d)
+    total = Poly.zero(n)
+    for _ in range(n + 1):
+        q = Poly(n, {m: Fraction(int(c)) for m, c in zip(basis, rng.integers(-3, 4, len(basis)))})
+        total = total + q * q
+    return total
+
+
+def to_sympy(p: Poly, xs: list[sympy.Symbol]) -> sympy.Expr:
+    return sympy.Add(*[sympy.Rational(c.numerator, c.denominator)
+                       * sympy.Mul(*[x**e for x, e in zip(xs, m)]) for m, c in p.terms.items()])
+
+
+def demo2_field() -> tuple[Poly, ...]:
+    x1, x2, x3 = Poly.variables(3)
+    d = x3 * x3 + 1
+    return ((-x1 ** 3 - x1 * x3 * x3) * d, (-x2 - x1 * x1 * x2) * d,
+            (-x3 + 3 * x1 * x1 * x3) * d - 3 * x3)
+
+
+# -- ours ------------------------------------------------------------------------------------
+def ours_sos(p: Poly, solver: str) -> tuple[float, str, int]:
+    t0 = time.perf_counter()
+    prog = SOSProgram(p.nvars, margin=0.0)
+    prog.add_sos(Affine.from_poly(p), "p")
+    sol = prog.solve(solver, fallback=False)
+    return time.perf_counter() - t0, sol.status, prog.n_gram_variables
+
+
+def ours_lyap(deg: int, solver: str) -> tuple[float, str, int]:
+    t0 = time.perf_counter()
+    prog = SOSProgram(3, margin=0.0)
+    v = prog.free_poly_degree(deg, 2)
+    norm = sum((x * x for x in Poly.variables(3)), Poly.zero(3))
+    prog.add_sos(v - norm.scale(Fraction(1, 100)), "pos")
+    prog.add_sos(-lie(v, demo2_field()), "dec")
+    sol = prog.solve(solver, fallback=False)
+    return time.perf_counter() - t0, sol.status, prog.n_gram_variables
+
+
+# -- SumOfSquares.py ---------------------------------------------------------------------
+def theirs_sos(p: Poly) -> tuple[float, str]:
+    from SumOfSquares import SOSProblem
+
+    t0 = time.perf_counter()
+    xs = list(sympy.symbols(f"x0:{p.nvars}"))
+    prob = SOSProblem()
+    prob.add_sos_constraint(to_sympy(p, xs), xs)
+    sol = prob.solve(solver="cvxopt")
+    return time.perf_counter() - t0, str(sol.problemStatus)
+
+
+def theirs_lyap(deg: int) -> tuple[float, str]:
+    from SumOfSquares import SOSProblem, poly_variable
+
+    t0 = time.perf_counter()
+    xs = list(sympy.symbols("x0:3"))
+    f = [to_sympy(c, xs) for c in demo2_field()]
+    prob = SOSProblem()
+    v = poly_variable("V", xs, deg)
+    vdot = sum(sympy.diff(v, x) * fi for x, fi in zip(xs, f))
+    prob.add_sos_constraint(v - sum(x**2 for x in xs) / 100, xs)
+    prob.add_sos_constraint(-sympy.expand(vdot), xs)
+    sol = prob.solve(solver="cvxopt")
+    return time.perf_counter() - t0, str(sol.problemStatus)
+
+
+def hopper_run() -> None:
+    from certify.sos.hopper import certify_hopper
+    from certify.sos.verify import verify_data
+    from symhop.hopper import HopperParams, build_hopper, make_controller
+
+    t0 = time.perf_counter()
+    hopper = build_hopper(HopperParams(), make_controller("paper", "sign"))
+    res = certify_hopper(hopper)
+    t1 = time.perf_counter()
+    ver = verify_data(res.run.certificate())
+    t2 = time.perf_counter()
+    print(f"hopper, paper law, every mode and claim (cone sos): {t1 - t0:.1f} s certify "
+          f"(incl. {res.convert_time:.1f} s exact extraction, model build), {t2 - t1:.1f} s "
+          f"exact re-verification; {res.run.counts()}; verified={ver.ok}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
+    parser.add_argument("--quick", action="store_true", help="small programs only")
+    args = parser.parse_args()
+    cases = [("sos", (3, 2)), ("sos", (4, 2)), ("lyap", 2), ("sos", (3, 3)), ("lyap", 4),
+             ("sos", (4, 3)), ("sos", (6, 2)), ("sos", (5, 3))]
+    if args.quick:
+        cases = cases[:3]
+    print(f"{'program':>12} {'gram vars':>9} {'ours clarabel':>14} {'ours cvxopt':>12} "
+          f"{'SumOfSquares cvxopt':>20} {'speed-up same solver':>21} {'speed-up default':>17}"
+          "  status ours clarabel/cvxopt, theirs")
+    for kind, arg in cases:
+        if kind == "sos":
+            p = random_sos(*arg)  # type: ignore[misc]
+            label = f"sos({arg[0]},{2 * arg[1]})"  # type: ignore[index]
+            t_cl, st_cl, size = ours_sos(p, "CLARABEL")
+            t_cv, st_cv, _ = ours_sos(p, "CVXOPT")
+            t_th, st_th = theirs_sos(p)
+        else:
+            label = f"lyap({arg})"
+            t_cl, st_cl, size = ours_lyap(arg, "CLARABEL")  # type: ignore[arg-type]
+            t_cv, st_cv, _ = ours_lyap(arg, "CVXOPT")  # type: ignore[arg-type]
+            t_th, st_th = theirs_lyap(arg)  # type: ignore[arg-type]
+        print(f"{label:>12} {size:9d} {t_cl:13.3f}s {t_cv:11.3f}s {t_th:19.3f}s "
+              f"{t_th / t_cv:20.1f}x {t_th / t_cl:16.1f}x  {st_cl}/{st_cv}, {st_th}", flush=True)
+    hopper_run()
+
+
+if __name__ == "__main__":
+    main()
