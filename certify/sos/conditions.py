@@ -142,8 +142,9 @@ class Condition:
         if self.kind == "jump":
             return f"{f}(reset(x)) <= {f}(x) on the guard set of {self.guard}"
         if self.kind == "leave":
-            return (f"d/dt {f} <= -{self.eps} on D[{m}] cap B: mode {m} is left (or B is) "
-                    "in finite time")
+            where = f"D[{m}]" + (" cap C" if self.valid else "") + " cap B"
+            return (f"d/dt {f} <= -{self.eps} on {where}: every trajectory leaves {where} "
+                    "in finite time (the mode ends, or a constraint or B is left)")
         return f"{self.constraint_name} >= 0 on D[{m}] cap {{{f}_{m} <= {self.level}}}"
 
     def to_json(self) -> dict[str, object]:

@@ -229,7 +229,24 @@ def certify(system: PolySystem, conditions: Sequence[Condition],
     for c in single:
         results[id(c)] = _single(system, c, given, cone, box, falsify, exit_template, solver,
                                  no_solve)
-    return Run(system, [results[id(c)] for c in conditions], out_functions)
+    return Run(system, [_recheck(results[id(c)], system, out_functions) for c in conditions],
+               out_functions)
+
+
+def _recheck(res: ConditionResult, system: PolySystem,
+             functions: Mapping[str, Mapping[str, Poly]]) -> ConditionResult:
+    """Belt and braces: every verdict goes through the file verifier's exact check."""
+    from .verify import recheck_record
+
+    if res.status == "undecided":
+        return res
+    why = recheck_record(dict(res.record), res.condition, system, functions)
+    if not why:
+        return res
+    reason = f"exact re-check failed ({why}); not certified"
+    rec = _record(res.condition, "undecided", reason, res.cone)
+    return ConditionResult(res.condition, "undecided", reason, res.cone, res.solver,
+                           res.solver_status, res.time, res.n_gram, rec)
 
 
 def _lookup(given: Mapping[str, Mapping[str, Poly]], extra: Mapping[tuple[str, str], Affine]

@@ -191,6 +191,19 @@ def check_counterexample(rec: Mapping[str, object], cond: Condition, system: Pol
         raise _Bad(f"not a counterexample: the quantity is {value} >= 0")
 
 
+def recheck_record(rec: Mapping[str, object], cond: Condition, system: PolySystem,
+                   functions: Mapping[str, Mapping[str, Poly]]) -> str:
+    """The verifier's verdict on one in-memory record: ``""`` if it holds, else why not."""
+    try:
+        if rec.get("status") == "certified":
+            check_proof(rec, cond, system, functions)
+        elif rec.get("status") == "refuted":
+            check_counterexample(rec, cond, system, functions)
+    except (_Bad, ValueError, KeyError, TypeError, ZeroDivisionError) as exc:
+        return str(exc)
+    return ""
+
+
 def verify_data(data: object) -> Verification:
     """Verify a parsed certificate."""
     out = Verification()
