@@ -226,11 +226,34 @@ def certify(system: PolySystem, conditions: Sequence[Condition],
         for c, r in zip(joint, jres):
             results[id(c)] = r
         out_functions.update(solved)
+    cache: dict[tuple[object, ...], ConditionResult] = {}
     for c in single:
+        key = _global_key(c, given)
+        if key is not None and key in cache:
+            results[id(c)] = _reuse(cache[key], c)
+            continue
         results[id(c)] = _single(system, c, given, cone, box, falsify, exit_template, solver,
                                  no_solve)
+        if key is not None:
+            cache[key] = results[id(c)]
     return Run(system, [_recheck(results[id(c)], system, out_functions) for c in conditions],
                out_functions)
+
+
+def _global_key(c: Condition, given: Mapping[str, Mapping[str, Poly]]
+                ) -> tuple[object, ...] | None:
+    """A global positivity claim depends on the polynomial only, not on the mode."""
+    if c.kind != "positivity" or c.on_domain or c.valid:
+        return None
+    poly = given.get(c.function, {}).get(c.mode)
+    return None if poly is None else (c.eps, tuple(sorted(poly.terms.items())))
+
+
+def _reuse(res: ConditionResult, c: Condition) -> ConditionResult:
+    rec = dict(res.record)
+    rec.update(id=c.id, condition=c.to_json(), claim=c.claim())
+    return ConditionResult(c, res.status, res.reason, res.cone, res.solver, res.solver_status,
+                           0.0, res.n_gram, rec)
 
 
 def _recheck(res: ConditionResult, system: PolySystem,
