@@ -102,8 +102,9 @@ def hopper_polysystem(hopper: Hopper, modes: Sequence[str] | None = None
     try:
         ps = from_hybrid(system, modes=modes)
     except ValueError as exc:
-        raise ValueError(f"cannot certify this controller per branch: {exc} (psi='sat' is a "
-                         "saturation, not polynomial; use psi='sign')") from None
+        raise ValueError(f"cannot certify this controller per branch: {exc} (a saturation, "
+                         "psi='sat', or a smooth switch such as tanh is not polynomial; the "
+                         "paper law with psi='sign' is, branch by branch)") from None
     values = list(system.params)
     funcs = {name: poly_of_casadi(getattr(model, name)(), model.x, model.p, values)
              for name in ("V1", "V2")}
