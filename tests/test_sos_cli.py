@@ -131,3 +131,32 @@ def test_certify_bad_options_get_one_line_and_exit_2(capsys, argv, match):
 def test_verify_missing_file_is_rejected(capsys, tmp_path):
     code, out, _ = run(capsys, "verify", str(tmp_path / "none.json"))
     assert code == 1 and "cannot read" in out
+
+
+def test_refutations_hold_when_checked_with_casadi_independently(cert_file):
+    """Each refuted decrease claim, re-evaluated in floating point with the hybrid
+    system's own CasADi functions (flow, feedback, domain, constraints) and a CasADi
+    gradient of V1 / V2: the point is in the set and Vdot > 0 there."""
+    import casadi as ca
+    import numpy as np
+
+    hopper = build_hopper(HopperParams(), make_controller("paper", "sign"))
+    system, model, p = hopper.system, hopper.model, hopper.system.params
+    data = json.loads(cert_file.read_text())
+    checked = 0
+    for rec in data["conditions"]:
+        cond = rec["condition"]
+        if rec["status"] != "refuted" or cond["kind"] != "decrease":
+            continue
+        mode = system.modes[system.mode_index(cond["mode"])]
+        x = np.array([float(F(v)) for v in rec["counterexample"]["point"]])
+        u = mode.feedback(x, p)
+        xdot = np.asarray(mode.flow(x, u, p)).ravel()
+        v = getattr(model, cond["function"])()
+        grad = ca.Function("g", [model.x, model.p], [ca.gradient(v, model.x)])
+        vdot = float(np.dot(np.asarray(grad(x, p)).ravel(), xdot))
+        assert vdot > 0
+        assert all(float(h(x, p)) >= -1e-12 for h in mode.domain)
+        assert all(float(c.function(x, p)) >= -1e-12 for c in mode.constraints)
+        checked += 1
+    assert checked >= 2
