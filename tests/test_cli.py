@@ -55,3 +55,14 @@ def test_out_and_plot_write_files(capsys, tmp_path):
     assert data["x"].shape[1] == 6 and data["t"][-1] == pytest.approx(1.0)
     assert csv.read_text().splitlines()[0].startswith("t,z,theta,phi")
     assert png.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_params_lists_every_parameter_with_its_unit(capsys):
+    from symhop.hopper import PARAM_NAMES
+
+    code, out, _ = run(capsys, "params", "--json")
+    data = json.loads(out)
+    assert code == 0 and list(data) == list(PARAM_NAMES)
+    assert data["M"]["default"] == 2.6 and data["M"]["unit"] == "kg"
+    code, out, _ = run(capsys, "params")
+    assert out.splitlines()[0].startswith("M ")
