@@ -50,6 +50,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.func(args) or 0)
+    except BrokenPipeError:  # `symhop ... | head`: the reader left, nothing to report
+        sys.stderr.close()
+        return 0
     except (UsageError, ValueError, OSError) as exc:
         print(f"symhop {args.command}: error: {exc}", file=sys.stderr)
         return 2
