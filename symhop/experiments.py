@@ -24,6 +24,7 @@ import casadi as ca
 import numpy as np
 
 from .hopper import HopperParams, build_hopper, make_controller
+from .hopper.analysis import apexes
 from .hopper.model import LEGS
 from .hopper.system import Hopper
 from .simulate import Trajectory, simulate
@@ -115,30 +116,6 @@ class Run:
     traj: Trajectory
     measures: Measures
     label: str = field(default="")
-
-
-def apexes(hopper: Hopper, traj: Trajectory) -> list[tuple[float, float]]:
-    """``(time, height)`` of each apex reached in flight, exactly: ``z + zdot^2/(2g)``
-    at the first rising sample of a flight phase in which ``zdot`` turns non-positive,
-    timed at ``t + zdot/g`` (same rule as :func:`symhop.hopper.analysis.apex_heights`)."""
-    g = float(traj.params[hopper.system.param_names.index("g")])
-    flight = np.array([not hopper.contact(int(m)) for m in traj.mode])
-    z, zd = traj.state("z"), traj.state("zdot")
-    out: list[tuple[float, float]] = []
-    i, n = 0, len(traj.t)
-    while i < n:
-        if not flight[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < n and flight[j + 1]:
-            j += 1
-        rising = np.flatnonzero(zd[i:j + 1] > 0)
-        if rising.size and zd[j] <= 0:
-            k = i + int(rising[0])
-            out.append((float(traj.t[k] + zd[k] / g), float(z[k] + zd[k] ** 2 / (2 * g))))
-        i = j + 1
-    return out
 
 
 def touchdown_times(hopper: Hopper, traj: Trajectory) -> list[float]:

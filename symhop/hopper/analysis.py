@@ -8,13 +8,14 @@ from ..simulate import Trajectory
 from .system import Hopper
 
 
-def apex_heights(hopper: Hopper, traj: Trajectory) -> list[float]:
-    """The apex heights reached in flight, exactly: ``z + zdot^2 / (2 g)`` on each
-    flight phase in which ``zdot`` goes from positive to non-positive."""
+def apexes(hopper: Hopper, traj: Trajectory) -> list[tuple[float, float]]:
+    """``(time, height)`` of each apex reached in flight, exactly: ``z + zdot^2 / (2 g)``
+    at the first rising sample of each flight phase in which ``zdot`` goes from positive
+    to non-positive, timed at ``t + zdot / g``."""
     g = float(traj.params[hopper.system.param_names.index("g")])
     flight = np.array([not hopper.contact(int(m)) for m in traj.mode])
     z, zd = traj.state("z"), traj.state("zdot")
-    out = []
+    out: list[tuple[float, float]] = []
     i, n = 0, len(traj.t)
     while i < n:
         if not flight[i]:
@@ -26,9 +27,14 @@ def apex_heights(hopper: Hopper, traj: Trajectory) -> list[float]:
         rising = np.flatnonzero(zd[i:j + 1] > 0)
         if rising.size and zd[j] <= 0:
             k = i + int(rising[0])
-            out.append(float(z[k] + zd[k] ** 2 / (2 * g)))
+            out.append((float(traj.t[k] + zd[k] / g), float(z[k] + zd[k] ** 2 / (2 * g))))
         i = j + 1
     return out
+
+
+def apex_heights(hopper: Hopper, traj: Trajectory) -> list[float]:
+    """The apex heights of :func:`apexes`."""
+    return [height for _, height in apexes(hopper, traj)]
 
 
 def energy_drift(hopper: Hopper, traj: Trajectory) -> float:
