@@ -18,26 +18,15 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from pathlib import Path
 from typing import Mapping
+
+from symhop.report import write_text
 
 
 def write_certificate(data: Mapping[str, object], path: str | os.PathLike[str]) -> Path:
     """Write ``data`` as JSON to ``path`` atomically (temp file + ``os.replace``)."""
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=".tmp-", suffix=".json")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh, indent=1)
-            fh.write("\n")
-        os.replace(tmp, out)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return out
+    return write_text(Path(path), json.dumps(data, indent=1) + "\n")
 
 
 def read_certificate(path: str | os.PathLike[str]) -> dict[str, object]:
