@@ -180,21 +180,12 @@ class _Run:
                 else:
                     best = min(best, 0.0)
                     continue
-            tau = lo + (hi - lo) * flo / (flo - fhi) if flo != fhi else 0.5 * (lo + hi)
-            for _ in range(60):
+
+            def along(tau: float, r: int = r) -> tuple[float, float]:
                 _, g, gd = self.point(m, x, tau)
-                val, slope = g[r], gd[r]
-                if val > 0.0:
-                    lo = tau
-                else:
-                    hi = tau
-                new = tau - val / slope if slope != 0.0 else 0.5 * (lo + hi)
-                if not lo <= new <= hi:
-                    new = 0.5 * (lo + hi)
-                done = abs(new - tau) < 1e-15 or hi - lo < 1e-15
-                tau = new
-                if done:
-                    break
+                return g[r], gd[r]
+
+            tau = bracketed_newton(along, lo, hi, flo, fhi)
             best = min(best, tau)
         return best
 
@@ -206,6 +197,32 @@ class _Run:
         band = self.event_tol * np.abs(gd) + 1e-13
         near = np.abs(g) <= band
         return np.flatnonzero((g < -band) | (near & (gd < 0.0)))
+
+
+def bracketed_newton(along: Callable[[float], tuple[float, float]], lo: float, hi: float,
+                     flo: float, fhi: float, iterations: int = 60) -> float:
+    """A root of ``phi`` in ``[lo, hi]`` given ``phi(lo) = flo > 0 >= fhi = phi(hi)``.
+
+    ``along(tau)`` returns ``(phi(tau), phi'(tau))``.  Newton steps from the secant
+    point, kept inside the shrinking bracket (bisection when a step leaves it), until
+    the step or the bracket is below 1e-15.  The C locator of :mod:`symhop.kernel`
+    runs the same iteration.
+    """
+    tau = lo + (hi - lo) * flo / (flo - fhi) if flo != fhi else 0.5 * (lo + hi)
+    for _ in range(iterations):
+        val, slope = along(tau)
+        if val > 0.0:
+            lo = tau
+        else:
+            hi = tau
+        new = tau - val / slope if slope != 0.0 else 0.5 * (lo + hi)
+        if not lo <= new <= hi:
+            new = 0.5 * (lo + hi)
+        done = abs(new - tau) < 1e-15 or hi - lo < 1e-15
+        tau = new
+        if done:
+            break
+    return tau
 
 
 def simulate(

@@ -42,6 +42,7 @@ import casadi as ca
 import numpy as np
 
 from symhop.hybrid import Guard, HybridSystem
+from symhop.simulate import bracketed_newton
 
 from .integrator import ModeStepper, build_stepper, col
 
@@ -454,23 +455,11 @@ class ReturnMap:
     def _localise(self, st: ModeStepper, x: np.ndarray, phi: np.ndarray, r: int,
                   flo: float, fhi: float) -> float:
         """Earliest ``tau`` in ``(0, h]`` where watch row ``r`` reaches 0 (safeguarded Newton)."""
-        lo, hi = 0.0, self.step
-        tau = lo + (hi - lo) * flo / (flo - fhi) if flo != fhi else 0.5 * (lo + hi)
-        for _ in range(80):
+        def along(tau: float) -> tuple[float, float]:
             _, _, w, wd = st.point(x, phi, self.p, tau)
-            val, slope = float(col(w)[r]), float(col(wd)[r])
-            if val > 0.0:
-                lo = tau
-            else:
-                hi = tau
-            new = tau - val / slope if slope != 0.0 else 0.5 * (lo + hi)
-            if not lo <= new <= hi:
-                new = 0.5 * (lo + hi)
-            done = abs(new - tau) < 1e-15 or hi - lo < 1e-15
-            tau = new
-            if done:
-                break
-        return tau
+            return float(col(w)[r]), float(col(wd)[r])
+
+        return bracketed_newton(along, 0.0, self.step, flo, fhi, iterations=80)
 
     def _event(self, m: int, x: np.ndarray, t: float,
                guards: list[Guard]) -> tuple[EventRecord, np.ndarray, int]:
