@@ -19,6 +19,7 @@ from certify.identities import (
     sign_certificate,
 )
 from certify.identities import _numerator as numerator
+from certify.recheck import recheck_failures
 from certify.symbolic import is_identically_zero, to_sympy
 from symhop.hopper.model import LEGS, SIGNS, HopperModel, all_contacts, contact_name
 from symhop.hopper.params import HopperParams
@@ -50,56 +51,22 @@ def test_table_covers_every_claim_mode_and_branch(audit):
     assert {v.status for v in audit.verdicts} <= {Status.HOLDS, Status.FAILS, Status.HOLDS_IF}
 
 
-def _check_failures(audit) -> int:
-    """Each counterexample lies in its mode's domain and branch, and CasADi's float
-    evaluation of the claim there violates it by the reported amount."""
-    params = HopperParams()
-    p = params.vector()
-    failures = [v for v in audit.verdicts if v.counterexample is not None]
-    for v in failures:
-        claim = CLAIMS[v.claim]
-        if claim.rank:
-            legs = [g for g in LEGS if contact_name(frozenset([g])) in v.mode.split("+")]
-            a = np.array([[1.0] * len(legs), [SIGNS[g][0] * params.l for g in legs],
-                          [SIGNS[g][1] * params.d for g in legs]]).reshape(3, len(legs))
-            w = np.array([v.counterexample[k] for k in ("force", "pitch", "roll")])
-            sol = np.linalg.lstsq(a, w, rcond=None)[0] if legs else np.zeros(0)
-            assert np.linalg.norm(a @ sol - w) > 1e-3
-            continue
-        s = _setting(audit.kinematics, v.mode, v.branch, audit.psi)
-        lhs, rhs = claim.build(s)
-        diff = lhs - rhs if claim.kind == "eq" else lhs
-        f = ca.Function("f", [s.model.x, s.model.u, s.model.p],
-                        [ca.vec(diff), ca.vertcat(*s.region)])
-        x = np.array([v.counterexample[n] for n in ("z", "theta", "phi", "zdot",
-                                                     "thetadot", "phidot")])
-        u = np.array([v.counterexample.get(f"u_{g}", 0.0) for g in LEGS])
-        d, r = (np.asarray(o).ravel() for o in f(x, u, p))
-        assert r.min() >= -1e-9, (v, r)
-        worst = d.max() if claim.kind == "le0" else d[np.argmax(np.abs(d))]
-        if claim.kind == "le0":
-            assert worst > 0, v
-        else:
-            assert abs(worst) > 1e-9, v
-        assert worst == pytest.approx(v.residual, rel=1e-6, abs=1e-9), v
-    return len(failures)
-
-
 def test_every_failure_is_reproduced_numerically_by_casadi(audit):
     fails = [v for v in audit.verdicts if v.status is Status.FAILS]
     assert len(fails) > 100
     assert all(v.counterexample is not None for v in fails)
-    assert _check_failures(audit) >= len(fails)
+    check = recheck_failures(audit)
+    assert check.checked >= len(fails) and check.problems == []
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("kinematics, psi", [("exact", "sign"), ("small", "sat")])
 def test_failures_reproduced_for_exact_kinematics_and_saturation(kinematics, psi):
-    """Slow (about 1-2 min): covered by the report (exact) and `symhop identities --psi sat`."""
+    """Slow (minutes): the report runs the same re-check on both audits and prints it."""
     audit = run_audit(kinematics, psi)
     fails = [v for v in audit.verdicts if v.status is Status.FAILS]
     assert fails and all(v.counterexample is not None for v in fails)
-    _check_failures(audit)
+    assert recheck_failures(audit).problems == []
     assert all(v.status is Status.HOLDS for v in audit.verdicts if v.claim == "eq14")
 
 

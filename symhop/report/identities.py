@@ -9,7 +9,7 @@ from . import Progress, Section, write_text
 
 ORDER = 30
 
-RUNS: tuple[tuple[str, str], ...] = (("small", "sign"), ("exact", "sign"))
+RUNS: tuple[tuple[str, str], ...] = (("small", "sign"), ("exact", "sign"), ("small", "sat"))
 
 
 def _where(audit, key: str) -> str:
@@ -31,6 +31,7 @@ def _where(audit, key: str) -> str:
 
 def build(out: Path, progress: Progress) -> Section:
     from certify.identities import LEGEND, counterexample_lines, format_markdown, run_audit
+    from certify.recheck import recheck_failures
 
     blocks = []
     files = []
@@ -40,7 +41,15 @@ def build(out: Path, progress: Progress) -> Section:
         name = f"identities_{kinematics}_{psi}.json"
         write_text(out / name, json.dumps(audit.as_dict(), indent=1))
         files.append(name)
+        check = recheck_failures(audit)
+        rechecked = (f"All {check.checked} counterexamples re-evaluated in floats by CasADi "
+                     "(`certify/recheck.py`): "
+                     + ("every one lies in its mode and branch and violates the claim by "
+                        "the reported residual." if check.passed else
+                        f"**{len(check.problems)} did not reproduce**: "
+                        + "; ".join(check.problems[:5])))
         blocks.append(f"### {kinematics} kinematics, psi = {psi}\n\n"
+                      + rechecked + "\n\n"
                       + format_markdown(audit)
                       + "\n\nOne counterexample per claim (default parameters; all of them "
                       f"in [{name}]({name})):\n\n"
