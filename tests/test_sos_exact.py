@@ -5,8 +5,10 @@ from fractions import Fraction as F
 import pytest
 
 from certify.sos.basis import monomials, newton_basis, prune_diagonal
+from certify.sos.conditions import Condition
 from certify.sos.gram import gram_poly, in_cone, is_diagonally_dominant, ldl_psd, sdd_scaling
 from certify.sos.polynomial import Poly, to_fraction
+from certify.sos.verify import verify_data
 
 x, y = Poly.variables(2)
 
@@ -114,3 +116,15 @@ def test_a_certified_verdict_is_rechecked_by_the_file_verifier():
     res.record["proof"]["sos"]["gram"][0][0] = "1000"  # type: ignore[index]
     bad = _recheck(res, system, funcs)
     assert bad.status == "undecided" and "exact re-check failed" in bad.reason
+
+
+def test_a_leave_condition_needs_a_bounded_set():
+    """Wdot <= -eps proves finite time only where W is bounded below: x' = 1 with W = -x
+    never leaves R, so a leave claim without a ball B must be impossible to state."""
+    with pytest.raises(ValueError, match="a leave condition needs ball="):
+        Condition("leave", "W", "m", eps=F(1, 100))
+
+
+def test_verifier_reports_malformed_entries_instead_of_raising():
+    assert not verify_data({"format": "symhop-sos-certificate/1", "system": {},
+                            "conditions": []}).ok

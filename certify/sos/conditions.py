@@ -119,6 +119,9 @@ class Condition:
             raise ValueError("a jump condition needs guard=")
         if self.kind == "leave" and self.eps <= 0:
             raise ValueError(f"a leave condition needs eps > 0, got {self.eps}")
+        if self.kind == "leave" and self.ball is None:
+            # Wdot <= -eps proves finite time only while W is bounded below: on a ball
+            raise ValueError("a leave condition needs ball= (a bounded set B)")
         if self.kind == "bound":
             if self.constraint is None or self.level is None:
                 raise ValueError("a bound condition needs constraint= and level=")
@@ -140,12 +143,15 @@ class Condition:
         if self.kind == "decrease":
             return f"d/dt {f}_{m} <= -{self.rate} {f}_{m} - {self.eps} |x|^2 {on}"
         if self.kind == "jump":
-            return f"{f}(reset(x)) <= {f}(x) on the guard set of {self.guard}"
+            cap = " cap C" if self.valid else ""
+            return f"{f}(reset(x)) <= {f}(x) on the guard set of {self.guard}{cap}"
         if self.kind == "leave":
             where = f"D[{m}]" + (" cap C" if self.valid else "") + " cap B"
             return (f"d/dt {f} <= -{self.eps} on {where}: every trajectory leaves {where} "
                     "in finite time (the mode ends, or a constraint or B is left)")
-        return f"{self.constraint_name} >= 0 on D[{m}] cap {{{f}_{m} <= {self.level}}}"
+        cap = " cap C" if self.valid else ""
+        return (f"{self.constraint_name} >= 0 on D[{m}]{cap} cap "
+                f"{{{f}_{m} <= {self.level}}}")
 
     def to_json(self) -> dict[str, object]:
         return {

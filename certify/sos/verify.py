@@ -214,9 +214,9 @@ def verify_data(data: object) -> Verification:
         functions = {f: {m: Poly.from_json(system.nx, p) for m, p in per.items()}
                      for f, per in dict(data.get("functions", {})).items()}
         conds = data.get("conditions")
-        if not isinstance(conds, list):
-            raise _Bad("no condition list")
-    except (_Bad, ValueError, KeyError, TypeError) as exc:
+        if not isinstance(conds, list) or not conds:
+            raise _Bad("no condition list (a certificate must claim something)")
+    except (_Bad, ValueError, KeyError, TypeError, AttributeError) as exc:
         out.error = f"malformed certificate: {exc}"
         return out
     for k, rec in enumerate(conds):
@@ -238,7 +238,8 @@ def verify_data(data: object) -> Verification:
                 out.checks.append(Check(cid, status, True, str(rec.get("reason", ""))))
             else:
                 raise _Bad(f"unknown status {status!r}")
-        except (_Bad, ValueError, KeyError, TypeError, ZeroDivisionError) as exc:
+        except (_Bad, ValueError, KeyError, TypeError, AttributeError,
+                ZeroDivisionError) as exc:
             out.checks.append(Check(cid, status, False, str(exc)))
     return out
 
