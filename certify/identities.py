@@ -281,12 +281,37 @@ def _numerator(expr: sympy.Expr) -> tuple[sympy.Expr, list[sympy.Expr]]:
         element = field.from_expr(alg)
     except (ValueError, TypeError, sympy.CoercionFailed) as err:
         raise ValueError(f"not a rational function: {str(alg)[:80]} ({err})") from None
+    num = _reduced_numerator(element, field, rel)
+    return num.as_expr(), rel
+
+
+def _reduced_numerator(element, field, rel):
     num = element.numer
     if rel and num:
         # the relations have coprime leading monomials: a Groebner basis, so the
         # remainder is the unique normal form and is zero iff num is in the ideal
         num = num.rem([field.ring.from_expr(r) for r in rel])
-    return num.as_expr(), rel
+    return num
+
+
+def _denominator(expr: sympy.Expr) -> sympy.Expr:
+    """The common denominator of ``expr`` (trig reduced as in :func:`_numerator`)."""
+    alg, rel = _trig_to_algebraic(sympy.sympify(expr))
+    syms = sorted(alg.free_symbols.union(*[r.free_symbols for r in rel]), key=str)
+    if not syms:
+        return sympy.Integer(1)
+    return FracField(syms, QQ).from_expr(alg).denom.as_expr()
+
+
+def _ratio_sign(expr: sympy.Expr, num: sympy.Expr, gens: set[sympy.Symbol],
+                known: list[tuple[sympy.Expr, int]]) -> tuple[int, str]:
+    """Sign of ``expr = num / den`` proven from both parts (0 if either is unknown)."""
+    s_num, info = sign_certificate(num, gens | _trig_syms(num), known)
+    den = _denominator(expr)
+    s_den, info_den = sign_certificate(den, gens | _trig_syms(den), known)
+    if s_num == 0 or s_den == 0:
+        return 0, info if s_num == 0 else f"denominator: {info_den}"
+    return s_num * s_den, info + ("" if den == 1 else f"; denominator {den} of sign {s_den:+d}")
 
 
 def _positive_in_params(coeff: sympy.Expr) -> int:
@@ -537,7 +562,7 @@ def decide(claim: Claim, setting: Setting, params: HopperParams | None = None) -
                 "identically zero (exact polynomial identity)"
             return out(status=Status.HOLDS, detail=word)
         if claim.kind == "le0":
-            sgn, info = sign_certificate(nums[0], gens | _trig_syms(nums[0]), known)
+            sgn, info = _ratio_sign(exact[0], nums[0], gens, known)
             if sgn < 0:
                 return out(status=Status.HOLDS, detail="<= 0: " + info)
     if claim.assume:
@@ -607,7 +632,7 @@ def _under_assumption(claim: Claim, sub: sympy.Matrix, known: list[tuple[sympy.E
     if alg == 0:
         return True
     known_sub = [(sympy.expand(k.xreplace(zero)), s) for k, s in known]
-    sgn, _ = sign_certificate(alg, gens | _trig_syms(alg), known_sub)
+    sgn, _ = _ratio_sign(sub[0], alg, gens, known_sub)
     return sgn < 0
 
 
