@@ -201,9 +201,9 @@ def test_lyapunov_certificate_validation():
 from certify.orbit.basin import basin_map  # noqa: E402
 from certify.orbit.hopper import analyse_gait, param_sweep  # noqa: E402
 from certify.orbit.sweep import run_tasks  # noqa: E402
-from symhop.hopper.controllers import CONTROLLERS  # noqa: E402
+from symhop.simulate import simulate  # noqa: E402
 
-OURS = "symhop" if "symhop" in CONTROLLERS else "none"
+OURS = "symhop"
 
 
 def test_gait_analysis_of_our_controller_reports_the_truth():
@@ -213,11 +213,17 @@ def test_gait_analysis_of_our_controller_reports_the_truth():
     assert fp.converged and fp.modes[0] == "flight"
     assert fp.x[0] == pytest.approx(3.5, abs=1e-2)
     assert gait.fd_error < 1e-7
-    if fp.verdict == STABLE:
-        assert np.all(np.abs(fp.multipliers) < 1)
-        assert gait.certificate is not None and gait.certificate.passed
-    else:
-        assert gait.certificate is None or not gait.certificate.passed
+    assert fp.verdict == STABLE and np.all(np.abs(fp.multipliers) < 1)
+    assert gait.certificate is not None and gait.certificate.passed
+    # independently of the return map: a tilted start near the cycle, simulated plainly
+    # for two periods, ends much closer to the nominal cycle than it started
+    x0 = np.asarray(fp.x, dtype=float)
+    tilted = x0.copy()
+    tilted[1] += 1e-4
+    t_end = 2 * fp.period
+    a = simulate(hopper.system, x0, t_end).final_state
+    b = simulate(hopper.system, tilted, t_end).final_state
+    assert np.max(np.abs(b - a)) < 1e-5
 
 
 def make_controller_named(name):
@@ -341,8 +347,7 @@ def test_sampled_sublevel_estimate_for_our_gait():
 
     hopper = build_hopper(controller=make_controller_named(OURS))
     gait = analyse_gait(hopper, check_fd=False, check_step=False)
-    if gait.certificate is None or not gait.certificate.passed:
-        pytest.skip(f"the {OURS} cycle is not certified: nothing to estimate")
+    assert gait.certificate is not None and gait.certificate.passed
     est = sublevel_estimate(OURS, gait.full.y, gait.certificate.P, radii=(1e-3, 1e-2),
                             directions=2, workers=1, progress=False)
     # near the cycle the nonlinear map contracts V like its linearisation does
