@@ -48,12 +48,39 @@ class GaitAnalysis:
     certificate: LyapunovCertificate | None  # None: not attempted (the cycle is not stable)
     seconds: float
 
+    @property
+    def jacobian_error(self) -> float:
+        """A bound on ``|A_true - A|_2`` from the measured errors (the step-halving
+        difference, and the finite-difference gap scaled back), ``n * max-abs``; nan if
+        neither was measured."""
+        a = self.full.jacobian
+        parts = [e for e in (self.step_error, self.fd_error * max(1.0, float(np.max(np.abs(a)))))
+                 if np.isfinite(e)]
+        return float(a.shape[0] * max(parts)) if parts else float("nan")
+
+    def certificate_word(self) -> str:
+        """``holds`` only when the exact certificate of the computed ``A`` also survives the
+        measured error of ``A``; otherwise says what it covers."""
+        c = self.certificate
+        if c is None:
+            return "not attempted (not stable)"
+        if not c.passed:
+            return "not certified: " + c.message
+        err = self.jacobian_error
+        if np.isfinite(err) and c.robust_to > err:
+            return (f"holds (exact for the computed A; survives |dA|_2 < {c.robust_to:.2g} "
+                    f"> measured error {err:.1e})")
+        return (f"holds for the computed A only (survives |dA|_2 < {c.robust_to:.2g}; "
+                f"measured error of A {err:.1e})")
+
     def as_dict(self) -> dict[str, Any]:
         return {"controller": self.controller, "full": self.full.as_dict(),
                 "vertical": None if self.vertical is None else self.vertical.as_dict(),
                 "fd_relative_error": self.fd_error, "step_halving_error": self.step_error,
                 "multiplier_step_halving_error": self.multiplier_step_error,
                 "lyapunov": None if self.certificate is None else self.certificate.as_dict(),
+                "lyapunov_verdict": self.certificate_word(),
+                "jacobian_error_bound": self.jacobian_error,
                 "seconds": self.seconds}
 
 

@@ -308,7 +308,9 @@ class ReturnMap:
     def chart(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(B, C)``: ``dx/dy`` on the section at ``x``, and the row selection ``y = C x``."""
         j, n = self.eliminate, self.system.nx
-        assert j is not None  # set by coords/lift
+        if j is None:
+            raise ReturnMapError("chart() needs the section coordinates: call coords() or "
+                                 "lift() first")
         _, ds = self._dsigma(x, self.p)
         ds = col(ds)
         keep = [i for i in range(n) if i != j]

@@ -66,11 +66,11 @@ def run(args: argparse.Namespace) -> int:
     if cert is None:
         print("Lyapunov LMI: not attempted (the cycle is not asymptotically stable)")
     else:
-        word = "holds" if cert.passed else "not certified"
-        print(f"Lyapunov LMI P - A^T P A > 0: {word} ({cert.message}; solver {cert.solver_status})")
+        print(f"Lyapunov LMI P - A^T P A > 0: {result.certificate_word()} "
+              f"({cert.message}; solver {cert.solver_status})")
         if cert.passed:
-            print(f"  V(A dy) <= {cert.contraction:.6g} V(dy); cond(P) = {cert.condition:.3g};"
-                  f" survives |dA|_2 < {cert.robust_to:.2e}")
+            print(f"  float estimates: V(A dy) <= {cert.contraction:.6g} V(dy); "
+                  f"cond(P) = {cert.condition:.3g}; survives |dA|_2 < {cert.robust_to:.2e}")
     if roa is not None:
         print(f"sampled sublevel set (not certified): V(P(y)) < V(y) at all "
               f"{roa.directions} directions for every radius sqrt(V) <= {roa.radius:.3g} "

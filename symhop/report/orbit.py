@@ -43,9 +43,7 @@ def build(out: Path, progress: Progress) -> Section:
             full = fp is g.full
             cert = "-"
             if full:
-                cert = ("not attempted (not stable)" if g.certificate is None else
-                        ("holds" if g.certificate.passed else "not certified: "
-                         + g.certificate.message))
+                cert = g.certificate_word()
             fd = f"{g.fd_error:.1e} / {g.step_error:.1e}" if full else "-"
             rows.append(f"| {name} | {label} | {fp.x[0]:.9f} | {fp.period:.9f} | "
                         f"{_fmt_multipliers(fp)} | {fp.spectral_radius:.6g} | {fp.verdict} | "
