@@ -68,11 +68,14 @@ def test_literal_paper_law_vertical_drop_reports_what_happens():
     assert traj.state("z").min() > 0.49  # never integrated through the ground
 
 
-def test_literal_paper_law_with_saturation_stops_with_a_physical_status():
+def test_literal_paper_law_with_saturation_chatters_like_sign_from_3m():
+    """From 3 m, V - V_LC* = g (3 - 3.5) = -4.9 J/kg at touchdown, far past the
+    saturation width (1 J/kg): psi = -1 exactly as with sign, so the same Zeno stop."""
     hopper = build_hopper(controller=make_controller("paper", "sat"))
     traj = simulate(hopper.system, hopper.initial_state(3.0), 5.0)
-    assert traj.status in (Status.ZENO, Status.CONSTRAINT)
-    assert traj.state("z").min() > 0.0
+    assert traj.status is Status.ZENO
+    assert traj.t[-1] == pytest.approx(math.sqrt(2 * (3.0 - 0.5) / 9.81), abs=1e-9)
+    assert traj.state("z").min() > 0.49
 
 
 def test_compiled_and_vm_backends_give_the_same_events(free):
