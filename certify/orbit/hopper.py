@@ -68,9 +68,9 @@ class GaitAnalysis:
             return "not certified: " + c.message
         err = self.jacobian_error
         if np.isfinite(err) and c.robust_to > err:
-            return (f"holds (exact for the computed A; survives |dA|_2 < {c.robust_to:.2g} "
+            return (f"holds (exact for the computed A; survives norm2(dA) < {c.robust_to:.2g} "
                     f"> measured error {err:.1e})")
-        return (f"holds for the computed A only (survives |dA|_2 < {c.robust_to:.2g}; "
+        return (f"holds for the computed A only (survives norm2(dA) < {c.robust_to:.2g}; "
                 f"measured error of A {err:.1e})")
 
     def as_dict(self) -> dict[str, Any]:
