@@ -51,7 +51,7 @@ SPECS: dict[str, Spec] = {
     "psi_width_T": Spec(1e-3, "J/kg", 0.0, math.inf,
                         "saturation width of psi(V_T) (not given): V_T = I/(2M) rate^2, "
                         "so 1e-3 J/kg is a rate of about 0.5 rad/s"),
-    "u_max": Spec(0.1, "m", 0.0, math.inf, "actuator stroke |u_i| <= u_max (not given)"),
+    "u_max": Spec(0.1, "m", 0.0, math.inf, "actuator stroke: abs(u_i) <= u_max (not given)"),
     "c_max": Spec(0.4, "m", 0.0, math.inf,
                   "largest leg compression before the spring bottoms out (80% of z0)"),
     "Kp_theta": Spec(4.0, "m/rad", 0.0, math.inf,

@@ -118,7 +118,7 @@ def build_hopper(params: HopperParams | None = None, controller: Controller | No
                             f"stroke_{word}_{leg}",
                             ca.Function(f"{fid}_st{word}_{leg}", [x, p],
                                         [model.par("u_max") - sgn * ui]),
-                            f"actuator {leg} commanded past its stroke |u| <= u_max"))
+                            f"actuator {leg} commanded past its stroke abs(u) <= u_max"))
             else:
                 domain.append(ca.Function(f"{fid}_out_{leg}", [x, p], [-c]))
                 guards.append(Guard(f"{name}:touchdown:{leg}", name,

@@ -12,6 +12,7 @@ from __future__ import annotations
 import importlib
 import os
 import pkgutil
+import re
 import sys
 import tempfile
 import time
@@ -55,6 +56,22 @@ def write_text(path: Path, text: str) -> Path:
     return path
 
 
+def table_problems(markdown: str) -> list[str]:
+    """Markdown table rows whose cell count differs from their header's (a stray ``|``)."""
+    out, header = [], None
+    for number, line in enumerate(markdown.splitlines(), 1):
+        if not line.startswith("|"):
+            header = None
+            continue
+        cells = len(re.findall(r"(?<!\\)\|", line))
+        if header is None:
+            header = cells
+        elif cells != header:
+            out.append(f"table row {number} has {cells - 1} cells, its header {header - 1}: "
+                       f"{line[:60]}...")
+    return out
+
+
 def _stderr_progress(message: str) -> None:
     print(f"[report] {message}", file=sys.stderr, flush=True)
 
@@ -73,6 +90,8 @@ def build_report(out_dir: str | os.PathLike[str] = "reports",
         module = importlib.import_module(f"{__name__}.{name}")
         section: Section = module.build(out, progress)
         progress(f"({i}/{len(sections)}) {name} done in {time.perf_counter() - start:.1f} s")
+        for problem in table_problems(section.markdown):
+            progress(f"WARNING in section {name}: {problem}")
         parts.append(f"## {section.title}\n\n{section.markdown.strip()}\n")
     header = (
         "# symhop report\n\n"

@@ -54,7 +54,7 @@ WHY = {
     "test3": "one leg (l1) lands first; eq 12 retracts it by half its own spring term "
              "plus the energy term, so it keeps only part of its compression (sign: none, "
              "Zeno); when the second leg (r1) touches, its command is not zero at "
-             "touchdown and jumps past the stroke `|u| <= u_max` at once (items 1-2; "
+             "touchdown and jumps past the stroke `abs(u) <= u_max` at once (items 1-2; "
              "1 rad is also far outside the small-angle model, item 6)",
 }
 
