@@ -60,3 +60,31 @@ def test_a_two_sample_buffer_survives_thousands_of_decimations():
     cfg = EngineConfig(max_samples=2, max_events=100_000)
     traj = simulate(bouncing_ball(1.0), [1.0, 0.0], 2000.0, config=cfg)
     assert traj.status is Status.COMPLETED and len(traj.t) == 2 and traj.t[-1] == 2000.0
+
+
+@pytest.mark.parametrize("nx, npar, modes, match", [
+    (3, 2, None, r"w\(x\[2\], p\[2\]\) -> scalar .* sizes \(3, 2\)"),
+    (2, 0, None, r"sizes \(2, 0\)"),
+    (2, 2, ("flight",), r"unknown mode\(s\) flight; the modes are air"),
+])
+def test_an_observer_of_the_wrong_shape_is_named_before_code_generation(nx, npar, modes,
+                                                                          match):
+    import casadi as ca
+
+    from symhop.engine import Observer
+
+    x, p = ca.SX.sym("x", nx), ca.SX.sym("p", npar)
+    bad = Observer("apex", ca.Function("w", [x, p], [x[0]]), modes=modes)
+    with pytest.raises(ValueError, match=match):
+        simulate(bouncing_ball(0.8), [1.0, 0.0], 1.0, observers=[bad])
+
+
+def test_an_observer_with_a_vector_output_is_refused():
+    import casadi as ca
+
+    from symhop.engine import Observer
+
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 2)
+    bad = Observer("both", ca.Function("w", [x, p], [x]))
+    with pytest.raises(ValueError, match=r"outputs \(2,\)"):
+        simulate(bouncing_ball(0.8), [1.0, 0.0], 1.0, observers=[bad])

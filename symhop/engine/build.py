@@ -65,8 +65,29 @@ class Layout:
                     for rows in self.rows), default=0)
 
 
+def check_observers(system: HybridSystem, observers: Sequence[Observer]) -> None:
+    """Raise ``ValueError`` (one line, naming the observer) unless every observer is a
+    scalar ``w(x, p)`` of this system's sizes watched in modes the system has: otherwise
+    CasADi would fail deep inside code generation with a message about a matrix."""
+    nx, npar = len(system.state_names), len(system.param_names)
+    names = {m.name for m in system.modes}
+    for o in observers:
+        f = o.function
+        sizes = tuple(f.nnz_in(i) for i in range(f.n_in()))
+        if sizes != (nx, npar) or f.n_out() != 1 or f.nnz_out(0) != 1:
+            outs = tuple(f.nnz_out(i) for i in range(f.n_out()))
+            raise ValueError(
+                f"observer {o.name!r}: its function must be w(x[{nx}], p[{npar}]) -> scalar "
+                f"for system {system.name!r}, got inputs of sizes {sizes} and outputs {outs}")
+        unknown = sorted(set(o.modes or ()) - names)
+        if unknown:
+            raise ValueError(f"observer {o.name!r}: unknown mode(s) {', '.join(unknown)}; "
+                             f"the modes are {', '.join(sorted(names))}")
+
+
 def layout(system: HybridSystem, observers: Sequence[Observer] = ()) -> Layout:
     """The row layout of ``system`` (the one order every caller uses)."""
+    check_observers(system, observers)
     index = {g.name: k for k, g in enumerate(system.guards)}
     per_mode = []
     for m in system.modes:
