@@ -52,21 +52,22 @@ def make(out: Path, *targets: str, jobs: int = 2, cflags: str | None = None) -> 
 
 def _harness(export: ExportResult, name: str, template: str,
              cflags: str | None = None) -> Path:
-    """Compile ``template`` (check.c or bench.c) against the export's objects."""
-    make(export.out, "objects", cflags=cflags)
+    """Compile ``template`` (check.c or bench.c) against the export's objects.
+
+    It is built by the export's own Makefile (its ``CC``, ``CFLAGS`` and ``LDLIBS``, so
+    ``$CC`` and ``-ffp-contract=off`` are the user's build's), plus one link rule read
+    from standard input: no second copy of the compile line."""
     src = write_text(export.out / f"{name}.c", fill(template, {
         "P": export.prefix, "PU": export.prefix.upper(),
         "EVENTTOL": repr(DEFAULT.event_tol), "ABSTOL": repr(bag_guard_tol(export.precision))}))
-    objects = re.search(r"^LIB_OBJS = (.*)$", (export.out / "Makefile").read_text(), re.M)
-    if objects is None:
-        raise RuntimeError(f"{export.out}/Makefile has no LIB_OBJS line")
-    exe = export.out / name
-    cmd = ["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O2", "-o", str(exe), str(src)]
-    cmd += [str(export.out / o) for o in objects.group(1).split()] + ["-lm"]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    rule = (f".INTERMEDIATE: {name}.o\n{name}: {name}.o $(LIB_OBJS)\n"
+            f"\t$(CC) $(CFLAGS) -o $@ {name}.o $(LIB_OBJS) $(LDLIBS)\n")
+    extra = [f"CFLAGS={cflags}"] if cflags is not None else []
+    proc = subprocess.run(["make", "-s", "-C", str(export.out), "-f", "Makefile", "-f", "-",
+                           *extra, name], input=rule, capture_output=True, text=True)
     if proc.returncode != 0:
-        raise RuntimeError(f"compiling {src} failed:\n{proc.stderr}")
-    return exe
+        raise RuntimeError(f"compiling {src} failed:\n{proc.stdout}\n{proc.stderr}")
+    return export.out / name
 
 
 @dataclass(frozen=True)
