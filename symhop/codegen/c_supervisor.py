@@ -128,19 +128,7 @@ extern const double $P_param_low[$PU_NP];   /* accepted range (low, high] */
 extern const double $P_param_high[$PU_NP];
 
 /* Blocks of mode `mode`; each returns 0, or $PU_ERR_MODE for a bad mode index. */
-int $P_control(int mode, const casadi_real *x, const casadi_real *p, casadi_real *u,
-               $P_work *w);
-int $P_flow(int mode, const casadi_real *x, const casadi_real *u, const casadi_real *p,
-            casadi_real *xdot, $P_work *w);
-int $P_closed_flow(int mode, const casadi_real *x, const casadi_real *p, casadi_real *xdot,
-                   $P_work *w);
-/* g[$PU_NROWS], gdot[$PU_NROWS] (gdot may be 0 to skip it) */
-int $P_guards(int mode, const casadi_real *x, const casadi_real *p, casadi_real *g,
-              casadi_real *gdot, $P_work *w);
-int $P_domain(int mode, const casadi_real *x, const casadi_real *p, casadi_real *h,
-              $P_work *w);
-int $P_energy(int mode, const casadi_real *x, const casadi_real *p, casadi_real *energy,
-              $P_work *w);
+$DISPATCHPROTOS
 
 /* The mode whose domain contains x, or -1 (Python: HybridSystem.mode_of).  With a
  * selector (the hopper) it is O(1): a guess from contact and branch bits confirmed by
@@ -197,41 +185,7 @@ static int $P_call($P_fn f, const casadi_real *a0, const casadi_real *a1,
 
 #define $PU_CHECK(mode) if ((mode) < 0 || (mode) >= $PU_NMODES) return $PU_ERR_MODE
 
-int $P_control(int mode, const casadi_real *x, const casadi_real *p, casadi_real *u,
-               $P_work *w) {
-  $PU_CHECK(mode);
-  return $P_call($P_control_fns[mode], x, p, NULL, u, NULL, w);
-}
-
-int $P_flow(int mode, const casadi_real *x, const casadi_real *u, const casadi_real *p,
-            casadi_real *xdot, $P_work *w) {
-  $PU_CHECK(mode);
-  return $P_call($P_flow_fns[mode], x, u, p, xdot, NULL, w);
-}
-
-int $P_closed_flow(int mode, const casadi_real *x, const casadi_real *p, casadi_real *xdot,
-                   $P_work *w) {
-  $PU_CHECK(mode);
-  return $P_call($P_closedflow_fns[mode], x, p, NULL, xdot, NULL, w);
-}
-
-int $P_guards(int mode, const casadi_real *x, const casadi_real *p, casadi_real *g,
-              casadi_real *gdot, $P_work *w) {
-  $PU_CHECK(mode);
-  return $P_call($P_guards_fns[mode], x, p, NULL, g, gdot, w);
-}
-
-int $P_domain(int mode, const casadi_real *x, const casadi_real *p, casadi_real *h,
-              $P_work *w) {
-  $PU_CHECK(mode);
-  return $P_call($P_domain_fns[mode], x, p, NULL, h, NULL, w);
-}
-
-int $P_energy(int mode, const casadi_real *x, const casadi_real *p, casadi_real *energy,
-              $P_work *w) {
-  $PU_CHECK(mode);
-  return $P_call($P_energy_fns[mode], x, p, NULL, energy, NULL, w);
-}
+$DISPATCHDEFS
 
 /* x lies in the domain of `mode`: 1, not: 0, an evaluation error: -1. */
 static int $P_inside(int mode, const casadi_real *x, const casadi_real *p, $P_work *w) {
@@ -297,3 +251,48 @@ int $P_take(int mode, casadi_real *x, const casadi_real *p, const int *rows, int
   return target;
 }
 """
+
+
+#: The per-mode dispatchers of the supervisor, written once: ``(C name, block kind,
+#: inputs, outputs, note)``.  The header's prototypes and the supervisor's definitions
+#: are both made from it (:func:`dispatchers`), so a signature cannot drift between them.
+DISPATCHERS: tuple[tuple[str, str, tuple[str, ...], tuple[str, ...], str], ...] = (
+    ("control", "control", ("x", "p"), ("u",), ""),
+    ("flow", "flow", ("x", "u", "p"), ("xdot",), ""),
+    ("closed_flow", "closedflow", ("x", "p"), ("xdot",), ""),
+    ("guards", "guards", ("x", "p"), ("g", "gdot"),
+     "g[$PU_NROWS], gdot[$PU_NROWS] (gdot may be 0 to skip it)"),
+    ("domain", "domain", ("x", "p"), ("h",), ""),
+    ("energy", "energy", ("x", "p"), ("energy",), ""),
+)
+
+
+def _signature(prefix: str, name: str, inputs: tuple[str, ...],
+               outputs: tuple[str, ...]) -> str:
+    """The C signature, wrapped at 88 columns after the prefix is in."""
+    head = f"int {prefix}_{name}("
+    args = (["int mode"] + [f"const casadi_real *{a}" for a in inputs]
+            + [f"casadi_real *{r}" for r in outputs] + [f"{prefix}_work *w"])
+    lines, line = [], head
+    for k, arg in enumerate(args):
+        piece = arg + (", " if k < len(args) - 1 else ")")
+        if len(line) + len(piece.rstrip()) > 88 and line != head:
+            lines.append(line.rstrip())
+            line = " " * len(head)
+        line += piece
+    return "\n".join(lines + [line])
+
+
+def dispatchers(prefix: str) -> dict[str, str]:
+    """The ``$DISPATCHPROTOS`` and ``$DISPATCHDEFS`` placeholders, from :data:`DISPATCHERS`
+    (the rest of their ``$`` names are filled with the template's)."""
+    protos, defs = [], []
+    for name, kind, inputs, outputs, note in DISPATCHERS:
+        sig = _signature(prefix, name, inputs, outputs)
+        protos.append((f"/* {note} */\n" if note else "") + sig + ";")
+        call_in = list(inputs) + ["NULL"] * (3 - len(inputs))
+        call_out = list(outputs) + ["NULL"] * (2 - len(outputs))
+        defs.append(f"{sig} {{\n  $PU_CHECK(mode);\n"
+                    f"  return $P_call($P_{kind}_fns[mode], {', '.join(call_in)}, "
+                    f"{', '.join(call_out)}, w);\n}}")
+    return {"DISPATCHPROTOS": "\n".join(protos), "DISPATCHDEFS": "\n\n".join(defs)}

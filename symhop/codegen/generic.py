@@ -129,6 +129,7 @@ def _write(system: HybridSystem, out: Path, precision: str, prefix: str, command
         "WORKSIZE": work, "EXAMPLE": EXAMPLE, **main_values,
     }
     values.update(select_code(system, prefix, selector))
+    values.update({k: fill(v, values) for k, v in c_supervisor.dispatchers(prefix).items()})
     headers = [f"{prefix}_{kind}.h" for kind in fs.kinds] + [f"{u}.h" for u in units]
     values["INCLUDES"] = "\n".join(f'#include "{h}"' for h in headers)
     values["OBJECTS"] = " ".join([f"{prefix}_{kind}.o" for kind in fs.kinds]
