@@ -18,7 +18,7 @@ from .flow import Vectorfield, vectorfield
 from .tape import Tape
 
 __all__ = ["AIR", "TOUCHING", "CONTACT", "LEAVING", "LEFT", "WINDOW", "HopperTapes",
-           "enter_windows", "possible_modes", "unproven_legs", "value"]
+           "enter_windows", "possible_modes", "unproven_legs", "value", "stays_positive"]
 
 AIR, TOUCHING, CONTACT, LEAVING, LEFT = "air", "touching", "contact", "leaving", "left"
 #: the statuses of a leg in its contact window (the set may hold points on both sides)
@@ -132,4 +132,30 @@ def unproven_legs(tp: HopperTapes, status: dict[str, str], modes: Sequence[froze
                 break
     return bad
 
+
+def stays_positive(tp: HopperTapes, leg: str, modes: Sequence[frozenset], start: Sequence[Any],
+                   apriori: Sequence[Any]) -> bool:
+    """Leg ``leg``'s guard is proven positive over a step by monotonicity: ``g_m > 0`` on
+    the ``start`` set and ``grad g_m . f_m' > 0`` on the step's a priori enclosure
+    ``apriori`` for every pair of possible modes ``m, m'``.
+
+    Any solution of the step's inclusion follows some possible mode's flow ``f_m'(t)`` at
+    each instant and stays in ``apriori``, so ``d/dt g_m(x(t)) > 0`` almost everywhere and
+    ``g_m(x(t)) > g_m(x(t0)) > 0`` for every ``m`` (the law, hence the guard, depends on
+    the contact set, so every ``m`` is checked).  This proves a leg that has just touched
+    down stays compressed on a set too wide for ``g_m > 0`` to be proven on ``apriori``
+    itself (the guard's margin is then only about ``u_eps``)."""
+    par = tp.params
+    if not all(value(tp.guard(m, leg)[0], start, par) > 0 for m in modes):
+        return False
+    flows = [tp.field(m).f(list(apriori), par)[0] for m in modes]
+    for m in modes:
+        grad = tp.guard(m, leg)[2](list(apriori), par)[0]
+        for f in flows:
+            lie = grad[0] * f[0]
+            for gi, fi in zip(grad[1:], f[1:]):
+                lie = lie + gi * fi
+            if not lie > 0:
+                return False
+    return True
 

@@ -42,6 +42,7 @@ from .contacts import (
     WINDOW,
     HopperTapes,
     enter_windows,
+    stays_positive,
     unproven_legs,
     value,
 )
@@ -125,11 +126,13 @@ def _first_unproven(adv: Any, tp: HopperTapes, status: dict[str, str], contact: 
 def _step_bad(tp: HopperTapes, status: dict[str, str], contact: frozenset,
               adv: Any) -> list[str]:
     """Legs whose guard is not proven positive over the whole step (a priori enclosure,
-    then Taylor enclosures of sub-intervals)."""
+    then monotonicity from the start set, then Taylor enclosures of sub-intervals)."""
     from .crossing import positive_over
 
     bad = []
     for leg in unproven_legs(tp, status, [contact], adv.states()):
+        if stays_positive(tp, leg, [contact], adv.before.box, adv.states()):
+            continue
         g = tp.guard(contact, leg)[0]
         if not positive_over(adv, lambda y, g=g: value(g, y, tp.params)):
             bad.append(leg)

@@ -18,6 +18,7 @@ from .contacts import (
     HopperTapes,
     enter_windows,
     possible_modes,
+    stays_positive,
     unproven_legs,
     value,
 )
@@ -65,7 +66,8 @@ def window_step(tp: HopperTapes, enc: Enclosure, status: dict[str, str],
 
     center, jac = enc.center, enc.jac
     bx, bc = _apriori(fhull, enc.box, span), _apriori(fhull, center, span)
-    bad = unproven_legs(tp, status, modes, bx)
+    bad = [leg for leg in unproven_legs(tp, status, modes, bx)
+           if not stays_positive(tp, leg, modes, enc.box, bx)]
     if bad:  # at the start every point is on its side of these guards (the step before
         # proved it), but not over this step: their windows start with this step, fresh
         return window_step(tp, enc, enter_windows(status, bad), h, fresh | frozenset(bad))
