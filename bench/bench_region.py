@@ -5,17 +5,22 @@
   return map of 16 sample points with ``scipy.integrate.solve_ivp`` (proves nothing).
 * Hopper (symhop law), 2 workers: the core S (one box of half-width ``--hopper-box``
   around the apex fixed point, by contraction) and every level drop from 3.5 m with
-  |theta0|, |phi0| <= ``--drops`` chained into it (C^0 enclosures, tiles split at most
-  ``--split`` times), against the float check a user would write: 1000 simulated drops
-  (proves nothing).  The issue's goal is r = 0.3 in < 10 min on 2 cores.
+  |theta0|, |phi0| <= ``--drops`` chained into it (C^0 enclosures, ``--drop-tiles`` tiles
+  per side, split at most ``--split`` times, ``--shrink`` per return), against the float
+  check a user would write: 1000 simulated drops (proves nothing).  The issue's goal is
+  r = 0.3 in < 10 min on 2 cores.
 
-Run: ``.venv/bin/python bench/bench_region.py [--quick] [--hopper-box 2e-6] [--drops 1e-4]``
-Timings on a shared machine are noisy.
+Run: ``.venv/bin/python bench/bench_region.py [--quick] [--hopper-box 2e-6] [--drops 1e-4]
+[--drop-tiles 1] [--split 0] [--shrink 0.7]``.  Wall and CPU seconds (this process and
+its workers) are printed with the load average before and after: on a shared machine
+the wall time is noisy, the CPU time much less so.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import resource
 import time
 
 import numpy as np
@@ -45,7 +50,10 @@ def main() -> None:
     ap.add_argument("--hopper-box", type=float, default=2e-6)
     ap.add_argument("--drops", type=float, default=1e-4)
     ap.add_argument("--split", type=int, default=0)
+    ap.add_argument("--drop-tiles", type=int, default=1)
+    ap.add_argument("--shrink", type=float, default=0.7)
     args = ap.parse_args()
+    print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores)")
     n = 4 if args.quick else 16
     base = float_baseline(np.linspace(X_STAR - 0.02, X_STAR + 0.02, n))
     t0 = time.perf_counter()
@@ -60,10 +68,17 @@ def main() -> None:
           f"baseline of {n} points {base:.2f} s (proves nothing)")
     if args.quick:
         return
-    hopper_bench(args.hopper_box, args.drops, args.split)
+    hopper_bench(args.hopper_box, args.drops, args.split, args.drop_tiles, args.shrink)
+    print(f"load average at end: {os.getloadavg()[0]:.1f} (2 cores)")
 
 
-def hopper_bench(w: float, r: float, split: int) -> None:
+def _cpu() -> float:
+    """CPU seconds of this process and of its finished workers."""
+    own, kids = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def hopper_bench(w: float, r: float, split: int, tiles: int, shrink: float) -> None:
     from certify.orbit.hopper import analyse_gait
     from certify.region import certify_region
     from certify.region.certificate import norm_matrix
@@ -75,20 +90,21 @@ def hopper_bench(w: float, r: float, split: int) -> None:
     hopper = build_hopper(controller=make_controller("symhop"))
     gait = analyse_gait(hopper, check_fd=False, check_step=False, certify=False)
     y = np.asarray(gait.full.y, dtype=float)
-    plan = ChainPlan((3.5, -r, -r, 0.0, 0.0), (3.5, r, r, 0.0, 0.0), (1,) * 5,
-                     min_side=1.0 / 2 ** split)
-    t0 = time.perf_counter()
+    plan = ChainPlan((3.5, -r, -r, 0.0, 0.0), (3.5, r, r, 0.0, 0.0), (1, tiles, tiles, 1, 1),
+                     min_side=1.0 / (tiles * 2 ** split), shrink=shrink)
+    t0, c0 = time.perf_counter(), _cpu()
     res = certify_region(HopperRegion(), list(y - w), list(y + w), [1] * 5,
                          norm_matrix(np.asarray(gait.full.jacobian, dtype=float)),
                          workers=2, progress=False, drops=plan)
-    total = time.perf_counter() - t0
+    total, cpu = time.perf_counter() - t0, _cpu() - c0
     t0 = time.perf_counter()
     smp = sample_hopper_region(hopper, y, np.array(plan.lower), np.array(plan.upper), n=1000)
     base = time.perf_counter() - t0
     print(f"hopper symhop, core box +-{w:g} (5-D): certified {res.certified} in "
           f"{res.seconds:.0f} s ({res.reason}); drops |theta0|, |phi0| <= {r:g}: proven "
           f"{res.drops_ok} ({len(res.proven_tiles)} of {len(res.chains)} tiles, "
-          f"{res.chain_seconds:.0f} s); total {total:.0f} s on 2 workers; float baseline: "
+          f"{res.chain_seconds:.0f} s); total {total:.0f} s wall, {cpu:.0f} s CPU on 2 "
+          f"workers; float baseline: "
           f"1000 simulated drops {base:.0f} s, {smp.passed} converge (proves nothing)")
 
 
