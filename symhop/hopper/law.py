@@ -4,7 +4,17 @@ A controller gives, for a contact set and a *branch*, the actuator displacements
 ``u(x, p)`` as a CasADi expression.  A branch fixes the value of each discontinuous
 switch of the law (``psi = sign`` of something): the hybrid system gets one mode per
 (contact set, branch), and the switching surface becomes a guard, so no ``sign()``
-is ever integrated.  Continuous kinks (saturations) stay in the flow.
+is ever integrated.  Continuous kinks stay in the flow unless the law splits them too.
+
+A law may split some contact modes only (a saturation acts only where its leg is down):
+the optional methods ``branches(model, contact)`` (the branches of that contact set's
+modes, over all of ``switches``; default: every combination), ``switch_functions(model,
+contact, branch)`` (the functions of the switches *acting* in that mode, by name; a
+switch acts in a contact set when its branches take both values there; default: the
+global ``Switch.function``) and ``branch_label(contact, branch)`` (the mode-name suffix;
+default ``|name+`` / ``|name-`` for each acting switch).  :func:`branches_of`,
+:func:`acting_switches` and :func:`switch_functions_of` read them with those defaults, so
+a law without them builds exactly as before.
 
 Actuators of legs in the air are at rest (``u_i = 0``): the paper's eq 12 only fixes
 ``xi_i u_i``, which leaves ``u_i`` free in flight, and rest is what a real actuator
@@ -17,6 +27,7 @@ imports only this file; :mod:`symhop.hopper.controllers` is their registry.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import product
 from typing import Protocol
 
 import casadi as ca
@@ -54,3 +65,31 @@ def exact_guess(controller: Controller, model: HopperModel) -> ca.SX | None:
     method = getattr(controller, "exact_guess", None)
     return None if method is None else method(model)
 
+
+
+def branches_of(controller: Controller, model: HopperModel,
+                contact: Contact) -> tuple[tuple[int, ...], ...]:
+    """The branches of ``contact``'s modes: ``controller.branches(model, contact)`` when
+    the law has it, else every ``+-1`` combination of its switches (``+1`` first)."""
+    method = getattr(controller, "branches", None)
+    if method is not None:
+        return tuple(tuple(b) for b in method(model, contact))
+    return tuple(product((1, -1), repeat=len(controller.switches(model))))
+
+
+def acting_switches(branches: tuple[tuple[int, ...], ...], n: int) -> tuple[int, ...]:
+    """The indices of the switches that take both values among ``branches`` (``n``
+    switches): those that split the contact set's modes and get a domain row and guards."""
+    return tuple(j for j in range(n) if len({b[j] for b in branches}) > 1)
+
+
+def switch_functions_of(controller: Controller, model: HopperModel, contact: Contact,
+                        branch: tuple[int, ...]) -> dict[str, ca.SX]:
+    """The switch functions ``sigma_j(x, p)`` of the mode (``contact``, ``branch``), by
+    switch name: ``controller.switch_functions`` when the law has it (a function may then
+    depend on the mode, e.g. a stroke saturation's argument on the angle branch), else the
+    global ``Switch.function`` of every switch."""
+    method = getattr(controller, "switch_functions", None)
+    if method is not None:
+        return dict(method(model, contact, branch))
+    return {s.name: s.function for s in controller.switches(model)}
