@@ -61,3 +61,17 @@ def test_a_leg_about_to_lift_off_is_not_proven_to_stay(tapes):
     x0 = _set(0.5 + 3e-6, -7.0)  # above the ground: the guard is negative at the start
     assert not stays_positive(tapes, tapes.legs[0], [contact], x0,
                               _apriori(tapes, contact, x0, 1e-4))
+
+
+def test_the_touchdown_section_is_part_of_the_problem_and_old_files_have_none():
+    """The section changes the enclosure, so it is stored with the problem; a file
+    written before it existed is re-checked without it (as it was made)."""
+    from certify.region.hopper_map import HopperRegion
+    from certify.region.spec import Settings
+
+    spec = HopperRegion()
+    d = spec.as_dict()
+    assert d["touchdown_section"] == spec.touchdown_section > 0
+    assert HopperRegion.from_dict(d, spec.settings) == spec
+    del d["touchdown_section"]
+    assert HopperRegion.from_dict(d, Settings(14, 0.02, 1e-15)).touchdown_section == 0.0

@@ -64,6 +64,9 @@ class HopperRegion:
     kinematics: str = "small"
     settings: Settings = field(default_factory=lambda: Settings(order=14, h0=0.02, tol=1e-15))
     window_step: float = 1e-5  # [s] longest window (contact change) step
+    #: [m] C^0 enclosures first cross the flight section ``z = z0 + touchdown_section``
+    #: (every leg still in the air) and restart from its box; 0: no such section
+    touchdown_section: float = 0.01
     kind: str = "hopper"
 
     @property
@@ -74,12 +77,15 @@ class HopperRegion:
         return {"kind": self.kind, "controller": self.controller,
                 "overrides": [list(o) for o in self.overrides],
                 "kinematics": self.kinematics, "window_step": self.window_step,
+                "touchdown_section": self.touchdown_section,
                 "order": self.settings.order, "h0": self.settings.h0, "tol": self.settings.tol}
 
     @classmethod
     def from_dict(cls, d: dict[str, Any], settings: Settings) -> "HopperRegion":
+        # files written before the touchdown section existed were made without it
         return cls(str(d["controller"]), tuple((str(k), float(v)) for k, v in d["overrides"]),
-                   str(d["kinematics"]), settings, float(d["window_step"]))
+                   str(d["kinematics"]), settings, float(d["window_step"]),
+                   float(d.get("touchdown_section", 0.0)))
 
 
 @lru_cache(maxsize=4)
@@ -97,6 +103,43 @@ def hopper_tapes(spec: HopperRegion) -> tuple[HopperTapes, Section]:
     flight = tapes.flow_expr(frozenset())
     apex = section("apex", model.x, model.p, model.s("zdot"), flight)
     return tapes, apex
+
+
+@lru_cache(maxsize=4)
+def touchdown_section(spec: HopperRegion) -> Section:
+    """The flight section ``z - z0 - spec.touchdown_section = 0`` (crossed falling)."""
+    from symhop.hopper.model import HopperModel
+
+    tapes, _ = hopper_tapes(spec)
+    model = tapes.model
+    assert isinstance(model, HopperModel)
+    g = model.s("z") - model.par("z0") - spec.touchdown_section
+    return section("touchdown", model.x, model.p, g, tapes.flow_expr(frozenset()))
+
+
+def _to_touchdown_section(spec: HopperRegion, tp: HopperTapes,
+                          enc: Enclosure) -> tuple[Enclosure, Any]:
+    """The set's crossing of :func:`touchdown_section` as a new starting box, and the
+    crossing time.
+
+    Every point is at the same height there, so a spread of apex heights becomes a
+    small spread of vertical speeds (``g dz / |zdot|``, 4e-6 for ``dz = 3e-6``) instead
+    of a spread of phases: from the apex at one time, the points touch down at
+    different instants and the stance carries that phase spread (``zdot`` +-1.2e-4 at
+    mid-stance for ``dz = 3e-6``), from which the enclosure makes attitude widths that
+    the true set does not have (the level set stays level).  The image is the crossing
+    of a transversal section (:func:`.crossing.cross`, every leg proven in the air up to
+    it), so the apex map is the composition of this crossing and the map from its box."""
+    from .flow import start
+
+    s = spec.settings
+    stay = [tp.guard(frozenset(), leg)[0] for leg in tp.legs]
+    c = cross(tp.field(frozenset()), touchdown_section(spec), enc, tp.params, h=s.h0,
+              order=s.order, tol=s.tol, stay=stay)
+    out = start(list(c.image))
+    if unproven_legs(tp, {leg: AIR for leg in tp.legs}, [frozenset()], out.box):
+        raise CrossingError("a leg is not in the air at the touchdown section")
+    return out, c.time
 
 
 def _first_unproven(adv: Any, tp: HopperTapes, status: dict[str, str], contact: frozenset,
@@ -168,6 +211,9 @@ def enclose_hopper_box(spec: HopperRegion, box: Sequence[Any], *,
     status = {leg: AIR for leg in tp.legs}
     if unproven_legs(tp, status, [frozenset()], enc.box):
         raise CrossingError("a leg is not in the air at the apex")
+    before = arb(0)
+    if not derivative and spec.touchdown_section > 0:
+        enc, before = _to_touchdown_section(spec, tp, enc)
     h, hw = s.h0, spec.window_step
     fresh: frozenset[str] = frozenset()
     for _ in range(20000):
@@ -177,7 +223,7 @@ def enclose_hopper_box(spec: HopperRegion, box: Sequence[Any], *,
                       tol=s.tol, stay=stay)
             keep = [0, 1, 2, 4, 5]
             dp = arb_mat([[c.dp[i, j] for j in keep] for i in keep]) if derivative else None
-            return BoxImage(tuple(c.image[i] for i in keep), dp, c.time)
+            return BoxImage(tuple(c.image[i] for i in keep), dp, before + c.time)
         if any(st in WINDOW for st in status.values()):
             enc = _rewrap(enc, status, derivative)
             try:
