@@ -64,7 +64,7 @@ class HopperRegion:
     kinematics: str = "small"
     settings: Settings = field(default_factory=lambda: Settings(order=14, h0=0.02, tol=1e-15))
     window_step: float = 1e-5  # [s] longest window (contact change) step
-    #: [m] C^0 enclosures first cross the flight section ``z = z0 + touchdown_section``
+    #: [m] the enclosures first cross the flight section ``z = z0 + touchdown_section``
     #: (every leg still in the air) and restart from its box; 0: no such section
     touchdown_section: float = 0.01
     kind: str = "hopper"
@@ -118,9 +118,9 @@ def touchdown_section(spec: HopperRegion) -> Section:
 
 
 def _to_touchdown_section(spec: HopperRegion, tp: HopperTapes,
-                          enc: Enclosure) -> tuple[Enclosure, Any]:
-    """The set's crossing of :func:`touchdown_section` as a new starting box, and the
-    crossing time.
+                          enc: Enclosure) -> tuple[Enclosure, Any, Any]:
+    """The set's crossing of :func:`touchdown_section` as a new starting box, the
+    crossing time and the crossing map's derivative (full state).
 
     Every point is at the same height there, so a spread of apex heights becomes a
     small spread of vertical speeds (``g dz / |zdot|``, 4e-6 for ``dz = 3e-6``) instead
@@ -129,7 +129,8 @@ def _to_touchdown_section(spec: HopperRegion, tp: HopperTapes,
     mid-stance for ``dz = 3e-6``), from which the enclosure makes attitude widths that
     the true set does not have (the level set stays level).  The image is the crossing
     of a transversal section (:func:`.crossing.cross`, every leg proven in the air up to
-    it), so the apex map is the composition of this crossing and the map from its box."""
+    it), so the apex map is the composition of this crossing and the map from its box,
+    and its derivative the product of the two enclosed derivatives."""
     from .flow import start
 
     s = spec.settings
@@ -139,7 +140,7 @@ def _to_touchdown_section(spec: HopperRegion, tp: HopperTapes,
     out = start(list(c.image))
     if unproven_legs(tp, {leg: AIR for leg in tp.legs}, [frozenset()], out.box):
         raise CrossingError("a leg is not in the air at the touchdown section")
-    return out, c.time
+    return out, c.time, c.dp
 
 
 def _first_unproven(adv: Any, tp: HopperTapes, status: dict[str, str], contact: frozenset,
@@ -198,7 +199,10 @@ def enclose_hopper_box(spec: HopperRegion, box: Sequence[Any], *,
     window's wide Jacobian enclosure is not multiplied through the stance after it:
     at half-width 1e-4 of the level drops the image is 1.2e-6 wide in ``z`` instead of
     4.5e-6 (a Lohner QR wrap of the parallelepiped measured 4.5e-6 too).  Around the
-    lift-off windows the Lohner form is kept (:func:`_rewrap`)."""
+    lift-off windows the Lohner form is kept (:func:`_rewrap`).
+
+    With ``spec.touchdown_section > 0`` the set first crosses a flight section just
+    above the ground and restarts from its box (:func:`_to_touchdown_section`)."""
     from flint import arb, arb_mat
 
     from .flow import start
@@ -211,9 +215,9 @@ def enclose_hopper_box(spec: HopperRegion, box: Sequence[Any], *,
     status = {leg: AIR for leg in tp.legs}
     if unproven_legs(tp, status, [frozenset()], enc.box):
         raise CrossingError("a leg is not in the air at the apex")
-    before = arb(0)
-    if not derivative and spec.touchdown_section > 0:
-        enc, before = _to_touchdown_section(spec, tp, enc)
+    before, dp1 = arb(0), None
+    if spec.touchdown_section > 0:
+        enc, before, dp1 = _to_touchdown_section(spec, tp, enc)
     h, hw = s.h0, spec.window_step
     fresh: frozenset[str] = frozenset()
     for _ in range(20000):
@@ -222,7 +226,9 @@ def enclose_hopper_box(spec: HopperRegion, box: Sequence[Any], *,
             c = cross(tp.field(frozenset()), apex, enc, tp.params, h=h, order=s.order,
                       tol=s.tol, stay=stay)
             keep = [0, 1, 2, 4, 5]
-            dp = arb_mat([[c.dp[i, j] for j in keep] for i in keep]) if derivative else None
+            # chain rule: DP(x) = DP2(P1(x)) DP1(x), with P1(x) in the section's box
+            full = c.dp if dp1 is None else c.dp * dp1
+            dp = arb_mat([[full[i, j] for j in keep] for i in keep]) if derivative else None
             return BoxImage(tuple(c.image[i] for i in keep), dp, before + c.time)
         if any(st in WINDOW for st in status.values()):
             enc = _rewrap(enc, status, derivative)
