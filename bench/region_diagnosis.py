@@ -15,8 +15,9 @@ Two measurements on the same boxes (``docs/certified-gait.md``, *Diagnosis*):
   (:func:`certify.region.hopper_map.enclose_hopper_box`), its radius per coordinate and
   its CPU time.
 
-Run: ``.venv/bin/python bench/region_diagnosis.py [--enclose]`` (the float part takes
-seconds; each enclosure ~40 s CPU).  Timings on a shared machine are noisy.
+Run: ``.venv/bin/python bench/region_diagnosis.py [--enclose] [--section 0]`` (the float
+part takes seconds; each enclosure ~40 s CPU; ``--section 0`` encloses without the
+touchdown section, as in session 3).  Timings on a shared machine are noisy.
 """
 
 from __future__ import annotations
@@ -84,7 +85,8 @@ def boxes(y_star: np.ndarray) -> list[tuple[str, np.ndarray, np.ndarray]]:
     return out
 
 
-def enclosure_radius(c: np.ndarray, hw: np.ndarray) -> tuple[np.ndarray | None, float, str]:
+def enclosure_radius(c: np.ndarray, hw: np.ndarray,
+                     section: float) -> tuple[np.ndarray | None, float, str]:
     from flint import arb
 
     from certify.region.hopper_map import HopperRegion, enclose_hopper_box
@@ -93,16 +95,22 @@ def enclosure_radius(c: np.ndarray, hw: np.ndarray) -> tuple[np.ndarray | None, 
     box = [ball_of(a - b, a + b) if b > 0 else arb(float(a)) for a, b in zip(c, hw)]
     t0 = time.process_time()
     try:
-        res = enclose_hopper_box(HopperRegion(), box, derivative=False)
+        res = enclose_hopper_box(HopperRegion(touchdown_section=section), box,
+                                 derivative=False)
     except (RuntimeError, ValueError) as exc:
         return None, time.process_time() - t0, str(exc)
     return np.array([float(v.rad()) for v in res.image]), time.process_time() - t0, ""
 
 
 def main() -> None:
+    from certify.region.hopper_map import HopperRegion
+
     ap = argparse.ArgumentParser()
     ap.add_argument("--enclose", action="store_true",
                     help="also the C^0 enclosures of the boxes up to 1e-4 (~40 s CPU each)")
+    ap.add_argument("--section", type=float, default=HopperRegion().touchdown_section,
+                    metavar="M", help="height of the touchdown section above z0 [m] "
+                    "(0: none, the enclosure of session 3)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     pm, y_star = _setup()
@@ -111,7 +119,7 @@ def main() -> None:
     for name, c, hw in boxes(y_star):
         line = f"  {name:22s} true " + " ".join(f"{v:.2g}" for v in true_radius(pm, c, hw))
         if args.enclose and max(hw) <= 1e-4:
-            rad, cpu, err = enclosure_radius(c, hw)
+            rad, cpu, err = enclosure_radius(c, hw, args.section)
             line += (f" | enclosure: {err}" if rad is None else
                      " | enclosure " + " ".join(f"{v:.2g}" for v in rad))
             line += f" ({cpu:.0f} s CPU)"
