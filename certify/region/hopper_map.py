@@ -222,9 +222,7 @@ def enclose_hopper_box(spec: HopperRegion, box: Sequence[Any], *,
     fresh: frozenset[str] = frozenset()
     for _ in range(20000):
         if all(st == LEFT for st in status.values()):
-            stay = [tp.guard(frozenset(), leg)[0] for leg in tp.legs]
-            c = cross(tp.field(frozenset()), apex, enc, tp.params, h=h, order=s.order,
-                      tol=s.tol, stay=stay)
+            c = _to_apex(tp, apex, enc, s, h)
             keep = [0, 1, 2, 4, 5]
             # chain rule: DP(x) = DP2(P1(x)) DP1(x), with P1(x) in the section's box
             full = c.dp if dp1 is None else c.dp * dp1
@@ -268,6 +266,13 @@ def enclose_hopper_box(spec: HopperRegion, box: Sequence[Any], *,
         if all(st not in WINDOW for st in status.values()):
             enc = nxt.end()
     raise CrossingError("too many steps before the apex")
+
+
+def _to_apex(tp: HopperTapes, apex: Section, enc: Enclosure, s: Settings, h: float) -> Any:
+    """The crossing of the apex, every leg proven in the air up to it."""
+    stay = [tp.guard(frozenset(), leg)[0] for leg in tp.legs]
+    return cross(tp.field(frozenset()), apex, enc, tp.params, h=h, order=s.order, tol=s.tol,
+                 stay=stay)
 
 
 def _rewrap(enc: Enclosure, status: dict[str, str], derivative: bool) -> Enclosure:
