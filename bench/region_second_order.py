@@ -66,7 +66,9 @@ class EntrySet:
     name: str
     centre: np.ndarray  # (6,)
     basis: np.ndarray  # (6, m)
-    w: float
+    w: float  # half-width of d
+    t_end: float  # [s] stance time T
+    tile: float  # the drop tile's (or apex box's) half-width this set stands for
 
 
 @dataclasses.dataclass(frozen=True)
@@ -85,10 +87,11 @@ class Radii:
 
 # ---------------------------------------------------------------- float side (the truth)
 
-def float_setup() -> tuple[Any, Any, np.ndarray, np.ndarray, float]:
-    """``(hopper, config, c, M5, T)``: the level drop's state 1 ms after touchdown, the
-    secant Jacobian of that state in the apex coordinates (z, theta, phi, thetadot,
-    phidot; step 1e-6), and the stance time ``T`` (up to 2 ms before lift-off)."""
+def float_setup() -> tuple[Any, Any, np.ndarray, np.ndarray, float, float]:
+    """``(hopper, config, c, M5, T, t_stop)``: the level drop's state 1 ms after
+    touchdown, the secant Jacobian of that state in the apex coordinates (z, theta, phi,
+    thetadot, phidot; step 1e-6), the stance time ``T`` from there, and the time after
+    the apex where every measurement stops (2 ms before the level drop's lift-off)."""
     from symhop import simulate
     from symhop.engine import DEFAULT
     from symhop.hopper import build_hopper, make_controller
@@ -109,7 +112,7 @@ def float_setup() -> tuple[Any, Any, np.ndarray, np.ndarray, float]:
     s = 1e-6
     m5 = np.column_stack([(at_entry(a0 + s * e) - at_entry(a0 - s * e)) / (2 * s)
                           for e in np.eye(5)])
-    return hopper, cfg, at_entry(a0), m5, t_lo - t_e - 2e-3
+    return hopper, cfg, at_entry(a0), m5, t_lo - t_e - 2e-3, t_lo - 2e-3
 
 
 def sample_deviations(m: int, w: float, n: int = 200) -> np.ndarray:
@@ -306,7 +309,7 @@ def run_c2(es: EntrySet, t_end: float, plain: bool = False) -> tuple[Radii, np.n
     ``sum_j |Dphi_T(c) M|_ij w`` (float) for the table."""
     from flint import arb_mat
 
-    from certify.region.flow import eye, to_mat
+    from certify.region.flow import _intersect, eye, to_mat
 
     _, _, s = stance()
     n, m = es.basis.shape
@@ -323,8 +326,7 @@ def run_c2(es: EntrySet, t_end: float, plain: bool = False) -> tuple[Radii, np.n
             form = _lohner(form, jay, kvv, plain)
             enc_c, nxt = adv_c.end(), adv_v.end()
             box = _c2_box(enc_c.center, enc_c.jac, _tensor(form), m, es.w)
-            both = tuple(a.intersection(b) if a.overlaps(b) else _disjoint()
-                         for a, b in zip(box, nxt.box))
+            both = tuple(_intersect(a, b) for a, b in zip(box, nxt.box))
             enc_v = dataclasses.replace(nxt, box=both)
             t, steps = t + Fraction(used), steps + 1
             h = _next(adv_v, used, Fraction(t_end) - t)
@@ -340,16 +342,15 @@ def run_c2(es: EntrySet, t_end: float, plain: bool = False) -> tuple[Radii, np.n
 def _quad_parts(hess: Any, m: int, w: float) -> tuple[np.ndarray, np.ndarray]:
     """Radii of ``1/2 H[d, d]`` due to ``mid(H)`` and to ``rad(H)`` (floats, for the
     table: a diagonal pair spans ``[0, w^2]/2``, an off-diagonal one ``[-w^2, w^2]``)."""
-    weight = [w * w / 4 if a == b else w * w for a, b in _pairs(m)]
-    mid = np.array([[abs(float(hess[i, q].mid())) for q in range(len(weight))]
+    diag = np.array([a == b for a, b in _pairs(m)])
+    mid = np.array([[abs(float(hess[i, q].mid())) for q in range(len(diag))]
                     for i in range(hess.nrows())])
-    rad = np.array([[float(hess[i, q].rad()) for q in range(len(weight))]
+    rad = np.array([[float(hess[i, q].rad()) for q in range(len(diag))]
                     for i in range(hess.nrows())])
-    return mid @ np.array(weight), rad @ (2 * np.array(weight))
-
-
-def _disjoint() -> Any:
-    raise RuntimeError("disjoint C^1 and C^2 enclosures of one set: arithmetic error")
+    # radius of H_aa [0, w^2] / 2: |mid| w^2 / 4 from the midpoint, rad w^2 / 2 at most
+    # from the radius; of H_ab [-w^2, w^2]: |mid| w^2 and rad w^2
+    return (mid @ np.where(diag, w * w / 4, w * w),
+            rad @ np.where(diag, w * w / 2, w * w))
 
 
 # ------------------------------------------------------------------------------- driver
@@ -378,17 +379,17 @@ def _fmt(v: np.ndarray | None) -> str:
     return "  failed" if v is None else " ".join(f"{x:8.2g}" for x in v)
 
 
-def measure(hopper: Any, cfg: Any, es: EntrySet, t_end: float, plain: bool
+def measure(hopper: Any, cfg: Any, es: EntrySet, plain: bool
             ) -> dict[str, np.ndarray | None]:
     """One entry set: print (a), the linear part, (b), (c); return the radii by method."""
     t0 = time.process_time()
     ds = sample_deviations(es.basis.shape[1], es.w)
-    pts = true_images(hopper, cfg, es, t_end, ds)
+    pts = true_images(hopper, cfg, es, es.t_end, ds)
     true = (pts.max(0) - pts.min(0)) / 2
     t_true = time.process_time() - t0
-    c1 = run_c1(es, t_end)
-    c2, lin = run_c2(es, t_end, plain)
-    print(f"{es.name} w={es.w:g}")
+    c1 = run_c1(es, es.t_end)
+    c2, lin = run_c2(es, es.t_end, plain)
+    print(f"{es.name}: w = {es.tile:g}, T = {es.t_end:.6f} s")
     print(f"  (a) true   {_fmt(true)}  ({len(ds)} points, {t_true:.1f} s CPU)")
     print(f"      linear {_fmt(lin)}  (|Dphi_T(c) M| w, float)")
     for tag, r in (("(b) C^1 ", c1), ("(c) C^2 ", c2)):
@@ -408,41 +409,92 @@ def _pick(rad: np.ndarray | None, k: int | None) -> float:
     return float(np.max(rad) if k is None else rad[k])
 
 
-def entry_sets(c: np.ndarray, m5: np.ndarray, names: Sequence[str],
-               ws: Sequence[float]) -> list[EntrySet]:
+class _Entered(Exception):
+    """Raised by the spy below with the enclosure after the first touchdown window."""
+
+
+def window_box(w: float, t_stop: float) -> EntrySet:
+    """The region code's own stance entry: the box of the C^0 enclosure of the drop tile
+    ``{3.5} x [-w, w]^2 x {0}^2`` just after the touchdown window ends (every leg proven
+    in contact), written as ``mid + diag(rad) d``, ``|d|_inf <= 1`` (radii rounded up).
+    ``t_stop``: the time after the apex where the stance measurement stops."""
+    import math
+
+    from flint import arb
+
+    import certify.region.window as window
+    from certify.region.contacts import CONTACT
+    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+    from certify.region.intervals import ball_of
+
+    step = window.window_step
+
+    def spy(tp: Any, enc: Any, status: dict[str, str], h: float,
+            fresh: frozenset = frozenset()) -> Any:
+        out = step(tp, enc, status, h, fresh)
+        if all(st == CONTACT for st in out[1].values()):
+            raise _Entered(out[0])
+        return out
+
+    window.window_step = spy  # read-only use: the module is restored below
+    try:
+        enclose_hopper_box(HopperRegion(), [arb(3.5), ball_of(-w, w), ball_of(-w, w),
+                                            arb(0), arb(0)], derivative=False)
+        raise RuntimeError("the enclosure reached the apex without a stance")
+    except _Entered as got:
+        enc = got.args[0]
+    finally:
+        window.window_step = step
+    mid = np.array([float(v.mid()) for v in enc.box])
+    # the radius reaches both ends from the rounded midpoint, plus 4 ulp for the roundings
+    rad = [max(float(v.upper()) - m, m - float(v.lower())) for v, m in zip(enc.box, mid)]
+    rad = [r + 4 * math.ulp(abs(m) + r) for r, m in zip(rad, mid)]
+    return EntrySet(f"window box (drop tile +-{w:g}, region code)", mid, np.diag(rad), 1.0,
+                    t_stop - float(enc.t.mid()), w)
+
+
+def entry_sets(c: np.ndarray, m5: np.ndarray, t_end: float, t_stop: float,
+               names: Sequence[str], ws: Sequence[float]) -> list[EntrySet]:
     bases = {"tile": m5[:, [1, 2]], "5d": m5}
     labels = {"tile": "drop tile (theta0, phi0) at stance entry",
               "5d": "5-D apex box (z, theta, phi, rates) at stance entry"}
-    return [EntrySet(labels[k], c, bases[k], w) for k in names for w in ws]
+    out = []
+    for k in names:
+        for w in ws:
+            out.append(window_box(w, t_stop) if k == "window" else
+                       EntrySet(labels[k], c, bases[k], w, t_end, w))
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--w", type=float, nargs="+", default=[1e-5, 1e-4, 1e-3, 1e-2],
                     help="half-widths of the apex-coordinate deviations (default: %(default)s)")
-    ap.add_argument("--sets", nargs="+", choices=("tile", "5d"), default=["tile"],
-                    help="entry sets: the drop tile's two directions, or the 5-D apex box")
+    ap.add_argument("--sets", nargs="+", choices=("tile", "5d", "window"), default=["tile"],
+                    help="entry sets: the drop tile's two directions, the 5-D apex box, or "
+                         "the region code's box after the touchdown window (6-D, slow)")
     ap.add_argument("--plain", action="store_true",
                     help="keep the second-derivative tensor as a plain ball tensor (no QR)")
     args = ap.parse_args()
     if any(not (0 < w <= 0.05) for w in args.w):
         ap.error("--w: half-widths must be in (0, 0.05]")
     wall = time.perf_counter()
-    hopper, cfg, c, m5, t_end = float_setup()
-    print(f"stance entry c = level drop 1 ms after touchdown; T = {t_end:.6f} s; load "
-          f"{os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    hopper, cfg, c, m5, t_end, t_stop = float_setup()
+    print(f"stance entry c = level drop 1 ms after touchdown (window boxes: where the "
+          f"window ends); load {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print(f"radii per coordinate at T: {' '.join(f'{k:>8s}' for k in COORDS)}")
-    results: dict[str, list[dict[str, np.ndarray | None]]] = {}
-    for es in entry_sets(c, m5, args.sets, args.w):
-        results.setdefault(es.name, []).append(measure(hopper, cfg, es, t_end, args.plain))
+    results: dict[str, list[tuple[float, dict[str, np.ndarray | None]]]] = {}
+    for kind in args.sets:
+        for es in entry_sets(c, m5, t_end, t_stop, [kind], args.w):
+            results.setdefault(kind, []).append((es.tile, measure(hopper, cfg, es, args.plain)))
     print("\nfit r(w) = c0 w + c2 w^2 + c3 w^3 (relative least squares over the widths)")
-    for name, rows in results.items():
+    for kind, rows in results.items():
         for meth in ("true", "C^1", "C^2"):
             for k in (0, 3, None):
-                cs = fit(args.w, [_pick(r[meth], k) for r in rows])
+                cs = fit([w for w, _ in rows], [_pick(r[meth], k) for _, r in rows])
                 label = "max" if k is None else COORDS[k]
                 if cs is not None:
-                    print(f"  {name[:9]:9s} {meth:4s} {label:5s} c0 {cs[0]:9.3g}  "
+                    print(f"  {kind:6s} {meth:4s} {label:5s} c0 {cs[0]:9.3g}  "
                           f"c2 {cs[1]:9.3g}  c3 {cs[2]:9.3g}")
     print(f"\n{time.perf_counter() - wall:.0f} s wall; load {os.getloadavg()[0]:.1f}")
 
