@@ -86,11 +86,10 @@ class Radii:
     quad: tuple[np.ndarray, ...] = ()  # C^2: the radius of 1/2 H[d, d] from mid(H), rad(H)
 
 
-def float_setup() -> tuple[Any, Any, np.ndarray, np.ndarray, float, float]:
-    """``(hopper, config, c, M5, T, t_stop)``: the level drop's state 1 ms after
-    touchdown, the secant Jacobian of that state in the apex coordinates (z, theta, phi,
-    thetadot, phidot; step 1e-6), the stance time ``T`` from there, and the time after
-    the apex where every measurement stops (2 ms before the level drop's lift-off)."""
+def float_setup() -> tuple[Any, Any, np.ndarray, np.ndarray, float]:
+    """``(hopper, config, c, M5, T)``: the level drop's state 1 ms after touchdown, the
+    secant Jacobian of that state in the apex coordinates (z, theta, phi, thetadot,
+    phidot; step 1e-6), and the stance time ``T`` from there (to 2 ms before lift-off)."""
     hopper = build_hopper(controller=make_controller("symhop"))
     cfg = DEFAULT.with_(rtol=1e-14, atol=1e-16, event_tol=1e-14)
     ev = simulate(hopper.system, hopper.initial_state(3.5), 1.2, config=cfg).events
@@ -103,7 +102,7 @@ def float_setup() -> tuple[Any, Any, np.ndarray, np.ndarray, float, float]:
     a0, s = np.array([3.5, 0, 0, 0, 0.0]), 1e-6
     m5 = np.column_stack([(at_entry(a0 + s * e) - at_entry(a0 - s * e)) / (2 * s)
                           for e in np.eye(5)])
-    return hopper, cfg, at_entry(a0), m5, t_lo - t_e - 2e-3, t_lo - 2e-3
+    return hopper, cfg, at_entry(a0), m5, t_lo - t_e - 2e-3
 
 
 def sample_deviations(m: int, w: float, n: int = 200) -> np.ndarray:
@@ -323,11 +322,11 @@ def _pick(rad: np.ndarray | None, k: int | None) -> float:
     return float("nan") if rad is None else float(np.max(rad) if k is None else rad[k])
 
 
-def window_box(w: float, t_stop: float) -> EntrySet:
+def window_box(w: float, hopper: Any, cfg: Any) -> EntrySet:
     """The region code's own stance entry: the box of the C^0 enclosure of the drop tile
     ``{3.5} x [-w, w]^2 x {0}^2`` just after the touchdown window ends (every leg proven
     in contact), written as ``mid + diag(rad) d``, ``|d|_inf <= 1`` (radii rounded up).
-    ``t_stop``: the time after the apex where the stance measurement stops."""
+    ``T``: 2 ms before the box centre's own lift-off (float engine, four-leg mode)."""
     step, got = window.window_step, []
 
     def spy(tp: Any, enc: Any, status: dict[str, str], h: float,
@@ -353,14 +352,16 @@ def window_box(w: float, t_stop: float) -> EntrySet:
     # the radius reaches both ends from the rounded midpoint, plus 4 ulp for the roundings
     rad = [max(float(v.upper()) - m, m - float(v.lower())) for v, m in zip(enc.box, mid)]
     rad = [r + 4 * math.ulp(abs(m) + r) for r, m in zip(rad, mid)]
+    ev = simulate(hopper.system, mid, 0.2, mode=contact_name(FOUR), config=cfg).events
     return EntrySet(f"window box (drop tile +-{w:g}, region code)", mid, np.diag(rad), 1.0,
-                    t_stop - float(enc.t.mid()), w)
+                    ev[0].time - 2e-3, w)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--w", type=float, nargs="+", default=[1e-5, 1e-4, 1e-3, 1e-2],
-                    help="half-widths of the apex-coordinate deviations (default: %(default)s)")
+    ap.add_argument("--w", type=float, nargs="+", default=[1e-5, 1e-4, 1e-3],
+                    help="half-widths of the apex-coordinate deviations (default: %(default)s;"
+                         " 1e-2 takes much longer)")
     ap.add_argument("--sets", nargs="+", choices=("tile", "5d", "window"), default=["tile"],
                     help="entry sets: the drop tile's two directions, the 5-D apex box, or "
                          "the region code's box after the touchdown window (6-D, slow)")
@@ -370,7 +371,7 @@ def main() -> None:
     if any(not (0 < w <= 0.05) for w in args.w):
         ap.error("--w: half-widths must be in (0, 0.05]")
     wall = time.perf_counter()
-    hopper, cfg, c, m5, t_end, t_stop = float_setup()
+    hopper, cfg, c, m5, t_end = float_setup()
     print(f"stance entry: the level drop 1 ms after touchdown (window: where the region "
           f"code's window ends); load {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     print(f"radii per coordinate at T: {' '.join(f'{k:>8s}' for k in COORDS)}")
@@ -380,7 +381,7 @@ def main() -> None:
         rows = []
         for w in args.w:
             try:
-                es = (window_box(w, t_stop) if kind == "window" else
+                es = (window_box(w, hopper, cfg) if kind == "window" else
                       EntrySet(bases[kind][0], c, bases[kind][1], w, t_end, w))
             except RuntimeError as exc:
                 print(f"{kind} w = {w:g}: no entry set ({exc})")
