@@ -10,10 +10,11 @@
   check a user would write: 1000 simulated drops (proves nothing).  The issue's goal is
   r = 0.3 in < 10 min on 2 cores.
 
-Run: ``.venv/bin/python bench/bench_region.py [--quick] [--hopper-box 2e-6] [--drops 1e-4]
-[--drop-tiles 1] [--split 0] [--shrink 0.7]``.  Wall and CPU seconds (this process and
-its workers) are printed with the load average before and after: on a shared machine
-the wall time is noisy, the CPU time much less so.
+Run: ``.venv/bin/python bench/bench_region.py [--quick] [--hopper-box 1e-4] [--drops 3e-4]
+[--drop-tiles 1] [--split 0] [--shrink 0.7]`` (the defaults are the report's run; the
+session-4 certificate is ``--drops 6e-4 --drop-tiles 2 --split 1 --shrink 8``).  Wall
+and CPU seconds (this process and its workers) are printed with the load average before
+and after: on a shared machine the wall time is noisy, the CPU time much less so.
 """
 
 from __future__ import annotations
@@ -47,8 +48,8 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="Van der Pol with 4 boxes, no hopper")
-    ap.add_argument("--hopper-box", type=float, default=2e-6)
-    ap.add_argument("--drops", type=float, default=1e-4)
+    ap.add_argument("--hopper-box", type=float, default=1e-4)
+    ap.add_argument("--drops", type=float, default=3e-4)
     ap.add_argument("--split", type=int, default=0)
     ap.add_argument("--drop-tiles", type=int, default=1)
     ap.add_argument("--shrink", type=float, default=0.7)

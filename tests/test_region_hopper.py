@@ -106,3 +106,48 @@ def test_c0_image_of_a_5d_box_keeps_the_phase_correlation_at_lift_off():
         first = next(o for o in traj.observations if o.time > 0.1)
         for ball, v in zip(res.image, np.asarray(first.x)[[0, 1, 2, 4, 5]]):
             assert ball.lower() - 1e-10 <= v <= ball.upper() + 1e-10, (ball, v)
+
+
+@pytest.mark.slow
+def test_a_spread_of_apex_heights_makes_no_attitude_width():
+    """Regression for the touchdown section: a box spread only in z (+-3e-6) around the
+    fixed point maps to a level set; without the section its C^0 image was +-1e-6 to
+    +-2.8e-6 in the attitude coordinates (the phase spread in the stance), with it
+    +-3.6e-10 at most (docs/certified-gait.md, Diagnosis, session 4)."""
+    from flint import arb
+
+    from certify.orbit.hopper import analyse_gait
+    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+    from certify.region.intervals import ball_of
+    from symhop.hopper import build_hopper, make_controller
+
+    g = analyse_gait(build_hopper(controller=make_controller("symhop")), check_fd=False,
+                     check_step=False, certify=False)
+    y = np.asarray(g.full.y, dtype=float)
+    box = [ball_of(y[0] - 3e-6, y[0] + 3e-6)] + [arb(float(v)) for v in y[1:]]
+    res = enclose_hopper_box(HopperRegion(), box, derivative=False)
+    assert max(float(v.rad()) for v in res.image[1:]) < 1e-8
+
+
+@pytest.mark.slow
+def test_an_off_centre_tile_of_3e_4_gets_through_its_first_return():
+    """Regression for the monotone contact proof: the tile [0, 6e-4]^2 failed in its
+    first return with 'leg l1: transversality of its lift-off not proven' (a leg just
+    down was sent into a lift-off window); its enclosure now holds simulated returns."""
+    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+    from certify.region.intervals import ball_of
+    from symhop.hopper import build_hopper, make_controller
+    from symhop.hopper.analysis import apex_observer
+    from symhop.simulate import simulate
+
+    lo, hi = 0.0, 6e-4
+    res = enclose_hopper_box(HopperRegion(), [ball_of(3.5, 3.5), ball_of(lo, hi),
+                                             ball_of(lo, hi), ball_of(0.0, 0.0),
+                                             ball_of(0.0, 0.0)], derivative=False)
+    hopper = build_hopper(controller=make_controller("symhop"))
+    for th, ph in np.random.default_rng(7).uniform(lo, hi, size=(8, 2)):
+        traj = simulate(hopper.system, np.array([3.5, th, ph, 0.0, 0.0, 0.0]), 1.9,
+                        observers=(apex_observer(hopper),))
+        first = next(o for o in traj.observations if o.time > 0.1)
+        for ball, v in zip(res.image, np.asarray(first.x)[[0, 1, 2, 4, 5]]):
+            assert ball.lower() - 1e-10 <= v <= ball.upper() + 1e-10, (ball, v)

@@ -12,10 +12,13 @@ ORDER = 55
 
 VDP_HALF = 0.01
 VDP_BOXES = 4
-HOPPER_HALF = 2e-6  # the contracting core S: one 5-D box (docs/certified-gait.md)
-DROPS_R = 1e-4  # level drops chained into S (docs: the largest measured in time)
+HOPPER_HALF = 1e-4  # the contracting core S: one 5-D box (docs/certified-gait.md)
+DROPS_R = 3e-4  # level drops chained into S, one tile (docs: a larger r in a longer run)
 BASIN_N = 11
 GOAL_R = 0.3
+# docs/certified-gait.md: the largest r proven, and how
+LONG_RUN = ("6e-4 (2 x 2 tiles of half-width 3e-4 chained into the same core in 2 "
+            "returns, 22 min wall at load ~10 on 2 cores)")
 
 
 def _plot(basin, hop, drops_r: float, drop_samples, path: Path) -> None:
@@ -195,10 +198,15 @@ def _hopper_text(hop, hop_ok: bool, hop_why: str, samples, drops) -> str:
         f"{drops.passed} of {drops.n} random drops in the square converge (worst last-apex "
         f"/ start distance ratio {samples.worst_ratio:.1g} and {drops.worst_ratio:.1g}). "
         f"The goal (every level drop with |theta0|, |phi0| <= {GOAL_R}) is NOT reached. "
-        f"This page's run proves r = {DROPS_R:g} in minutes; a longer run proves r = 4e-4 "
-        "(16 tiles, chains of up to 3 returns, 21 min, verified in 14 min; the command is "
-        "in `docs/certified-gait.md`). What limits r is the enclosure, not the map "
-        "(`bench/region_diagnosis.py`): near the level gait the map's own second-order "
-        "term is at most 7.5e-4 w^2 for a tile of half-width w, the C^0 enclosure's about "
-        "110 w^2. At the present method r = 0.3 needs about 9e6 tiles of about a CPU-minute "
-        "each; second-order (Taylor-model) enclosures through the stance are the next step.")
+        f"This page's run proves r = {DROPS_R:g} in minutes; a longer run proves "
+        f"r = {LONG_RUN} (the command is in `docs/certified-gait.md`). Session 4 made "
+        "the enclosures tight where the map is: the set first crosses a flight section "
+        "just above the ground, so a spread of apex heights is no longer a spread of "
+        "phases through the stance (5-D box +-3e-6: image 1.15e-8, true 1.0e-8; before "
+        f"1.9e-6), and the core is {HOPPER_HALF / 2e-6:.0f} times as wide as in session 3 "
+        "(2e-6). What limits r "
+        "now is a drop tile's first return: its touchdown windows decide the legs' "
+        "contact statuses on the whole set, which fails for a tile of half-width 1e-3, "
+        "and its image is still about 110 w^2 wide in z (true: at most 7.5e-4 w^2) "
+        "(`bench/region_diagnosis.py`). At half-width 3e-4, r = 0.3 would take about "
+        "1e6 tiles.")
