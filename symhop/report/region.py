@@ -18,7 +18,7 @@ BASIN_N = 11
 GOAL_R = 0.3
 # docs/certified-gait.md: the largest r proven, and how
 LONG_RUN = ("6e-4 (2 x 2 tiles of half-width 3e-4 chained into the same core in 2 "
-            "returns, 22 min wall at load ~10 on 2 cores)")
+            "returns, 22 min wall at load ~10 on 2 cores; `symhop verify` 23 min)")
 
 
 def _plot(basin, hop, drops_r: float, drop_samples, path: Path) -> None:
