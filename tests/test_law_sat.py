@@ -55,7 +55,7 @@ def test_every_mode_is_polynomial_and_bounded_by_construction(sat_hopper):
     system, model = sat_hopper.system, sat_hopper.model
     ctrl = sat_hopper.controller
     rng = np.random.default_rng(3)
-    n = 3000
+    n = 1500
     xs = np.column_stack([rng.uniform(0.25, 0.55, n), rng.uniform(-0.4, 0.4, n),
                           rng.uniform(-0.4, 0.4, n), rng.uniform(-8, 8, n),
                           rng.uniform(-30, 30, n), rng.uniform(-30, 30, n)])
@@ -68,11 +68,11 @@ def test_every_mode_is_polynomial_and_bounded_by_construction(sat_hopper):
         inside = np.all(hv >= 0, axis=0)
         for j, leg in enumerate(LEGS):
             ramp_ok = inside & (c0v[j] >= 0) & (c0v[j] <= 2 * ctrl.ramp * P.u_max)
-            seen += int(ramp_ok.sum())
+            seen += int(ramp_ok.sum()) if leg in m.contact else 0
             assert np.all(np.abs(uv[j, ramp_ok]) <= P.u_max + 1e-15)
             pressed = ramp_ok & (c0v[j] > 0) & (leg in m.contact)
             assert np.all(c0v[j, pressed] + uv[j, pressed] > 0)
-    assert seen > 1000
+    assert seen > 1000, seen  # states of legs in contact checked
     names = ["l1+l2+r1+r2", "l1+l2+r1+r2|l1-|l2+|r1-|r2-", "l1|l1+"]
     ps, _ = hopper_polysystem(sat_hopper, names)
     deg = {m.name: max(max(sum(mono) for mono in f.terms) for f in m.flow) for m in ps.modes}

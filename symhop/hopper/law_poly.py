@@ -60,8 +60,8 @@ What is not kept, and why (``docs/certified-gait.md``):
   0.005, 2.6-3.5 at 0.002-0.004), so a rate term linear near the gait asks for ``>= 0.17
   m`` at 28 rad/s, and an odd polynomial increasing up to that rate peaks at ``>= 2/3``
   (cubic) or ``8/15`` (quintic) of it: more than ``u_max`` (``docs/certified-gait.md``).
-  The saturations of ``symhop`` as mode splits multiply the 16 contact modes by ``3^4``
-  or more;
+  With hard stroke saturations as mode splits (``symhop-sat``,
+  :mod:`~symhop.hopper.law_sat`: 256 modes) test 3 is met;
 * **no** ``u_eps``: the ramp's factor ``c0_i`` already makes the compression's sign the
   body's, and a constant offset would inject power ``k u_eps dz_i/dt`` that no
   energy-error claim could absorb;
