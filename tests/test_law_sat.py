@@ -117,3 +117,19 @@ def test_existing_laws_keep_their_modes():
     assert len(paper.modes[paper.mode_index("flight|energy+")].domain) == 5
     assert len(build_hopper(P, make_controller("symhop-poly")).system.modes) == 16
     assert HopperModel().kinematics == "small"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("kinematics", ["small", "exact"])
+def test_angle_saturated_meets_all_three(kinematics):
+    """``symhop-sat-angle`` (904 modes; its engine compile takes 6-22 min on the 2-core
+    machine, hence slow): all three experiments met with both kinematics, where
+    ``symhop-sat`` misses test 3 with the exact kinematics (docs/certified-gait.md)."""
+    from symhop.experiments import run_test
+
+    hopper = build_hopper(P, make_controller("symhop-sat-angle"), kinematics)
+    assert len(hopper.system.modes) == 904
+    for test in ("test1", "test2", "test3"):
+        m = run_test(test, hopper=hopper).measures
+        assert m.targets_met, (test, m.status, m.message)
+        assert m.max_stroke <= P.u_max and m.max_compression <= P.c_max
