@@ -78,7 +78,11 @@ class _Branching:
         switch that starts acting keeps the value it had where it did not act (the law's
         rest branch); if the state lies beyond it, that switch's guard is already past
         zero in the new mode and the engine takes it at the same instant (a cascade), so
-        no time is spent outside a domain."""
+        no time is spent outside a domain.  That is exact only if the modes the cascade
+        passes through fire no other row: the law must make its commands continuous
+        across the contact change and its branches agree there (``symhop-sat``: the ramps
+        vanish at the touching leg, ``docs/certified-gait.md``); a command that jumps makes
+        carried branches wrong and their constraint rows fire spuriously."""
         only = self.branches[contact][0]
         out = tuple(b if j in self.acting[contact] else only[j] for j, b in enumerate(branch))
         if out not in self.branches[contact]:
