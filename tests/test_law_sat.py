@@ -133,3 +133,14 @@ def test_angle_saturated_meets_all_three(kinematics):
         m = run_test(test, hopper=hopper).measures
         assert m.targets_met, (test, m.status, m.message)
         assert m.max_stroke <= P.u_max and m.max_compression <= P.c_max
+
+
+def test_clarabel_refuses_a_block_it_cannot_allocate():
+    """The four-leg linear modes of symhop-sat (degree 11) ask for a Gram block of size
+    924; Clarabel's dense factor for it, 8 (n(n+1)/2)^2 bytes, is the 1461024180000 bytes
+    whose failed allocation aborted `symhop certify`. It is now refused (the claim is then
+    undecided with that reason); the hopper's largest block so far (210) is not."""
+    from certify.sos.clarabel_direct import MAX_DENSE_BYTES, dense_bytes
+
+    assert dense_bytes([("zero", 5), ("psd", 924), ("psd", 3)]) == 1461024180000
+    assert dense_bytes([("psd", 924)]) > MAX_DENSE_BYTES >= dense_bytes([("psd", 210)])

@@ -99,12 +99,31 @@ def conic_rows(prog: "SOSProgram", red: "Reduction | None" = None,
 def conic_data(prog: "SOSProgram", red: "Reduction | None" = None
                ) -> tuple[sp.csc_matrix, np.ndarray, list[object]]:
     """:func:`conic_rows` with Clarabel's cone objects."""
+    a, b, spec = conic_rows(prog, red)
+    return a, b, clarabel_cones(spec)
+
+
+def clarabel_cones(spec: list[ConeSpec]) -> list[object]:
+    """Clarabel's cone objects of ``spec``."""
     import clarabel
 
-    a, b, spec = conic_rows(prog, red)
     make = {"zero": clarabel.ZeroConeT, "nonneg": clarabel.NonnegativeConeT,
             "psd": clarabel.PSDTriangleConeT}
-    return a, b, [make[kind](size) for kind, size in spec]
+    return [make[kind](size) for kind, size in spec]
+
+
+#: The largest dense factor a program may ask Clarabel for [bytes].  Clarabel allocates
+#: ``8 t^2`` bytes for a PSD block of size ``n``, ``t = n (n + 1) / 2`` (measured: a
+#: ``symhop-sat`` four-leg claim with ``n = 924`` aborted the whole process with "memory
+#: allocation of 1461024180000 bytes failed"; a Rust allocation failure cannot be
+#: caught).  8 GiB admits ``n <= 251`` (the hopper's largest so far: 210, 3.9 GB).
+MAX_DENSE_BYTES = 8 * 2**30
+
+
+def dense_bytes(spec: list[ConeSpec]) -> int:
+    """``8 t^2`` bytes, ``t = n (n + 1) / 2``, for the largest PSD cone of ``spec``."""
+    n = max([size for kind, size in spec if kind == "psd"] + [0])
+    return 8 * (n * (n + 1) // 2) ** 2
 
 
 #: tried when the default settings end in a NumericalError: on the hopper's stance
@@ -140,7 +159,14 @@ def _solve(prog: "SOSProgram", red: "Reduction | None", settings: Mapping[str, o
     import clarabel
 
     t0 = time.perf_counter()
-    a, b, cones = conic_data(prog, red)
+    a, b, spec = conic_rows(prog, red)
+    need = dense_bytes(spec)
+    if need > MAX_DENSE_BYTES:  # refuse: Clarabel would abort the process, not fail
+        n = max(size for kind, size in spec if kind == "psd")
+        return Solution("solver_error", None, "CLARABEL", time.perf_counter() - t0, 0.0,
+                        f"Clarabel not run: a PSD block of size {n} needs {need / 1e9:.3g} "
+                        f"GB of dense factor (limit {MAX_DENSE_BYTES / 1e9:.3g} GB)")
+    cones = clarabel_cones(spec)
     nx = a.shape[1]
     opts = clarabel.DefaultSettings()
     opts.verbose = verbose
