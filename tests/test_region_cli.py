@@ -34,6 +34,16 @@ def test_unsupported_model_is_named(capsys):
     assert "supports the hopper and van_der_pol, not 'bouncing_ball'" in capsys.readouterr().err
 
 
+def test_a_hopper_law_with_switches_is_refused_before_any_work(tmp_path, capsys):
+    """The region's enclosures have one closed loop per contact set; the paper's law with
+    psi = sign splits them by its switches (it raised an IndexError before)."""
+    cert = tmp_path / "r.json"
+    assert main(["orbit", "--controller", "paper", "--certify-region",
+                 "--certificate", str(cert)]) == 2
+    assert "laws without switches" in capsys.readouterr().err
+    assert not cert.exists()
+
+
 def test_van_der_pol_region_certifies_writes_and_verifies(tmp_path, capsys):
     cert = tmp_path / "vdp.json"
     code = main(["orbit", "--model", "van_der_pol", "--no-fd", "--certify-region",

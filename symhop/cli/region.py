@@ -73,6 +73,12 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     if not (isinstance(spec, HopperSpec) or spec.name == "van_der_pol"):
         raise ValueError(f"--certify-region supports the hopper and van_der_pol, not {spec.name!r}")
+    if isinstance(spec, HopperSpec) and any(len(m.branch) for m in spec.system.modes):
+        # the enclosures give each contact set one smooth closed loop (certify/region/
+        # contacts.py): a law whose switches split the contact modes has several
+        raise ValueError("--certify-region supports hopper laws without switches (none, "
+                         "symhop, symhop-poly, paper --psi sat), not --controller "
+                         f"{spec.controller}")
 
 
 def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
