@@ -64,6 +64,8 @@ def _plot(basin, hop, drops_r: float, drop_samples, path: Path) -> None:
     az.set_title(f"zoom: drop tiles chained into S (<= {links} hops)")
     az.set_xlabel("theta0 [rad]")
     az.set_ylabel("phi0 [rad]")
+    # ticks of 1e-4 rad written out in full ran into each other
+    az.ticklabel_format(style="sci", axis="both", scilimits=(0, 0))
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
