@@ -67,8 +67,12 @@ class Supervisor:
         return self.S
 
     def delta_ext(self, state: str, elapsed: float, bag: Iterable[str]) -> str:
-        """The state after the bag of simultaneous ``bag`` events (order-independent
-        when the events commute, as the legs of the hopper do)."""
+        """The state after the bag of simultaneous ``bag`` events, followed in turn.
+
+        The result does not depend on the order when the events commute, as the legs of
+        the hopper do.  A hopper switch that acts only while its leg is down does not
+        commute with that leg's lift-off; ``build_hopper`` puts such switch rows before
+        the contact rows, and the engine takes a bag in row order."""
         del elapsed  # the transition does not depend on the dwell time
         for label in bag:
             guard = self._table.get((state, label))

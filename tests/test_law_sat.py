@@ -109,6 +109,25 @@ def test_experiment_targets_met(sat_hopper, test):
         assert any("|" in system.modes[int(k)].name for k in np.unique(traj.mode))
 
 
+def test_a_legs_switch_is_taken_before_its_lift_off_in_one_bag(sat_hopper):
+    """A bag with a leg's saturation switch and its lift-off must end in the same mode in
+    the engine's row order: the switch has no guard once the leg is up, so its rows come
+    first (a lift-off first raised "has no guard for event 'switch:l1_hi'")."""
+    from symhop.devs import Supervisor
+
+    system = sat_hopper.system
+    sup = Supervisor(system, "flight")
+    four = "l1+l2+r1+r2"
+    rows = [g.event for g in system.guards_from(four)]
+    assert rows.index("switch:l1_hi") < rows.index("liftoff:l1")
+    bag = [e for e in rows if e in ("liftoff:l1", "switch:l1_hi")]
+    assert sup.delta_ext(four, 0.0, bag) == "l2+r1+r2"
+    # laws whose switches act in every mode keep the historical order (contacts first)
+    paper = build_hopper(P, make_controller("paper")).system
+    events = [g.event for g in paper.guards_from("l1+r2|energy-")]
+    assert events.index("liftoff:l1") < events.index("switch:energy")
+
+
 def test_existing_laws_keep_their_modes():
     """A law without per-contact branches builds as before: every switch in every mode."""
     paper = build_hopper(P, make_controller("paper")).system

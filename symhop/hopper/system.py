@@ -66,6 +66,11 @@ class _Branching:
         return cls(controller, names, branches,
                    {c: acting_switches(b, len(names)) for c, b in branches.items()})
 
+    @property
+    def per_contact(self) -> bool:
+        """Some switch acts in some contact sets only (e.g. a leg's stroke saturation)."""
+        return any(len(a) != len(self.switch_names) for a in self.acting.values())
+
     def name(self, contact: Contact, branch: tuple[int, ...]) -> str:
         label = getattr(self.controller, "branch_label", None)
         if label is not None:
@@ -162,6 +167,7 @@ def build_hopper(params: HopperParams | None = None, controller: Controller | No
         law = law_of.law(model, contact, branch)
         feedback = ca.Function(f"{fid}_u", [x, p], [law], ["x", "p"], ["u"])
         flow = ca.Function(f"{fid}_f", [x, u, p], [model.flow(contact)], ["x", "u", "p"], ["xdot"])
+        leg_guards: list[Guard] = []
         domain, constraints = [], [
             Constraint("body_above_ground", ca.Function("zpos", [x, p], [model.s("z")]),
                        "the body went below the ground (z <= 0)")]
@@ -170,10 +176,10 @@ def build_hopper(params: HopperParams | None = None, controller: Controller | No
             if leg in contact:
                 domain.append(ca.Function(f"{fid}_in_{leg}", [x, p], [c]))
                 after = contact - {leg}
-                guards.append(Guard(f"{name}:liftoff:{leg}", name,
-                                    br.name(after, br.entry(after, branch)),
-                                    ca.Function(f"{fid}_lo_{leg}", [x, p], [c]),
-                                    f"liftoff:{leg}"))
+                leg_guards.append(Guard(f"{name}:liftoff:{leg}", name,
+                                        br.name(after, br.entry(after, branch)),
+                                        ca.Function(f"{fid}_lo_{leg}", [x, p], [c]),
+                                        f"liftoff:{leg}"))
                 constraints.append(Constraint(
                     f"compression_{leg}",
                     ca.Function(f"{fid}_cmax_{leg}", [x, p], [model.par("c_max") - c]),
@@ -189,13 +195,16 @@ def build_hopper(params: HopperParams | None = None, controller: Controller | No
             else:
                 domain.append(ca.Function(f"{fid}_out_{leg}", [x, p], [-c]))
                 after = contact | {leg}
-                guards.append(Guard(f"{name}:touchdown:{leg}", name,
-                                    br.name(after, br.entry(after, branch)),
-                                    ca.Function(f"{fid}_td_{leg}", [x, p], [-c]),
-                                    f"touchdown:{leg}"))
+                leg_guards.append(Guard(f"{name}:touchdown:{leg}", name,
+                                        br.name(after, br.entry(after, branch)),
+                                        ca.Function(f"{fid}_td_{leg}", [x, p], [-c]),
+                                        f"touchdown:{leg}"))
         rows, switch_guards = _switch_rows(br, model, contact, branch, fid, name)
         domain += rows
-        guards += switch_guards
+        # The engine takes a bag's rows in this order.  A switch acting only where its leg
+        # is down has no guard after that leg's lift-off, so in a bag with both its row
+        # must come first; laws with global switches keep the historical order.
+        guards += switch_guards + leg_guards if br.per_contact else leg_guards + switch_guards
         energy = ca.Function(f"{fid}_E", [x, p], [model.energy(contact, law)], ["x", "p"], ["E"])
         modes.append(Mode(name, flow, tuple(domain), feedback, tuple(constraints),
                           energy=energy, contact=contact, branch=branch,
