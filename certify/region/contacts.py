@@ -158,4 +158,3 @@ def stays_positive(tp: HopperTapes, leg: str, modes: Sequence[frozenset], start:
             if not lie > 0:
                 return False
     return True
-

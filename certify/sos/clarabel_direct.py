@@ -120,9 +120,14 @@ def clarabel_cones(spec: list[ConeSpec]) -> list[object]:
 MAX_DENSE_BYTES = 8 * 2**30
 
 
+def largest_psd(spec: list[ConeSpec]) -> int:
+    """The size ``n`` of the largest PSD cone of ``spec`` (0 if none)."""
+    return max([size for kind, size in spec if kind == "psd"] + [0])
+
+
 def dense_bytes(spec: list[ConeSpec]) -> int:
     """``8 t^2`` bytes, ``t = n (n + 1) / 2``, for the largest PSD cone of ``spec``."""
-    n = max([size for kind, size in spec if kind == "psd"] + [0])
+    n = largest_psd(spec)
     return 8 * (n * (n + 1) // 2) ** 2
 
 
@@ -162,10 +167,10 @@ def _solve(prog: "SOSProgram", red: "Reduction | None", settings: Mapping[str, o
     a, b, spec = conic_rows(prog, red)
     need = dense_bytes(spec)
     if need > MAX_DENSE_BYTES:  # refuse: Clarabel would abort the process, not fail
-        n = max(size for kind, size in spec if kind == "psd")
         return Solution("solver_error", None, "CLARABEL", time.perf_counter() - t0, 0.0,
-                        f"Clarabel not run: a PSD block of size {n} needs {need / 1e9:.3g} "
-                        f"GB of dense factor (limit {MAX_DENSE_BYTES / 1e9:.3g} GB)")
+                        f"Clarabel not run: a PSD block of size {largest_psd(spec)} needs "
+                        f"{need / 1e9:.3g} GB of dense factor (limit "
+                        f"{MAX_DENSE_BYTES / 1e9:.3g} GB)")
     cones = clarabel_cones(spec)
     nx = a.shape[1]
     opts = clarabel.DefaultSettings()

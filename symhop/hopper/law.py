@@ -66,7 +66,6 @@ def exact_guess(controller: Controller, model: HopperModel) -> ca.SX | None:
     return None if method is None else method(model)
 
 
-
 def branches_of(controller: Controller, model: HopperModel,
                 contact: Contact) -> tuple[tuple[int, ...], ...]:
     """The branches of ``contact``'s modes: ``controller.branches(model, contact)`` when
