@@ -159,7 +159,8 @@ def build_hopper(params: HopperParams | None = None, controller: Controller | No
     x, u, p = model.x, model.u, model.p
     br = _Branching.of(law_of, model)
     active = not isinstance(law_of, NoController)
-    modes, guards = [], []
+    modes: list[Mode] = []
+    guards: list[Guard] = []
     pairs = [(c, b) for c in all_contacts() for b in br.branches[c]]
     for index, (contact, branch) in enumerate(pairs):
         name = br.name(contact, branch)
