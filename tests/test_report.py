@@ -75,6 +75,42 @@ def test_only_rebuilds_the_named_sections_and_keeps_the_others(tmp_path):
     assert (out / "alpha.png").read_text() == "alpha v1"
 
 
+def _model_sections():
+    """One section that runs on any model, as ``orbit`` does."""
+    def build_model(out, progress, spec):
+        return Section(f"Orbit of model {spec.name}", f"page of {spec.name}", [],
+                       summary=f"{spec.name}: stable")
+    mod = types.SimpleNamespace(ORDER=1, build=lambda out, progress: None,
+                                build_model=build_model)
+    return {"orbit": mod}.__getitem__
+
+
+def _spec(name, description):
+    return types.SimpleNamespace(name=name, description=description,
+                                 system=types.SimpleNamespace(name=name))
+
+
+def test_the_report_of_a_model_speaks_of_that_model(tmp_path):
+    out = tmp_path / "my-report"
+    build_report(out, ("orbit",), _quiet, _model_sections(),
+                 spec=_spec("kicked_ball", "a ball kicked at every impact"))
+    intro = " ".join((out / "README.md").read_text().split("## Findings")[0].split())
+    assert "The model is `kicked_ball` (a ball kicked at every impact)." in intro
+    assert "hopper" not in intro and "docs/model.md" not in intro
+    assert "`symhop report`" in intro and "make report" not in intro
+
+
+def test_a_report_of_the_hopper_and_a_model_names_both():
+    from symhop.report.readme import intro
+
+    hopper = {"core": {"title": "Model and runs"}}
+    assert intro(hopper).count("four-spring hopper") == 1  # the hopper's report as before
+    mixed = intro({**hopper, "orbit-slip": {"title": "Orbit of model slip", "model": "slip",
+                                            "model_description": "planar SLIP runner"}})
+    assert "the four-spring hopper" in mixed and "(Model and runs)" in mixed
+    assert "model `slip` (planar SLIP runner) (Orbit of model slip)" in mixed
+
+
 # -- figures read at a glance ------------------------------------------------------------
 
 def _captured(monkeypatch, module):
@@ -182,7 +218,7 @@ def test_every_link_of_the_committed_report_resolves_inside_the_repository():
     root = _reports().parent
     for page in _reports().glob("*.md"):
         text = page.read_text()
-        assert "MODEL.md" not in text and "issue 3" not in text, page.name
+        assert "MODEL.md" not in text, page.name  # the docs restate the model: docs/model.md
         for target in re.findall(r"\]\(([^)#\s]+)(?:#[^)]*)?\)", text):
             if target.startswith(("http://", "https://")):
                 continue

@@ -198,6 +198,9 @@ def build_report(out_dir: str | os.PathLike[str] = "reports",
                        f"# {section.title}\n\n{section.markdown.strip()}\n\n"
                        "[Back to the report](README.md)\n")
             record = {"order": getattr(module, "ORDER", 100), **asdict(section)}
+            if spec is not None:  # the README says which model each section is about
+                record["model"] = spec.name
+                record["model_description"] = spec.description
             page = record.pop("markdown")
             if not section.summary:  # shown whole in the README until it has a summary
                 record["page"] = page

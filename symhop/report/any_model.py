@@ -39,6 +39,12 @@ def _ref(spec: ModelSpec) -> str:
     return spec.name if REGISTRY.get(spec.name) == target else target
 
 
+def _label(spec: ModelSpec) -> str:
+    """The model as a page names it: ``name``, and its description when it has one."""
+    about = spec.description or spec.system.name
+    return f"`{spec.name}`" + (f" ({about})" if about != spec.name else "")
+
+
 def _params(spec: ModelSpec) -> str:
     """Every parameter value of the model this page is about (defaults included)."""
     return _state(spec.system.param_names, spec.system.params)
@@ -61,7 +67,7 @@ def orbit_section(out: Path, progress: Progress, spec: ModelSpec) -> Section:
     write_text(out / f"{page}.json", json.dumps(data, indent=1, allow_nan=False) + "\n")
     assert spec.section is not None  # analyse_model checked it
     s = spec.section
-    lines = [f"Model `{spec.name}` ({spec.description or spec.system.name}), controller "
+    lines = [f"Model {_label(spec)}, controller "
              f"`{spec.controller}`, parameters {_params(spec)}; section "
              f"`{s.state} = {s.value:g}` ({s.direction}).", "",
              f"- verdict: **{fp.stability}** ({fp.message})"]
