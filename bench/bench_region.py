@@ -7,12 +7,12 @@
   around the apex fixed point, by contraction) and every level drop from 3.5 m with
   |theta0|, |phi0| <= ``--drops`` chained into it (C^0 enclosures, ``--drop-tiles`` tiles
   per side, split at most ``--split`` times, ``--shrink`` per return), against the float
-  check a user would write: 1000 simulated drops (proves nothing).  The issue's goal is
+  check a user would write: 1000 simulated drops (proves nothing).  The goal is
   r = 0.3 in < 10 min on 2 cores.
 
 Run: ``.venv/bin/python bench/bench_region.py [--quick] [--hopper-box 1e-4] [--drops 3e-4]
 [--drop-tiles 1] [--split 0] [--shrink 0.7]`` (the defaults are the report's run; the
-session-4 certificate is ``--drops 6e-4 --drop-tiles 2 --split 1 --shrink 8``).  Wall
+largest proven set is ``--drops 6e-4 --drop-tiles 2 --split 1 --shrink 8``).  Wall
 and CPU seconds (this process and its workers) are printed with the load average before
 and after: on a shared machine the wall time is noisy, the CPU time much less so.
 """

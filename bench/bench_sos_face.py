@@ -1,4 +1,4 @@
-"""Rounding on the solver's face against more solver accuracy (issue 10, completeness).
+"""Rounding on the solver's face against more solver accuracy (completeness).
 
 The program: a piecewise polynomial Lyapunov function ``V`` (degrees 2..d per mode) of
 the switched linear system with ``A1`` on the sector ``|x1| >= |x2|`` and ``A2`` on

@@ -2,9 +2,9 @@
 
 Each row is a fresh process (``subprocess.run``), timed from spawn to exit, best and
 median of ``--repeat`` runs; the baseline row is ``python -c pass`` with the same
-interpreter, the least any Python command can cost.  The targets of issue 12 are
+interpreter, the least any Python command can cost.  The targets are
 ``symhop --help`` under 0.3 s and ``symhop simulate --t-end 1 --json`` under 1 s, in
-total; issue 15's is ``symhop orbit --controller symhop --json`` under 0.5 s once the
+total, and ``symhop orbit --controller symhop --json`` under 0.5 s once the
 engine's compile cache is warm.  The last column lists the heavy libraries each command
 loads (they decide the time: ``numpy`` ~0.1 s, ``casadi`` ~0.2 s, ``sympy``/``cvxpy``
 ~0.5 s each on an idle machine), read from ``sys.modules`` at exit.
@@ -33,7 +33,7 @@ ROWS: tuple[tuple[str, list[str], float | None], ...] = (
     ("python -c pass (baseline)", [sys.executable, "-c", "pass"], None),
     ("symhop --help", [SYMHOP, "--help"], 0.3),
     ("symhop simulate --t-end 1 --json", [SYMHOP, "simulate", "--t-end", "1", "--json"], 1.0),
-    # issue 15: the symhop gait's fixed point, multipliers, FD and accuracy checks and
+    # the symhop gait's fixed point, multipliers, FD and accuracy checks and
     # Lyapunov certificate, with the compile cache warm (the first, unmeasured run warms it)
     ("symhop orbit --controller symhop --json",
      [SYMHOP, "orbit", "--controller", "symhop", "--json"], 0.5),

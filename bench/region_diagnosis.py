@@ -1,6 +1,6 @@
 """Diagnosis: is the hopper region's enclosure wide because of the map or the method?
 
-Two measurements on the same boxes (``docs/certified-gait.md``, *Diagnosis*):
+Two measurements on the same boxes (``docs/certified-gait.md``, *What makes it tight*):
 
 * **The map itself** (float engine, rtol 1e-14, atol 1e-16, event_tol 1e-14; proves
   nothing, measures).  Around the fixed point and around level drops, for directions
@@ -17,7 +17,7 @@ Two measurements on the same boxes (``docs/certified-gait.md``, *Diagnosis*):
 
 Run: ``.venv/bin/python bench/region_diagnosis.py [--enclose] [--section 0]`` (the float
 part takes seconds; each enclosure ~40 s CPU; ``--section 0`` encloses without the
-touchdown section, as in session 3).  Timings on a shared machine are noisy.
+touchdown section).  Timings on a shared machine are noisy.
 """
 
 from __future__ import annotations
@@ -110,7 +110,7 @@ def main() -> None:
                     help="also the C^0 enclosures of the boxes up to 1e-4 (~40 s CPU each)")
     ap.add_argument("--section", type=float, default=HopperRegion().touchdown_section,
                     metavar="M", help="height of the touchdown section above z0 [m] "
-                    "(0: none, the enclosure of session 3)")
+                    "(0: none, the enclosure without the section)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     pm, y_star = _setup()

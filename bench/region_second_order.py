@@ -1,6 +1,6 @@
 """Measurement: does a second-order method remove the stance's excess?
 
-``docs/certified-gait.md`` (*Diagnosis*): the rigorous C^0 image of a drop tile of
+``docs/certified-gait.md`` (*What makes it tight*): the rigorous C^0 image of a drop tile of
 half-width ``w`` is ``~110 w^2`` wide in ``z`` (true ``<= 7.5e-4 w^2``), the excess is
 made in the four-leg stance by the mean-value form ``phi(c) + J(box) d``, and a
 second-order method is extrapolated to remove it.  Measured here on the stance alone

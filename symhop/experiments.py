@@ -5,7 +5,7 @@ Each test drops the hopper at rest from ``z = HEIGHT = 3.5 m`` (the desired apex
 ``z_m``, so the initial hopping energy is exactly ``V_LC* = g z_m``; the paper does not
 give its initial height or velocity) with pitch ``theta0`` and roll ``phi0``, and
 simulates ``T_END = 5 s`` (the paper shows about 4.5 s) with the simulator's default
-step.  :func:`measure` checks the targets of issue 3:
+step.  :func:`measure` checks the targets of the paper's experiments:
 
 * the apex height of every hop from some hop on within ``APEX_TOL = 1 %`` of ``z_m``;
 * ``|theta|, |phi| < ANGLE_TOL = 0.01 rad`` and ``|thetadot|, |phidot| < RATE_TOL =

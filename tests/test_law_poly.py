@@ -136,7 +136,7 @@ def test_experiment_targets_met(poly_hoppers, test, kinematics):
 def test_experiment_3_is_not_met(poly_hoppers, kinematics):
     """Test 3 (1 rad, 0.5 rad) is not met: landing on one corner spins the body past what
     the soft saturation covers (|w_i| > sqrt(3) A, where it has turned back and changed sign),
-    and the stroke constraint stops the run in the first stance (docs/certified-gait.md)."""
+    and the stroke constraint stops the run in the first stance (docs/certifiable-laws.md)."""
     from symhop.experiments import run_test
 
     run = run_test("test3", hopper=poly_hoppers[kinematics])

@@ -143,7 +143,7 @@ def test_existing_laws_keep_their_modes():
 def test_angle_saturated_meets_all_three(kinematics):
     """``symhop-sat-angle`` (904 modes; its engine compile takes 6-22 min on the 2-core
     machine, hence slow): all three experiments met with both kinematics, where
-    ``symhop-sat`` misses test 3 with the exact kinematics (docs/certified-gait.md)."""
+    ``symhop-sat`` misses test 3 with the exact kinematics (docs/certifiable-laws.md)."""
     from symhop.experiments import run_test
 
     hopper = build_hopper(P, make_controller("symhop-sat-angle"), kinematics)

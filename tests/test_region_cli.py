@@ -58,7 +58,7 @@ def test_van_der_pol_region_certifies_writes_and_verifies(tmp_path, capsys):
     cert.write_text(json.dumps(doc))
     assert main(["verify", str(cert)]) == 1
     assert "rejected: " in capsys.readouterr().out
-    # a duplicate key (review F5): json.load would keep the last of two 'certified'
+    # a duplicate key: json.load would keep the last of two 'certified'
     text = cert.read_text().replace('"certified": true', '"certified": false, "certified": true')
     cert.write_text(text)
     assert main(["verify", str(cert)]) == 1

@@ -113,7 +113,7 @@ def test_a_spread_of_apex_heights_makes_no_attitude_width():
     """Regression for the touchdown section: a box spread only in z (+-3e-6) around the
     fixed point maps to a level set; without the section its C^0 image was +-1e-6 to
     +-2.8e-6 in the attitude coordinates (the phase spread in the stance), with it
-    +-3.6e-10 at most (docs/certified-gait.md, Diagnosis, session 4)."""
+    +-3.6e-10 at most (docs/certified-gait.md, "Touchdown section")."""
     from flint import arb
 
     from certify.orbit.hopper import analyse_gait

@@ -44,7 +44,7 @@ def truth() -> tuple[float, float]:
 
 def test_multiplier_is_enclosed_on_a_tiny_box(truth):
     x_star, lam = truth
-    assert 8.5e-4 < lam < 8.7e-4  # the issue's ~8.6e-4, checked independently
+    assert 8.5e-4 < lam < 8.7e-4  # exp of the integrated trace, ~8.6e-4, checked independently
     res = enclose_box(VanDerPol(), [ball_of(x_star - 1e-9, x_star + 1e-9)])
     assert res.dp[0, 0].contains(flint.arb(lam))
     assert float(res.dp[0, 0].rad()) < 1e-5
@@ -96,7 +96,7 @@ def test_tampering_is_rejected(cert):
     (lambda d: d.__setitem__("norm_T", [[(0.0).hex()]]), "invertible"),
     (lambda d: d["problem"].__setitem__("order", "20"), "must be a number"),
     (lambda d: d["region"].__setitem__(0, ["-inf", "inf"]), "malformed"),
-    # session 3 review F5: each of these verified
+    # forged bounds and problems: each of these must be rejected
     (lambda d: d.__setitem__("contraction_bound", 0.999999), "contraction_bound"),
     (lambda d: d.__setitem__("contraction_bound", 7.5), "contraction_bound"),
     (lambda d: d.__setitem__("claim", "every trajectory converges"), "extra ['claim']"),

@@ -3,8 +3,8 @@ the head: no module over 400 lines, no function over 80 (docstring included), in
 packages, the benchmarks and the tests (read from the source with ``ast``).
 
 Generated code is not Python here (the C export is written at run time), so nothing is
-skipped as generated.  :data:`EXEMPT` names only what another engineer owns and is
-still rewriting; an entry that is no longer too long fails the test, so the list
+skipped as generated.  :data:`EXEMPT` names only the modules that are
+still being split; an entry that is no longer too long fails the test, so the list
 shrinks as the work lands.
 """
 

@@ -61,7 +61,7 @@ def test_the_certificate_verifies_bound_to_its_model(capsys, tmp_path, cert):
     assert {"jump", "positivity", "decrease", "leave"} <= kinds
 
 
-# -- forgeries from the issue ------------------------------------------------------------------
+# -- forgeries of a certificate -----------------------------------------------------------------
 def forge_bound(d):
     """A refuted stroke bound made 'certified' by replacing its polynomial with 1, with a
     genuine proof of the replaced claim (what an attacker with the library would do)."""
@@ -181,7 +181,7 @@ def test_standalone_still_catches_internal_forgeries(capsys, tmp_path, cert):
         value="-1"), "counterexample.value: an equilibrium carries no value"),
 ], ids=["rate on a jump", "level on positivity", "point without value", "equilibrium value"])
 def test_standalone_rejects_fields_a_claim_does_not_read(capsys, tmp_path, cert, edit, match):
-    """Review F4/F5: a field the kind ignores, or a missing/extra value, is one clear
+    """A field the kind ignores, or a missing/extra value, is one clear
     message (standalone, where no model re-derives the claims)."""
     data = json.loads(json.dumps(cert))
     edit(data)

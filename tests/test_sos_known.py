@@ -244,7 +244,7 @@ def test_a_jump_on_a_quadric_guard_has_an_exact_witness():
 
 @pytest.mark.parametrize("cone", ["sos", "sdsos", "dsos"])
 def test_sector_partition_certifies_at_degree_six_on_the_face(cone):
-    """The completeness gap of issue 10: on the sectors the two jumps across the guard
+    """A completeness gap of the ordinary rounding: on the sectors the two jumps across the guard
     g = x1^2 - x2^2 make both jump polynomials V1 - V2 - l g and V2 - V1 - l' g SOS, so
     both vanish on x1 = +-x2 and their Gram matrices are singular at *every* feasible
     point (kernel z(t, +-t), not a set of monomials).  Rounding off that face failed in

@@ -46,7 +46,7 @@ sign of the passive one while the factor is positive (for ``c0_i >= 0``: while `
 -ramp u_max / 2``): the law does not pull a pressed leg out of the ground, and
 touchdown and lift-off both happen at ``c0_i = 0``.
 
-What is not kept, and why (``docs/certified-gait.md``):
+What is not kept, and why (``docs/certifiable-laws.md``):
 
 * **no hard saturation**: ``|u_i| <= u_max`` is not true by construction (``|u_i| <=
   |a_z| + |sat(w_i)|`` while ``0 <= rho_i <= 1``, and ``a_z`` is not bounded); it is a
@@ -59,7 +59,7 @@ What is not kept, and why (``docs/certified-gait.md``):
   gait's pitch multiplier is below 1 only for ``kd_theta >= ~0.006 m s/rad`` (1.68 at
   0.005, 2.6-3.5 at 0.002-0.004), so a rate term linear near the gait asks for ``>= 0.17
   m`` at 28 rad/s, and an odd polynomial increasing up to that rate peaks at ``>= 2/3``
-  (cubic) or ``8/15`` (quintic) of it: more than ``u_max`` (``docs/certified-gait.md``).
+  (cubic) or ``8/15`` (quintic) of it: more than ``u_max`` (``docs/certifiable-laws.md``).
   With hard stroke saturations as mode splits (``symhop-sat``,
   :mod:`~symhop.hopper.law_sat`: 256 modes) test 3 is met;
 * **no** ``u_eps``: the ramp's factor ``c0_i`` already makes the compression's sign the

@@ -3,7 +3,7 @@
 ``symhop-poly`` (:mod:`~symhop.hopper.law_poly`) is polynomial per contact mode but cannot
 meet test 3 (a drop at 1 rad, 0.5 rad): no polynomial of its structure both keeps the
 rate gain the gait needs and stays within the stroke at 30 rad/s
-(``docs/certified-gait.md``).  This law is polynomial in every *mode*: each hard
+(``docs/certifiable-laws.md``).  This law is polynomial in every *mode*: each hard
 saturation is a three-valued switch.  For a leg ``i`` in the contact set ``C``, passive
 compression ``c0_i = z0 - z_i``::
 
@@ -21,7 +21,7 @@ parameters of ``symhop`` (``Kp_theta``, ``Kd_theta``, ``Kp_phi``, ``Kd_phi``, ``
 ``K_E``, ``psi_width``, ``u_max``: 4 m/rad, 0.02 m s/rad, 0.3 m by default), so
 ``--param`` changes them; ``ramp`` is ``symhop-poly``'s (a field, 2.5).  Which
 saturations, and why ``F`` is a product of ramps, was measured by simulation
-(``docs/certified-gait.md``): without the stroke saturations, or with ``F`` a step
+(``docs/certifiable-laws.md``): without the stroke saturations, or with ``F`` a step
 (``symhop-poly``'s 1 on four legs), test 3 fails; with them it is met (small-angle;
 the exact kinematics needs the angle saturations too).
 

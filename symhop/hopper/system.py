@@ -86,7 +86,7 @@ class _Branching:
         no time is spent outside a domain.  That is exact only if the modes the cascade
         passes through fire no other row: the law must make its commands continuous
         across the contact change and its branches agree there (``symhop-sat``: the ramps
-        vanish at the touching leg, ``docs/certified-gait.md``); a command that jumps makes
+        vanish at the touching leg, ``docs/certifiable-laws.md``); a command that jumps makes
         carried branches wrong and their constraint rows fire spuriously."""
         only = self.branches[contact][0]
         out = tuple(b if j in self.acting[contact] else only[j] for j, b in enumerate(branch))
