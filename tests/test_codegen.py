@@ -212,7 +212,7 @@ def _c_mode_select(export, system, x: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 def test_mode_select_fast_path_refuses_non_finite_and_huge_inputs(ours):
-    """The review's cases: a NaN state, an infinite u_max or gain, and a finite but huge
+    """Hostile inputs: a NaN state, an infinite u_max or gain, and a finite but huge
     case where rounding ate the u_eps margin; the fast path must not return a mode
     whose domain fails (the scan returns -1 for all of them)."""
     from symhop.codegen.crosscheck import _python_select

@@ -62,7 +62,7 @@ def test_a_set_outside_s_is_chained_into_it_and_verifies(chained):
      "not inside the region"),
     (lambda d: d.__setitem__("drops_converge", False), "drops_converge"),
     (lambda d: d["chains"][0]["links"].clear(), "no links"),
-    # the review's edits of fields verify did not re-derive
+    # edits of fields that verify must re-derive
     (lambda d: d.__setitem__("contraction_bound", float("nan")), "contraction_bound"),
     (lambda d: d.__setitem__("coordinates", ["zzz"]), "coordinates"),
     (lambda d: d.__setitem__("reason", "r = 0.3 rad proven"), "'reason'"),

@@ -108,7 +108,7 @@ def test_tampering_is_rejected(cert):
      "does not contain the recomputed"),
 ])
 def test_malformed_or_overclaiming_files_are_not_verified(cert, edit, why):
-    """Found by review: zip() let an emptied image verify; stored verdict fields were
+    """Regressions: zip() let an emptied image verify; stored verdict fields were
     never checked; malformed numbers raised instead of being rejected."""
     doc = copy.deepcopy(cert)
     edit(doc)

@@ -1,5 +1,5 @@
-"""`symhop verify` never imports code that a certificate names (found by review: an
-origin target "os:system" ran a shell command during verification)."""
+"""`symhop verify` never imports code that a certificate names (the attack: an
+origin target "os:system" would run a shell command during verification)."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def test_verify_does_not_run_code_named_by_the_file(tmp_path, capsys):
 
 
 def test_a_huge_rational_is_a_reason_not_a_crash(tmp_path, capsys):
-    """Found by review: a 5000-digit denominator hit Python's int-parsing limit and
+    """Regression: a 5000-digit denominator hit Python's int-parsing limit and
     exited 2 ("cannot read") instead of 1 with the place named."""
     cert = tmp_path / "bb.json"
     assert main(["certify", "--model", "bouncing_ball", "--out", str(cert)]) == 0

@@ -315,8 +315,8 @@ def _fields(doc: dict[str, Any], spec: Any, boxes: list[dict[str, Any]],
             chains: list[dict[str, Any]]) -> str | None:
     """The file holds exactly the fields :meth:`RegionResult.as_dict` writes, its problem
     is the parsed one written back, and its timings are times: nothing a reader sees is
-    left unchecked (review: added keys such as ``"claim"``, edited problems, negative
-    seconds verified)."""
+    left unchecked (rejected: added keys such as ``"claim"``, edited problems, negative
+    seconds)."""
     if set(doc) != TOP_KEYS:
         extra, missing = sorted(set(doc) - TOP_KEYS), sorted(TOP_KEYS - set(doc))
         return f"the file's fields differ from a certificate's: extra {extra}, missing {missing}"

@@ -25,7 +25,7 @@ class Jump(Kind):
     The claim is on the whole guard set ``{g = 0}`` within the source mode's domain and
     constraints, not only where the guard can fire (``dg/dt < 0`` along the flow): a
     counterexample may be a state on the surface that the flow never crosses there (the
-    review's "soft ball", refuted at an upward speed).  Such a refutation is exact for
+    "soft ball" case, refuted at an upward speed).  Such a refutation is exact for
     the claim as stated; it is not an event that increases ``V``.
     """
 
