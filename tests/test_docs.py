@@ -15,7 +15,8 @@ MAX_LINES = 300  # a page longer than this is split (a guide, a reference, a des
 
 # The product speaks of itself: no "session N" nor "issue N", nor who ran what. (Written
 # so that this file does not match the pattern it enforces: git grep runs it too.)
-HISTORY = re.compile(r"sessions? [0-9]|issue [0-9]+|[(]issue|engine" r"ers", re.I)
+HISTORY = re.compile(r"sessions? [0-9]|issue [0-9]+|[(]issue|engine" r"ers|found by rev" r"iew",
+                     re.I)
 REPORT_GENERATOR = sorted((ROOT / "symhop" / "report").glob("*.py"))
 
 
@@ -38,7 +39,8 @@ def test_no_history_talk_in_the_docs_or_the_report_generator(path):
 
 def test_the_history_pattern_catches_what_it_is_for():
     for text in ("Diagnosis (sess" "ion 4)", "sess" "ions 2 and 3", "the targets of iss" "ue 12",
-                 "(iss" "ue, part 2)", "while other engine" "ers ran their jobs"):
+                 "(iss" "ue, part 2)", "while other engine" "ers ran their jobs",
+                 "found by rev" "iew: a NaN state"):
         assert HISTORY.search(text), text
     for text in ('scope="session"', "a known issue", "the engine's error target"):
         assert not HISTORY.search(text), text
