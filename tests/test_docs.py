@@ -30,6 +30,44 @@ def test_no_page_is_longer_than_a_reader_reads(page):
     assert lines <= MAX_LINES, f"{_name(page)} has {lines} lines (at most {MAX_LINES}): split it"
 
 
+MAX_PARAGRAPH = 10  # lines of prose between blank lines; a longer one is broken up
+
+
+def _paragraphs(text: str) -> list[tuple[int, int]]:
+    """``(first line, length)`` of each prose paragraph: not code, a table, a list or a
+    heading."""
+    out, start, length, fenced = [], 0, 0, False
+    for number, line in enumerate([*text.splitlines(), ""], 1):
+        if line.lstrip().startswith("```"):
+            fenced, length = not fenced, 0
+            continue
+        # indented lines continue a list item or are code; markers open a table, a
+        # heading, a quote, a list item
+        prose = (not fenced and line.strip() != "" and not line[0].isspace()
+                 and not re.match(r"\||([#>*-]|[0-9]+\.) ", line + " "))
+        if prose:
+            start, length = (number, 0) if length == 0 else (start, length)
+            length += 1
+            continue
+        if length:
+            out.append((start, length))
+        length = 0
+    return out
+
+
+def test_paragraphs_are_counted_as_a_reader_sees_them():
+    text = "# Title\n\n" + "prose\n" * 3 + "- a list item\n  continued\n\n" + (
+        "| a |\n|---|\n\n```\n" + "code\n" * 20 + "```\n\n" + "more prose\n" * 12)
+    assert _paragraphs(text) == [(3, 3), (35, 12)]
+
+
+@pytest.mark.parametrize("page", PAGES, ids=_name)
+def test_no_paragraph_runs_on(page):
+    long = [f"line {first}: {n} lines" for first, n in _paragraphs(page.read_text())
+            if n > MAX_PARAGRAPH]
+    assert not long, f"{_name(page)}: paragraphs over {MAX_PARAGRAPH} lines: {long}"
+
+
 @pytest.mark.parametrize("path", PAGES + REPORT_GENERATOR, ids=_name)
 def test_no_history_talk_in_the_docs_or_the_report_generator(path):
     hits = [f"{_name(path)}:{n}: {line.strip()[:80]}"
