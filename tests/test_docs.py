@@ -92,6 +92,16 @@ def test_every_relative_link_resolves(page):
         assert (page.parent / target).exists(), f"{_name(page)}: broken link {target}"
 
 
+@pytest.mark.parametrize("page", PAGES, ids=_name)
+def test_every_file_the_docs_name_exists(page):
+    """A path in code quotes (``certify/sos/...``, ``tests/test_x.py::test_y``) is a
+    file or folder of this repository: a module that moves takes its docs along."""
+    quoted = re.findall(r"`((?:symhop|certify|tests|bench|docs)/[\w/.-]*?)/?(?:::\w+)?`",
+                        page.read_text())
+    missing = sorted({path for path in quoted if not (ROOT / path).exists()})
+    assert not missing, f"{_name(page)} names files that do not exist: {missing}"
+
+
 # -- the commands the docs show ----------------------------------------------------------
 
 def _snippets(text: str) -> list[str]:
