@@ -51,7 +51,7 @@ def test_van_der_pol_region_certifies_writes_and_verifies(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert code == 0 and out["certified"], out
     doc = json.loads(cert.read_text())
-    assert doc["format"] == "symhop.region/2" and len(doc["boxes"]) == 1
+    assert doc["format"] == "symhop.region/3" and len(doc["boxes"]) == 1
     assert main(["verify", str(cert)]) == 0
     assert capsys.readouterr().out.startswith("verified: ")
     doc["boxes"][0]["dp"][0][0] = [doc["boxes"][0]["dp"][0][0][0]] * 2  # shrink to a point

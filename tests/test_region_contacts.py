@@ -63,15 +63,19 @@ def test_a_leg_about_to_lift_off_is_not_proven_to_stay(tapes):
                               _apriori(tapes, contact, x0, 1e-4))
 
 
-def test_the_touchdown_section_is_part_of_the_problem_and_old_files_have_none():
-    """The section changes the enclosure, so it is stored with the problem; a file
-    written before it existed is re-checked without it (as it was made)."""
+def test_the_problem_is_written_with_its_origin_digest_and_settings_and_read_back():
+    """The touchdown section changes the enclosure, so it is stored with the problem;
+    the file's problem, read back, rebuilds the model from its origin and is the same
+    problem (same extracted loop, same settings)."""
+    from certify.region.certificate import spec_from_dict
     from certify.region.hopper_map import HopperRegion
-    from certify.region.spec import Settings
 
     spec = HopperRegion()
     d = spec.as_dict()
     assert d["touchdown_section"] == spec.touchdown_section > 0
-    assert HopperRegion.from_dict(d, spec.settings) == spec
+    assert d["origin"]["target"] == "symhop.models.hopper:build"
+    assert d["origin"]["options"] == {"controller": "symhop"}
+    assert spec_from_dict(d) == spec
     del d["touchdown_section"]
-    assert HopperRegion.from_dict(d, Settings(14, 0.02, 1e-15)).touchdown_section == 0.0
+    with pytest.raises(KeyError):
+        spec_from_dict(d)

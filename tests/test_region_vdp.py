@@ -94,7 +94,7 @@ def test_tampering_is_rejected(cert):
     (lambda d: d.__setitem__("certified", False), "'certified' field"),
     (lambda d: d.__setitem__("contraction_bound", 1e-9), "contraction_bound"),
     (lambda d: d.__setitem__("norm_T", [[(0.0).hex()]]), "invertible"),
-    (lambda d: d["problem"].__setitem__("order", "20"), "must be a number"),
+    (lambda d: d["problem"].__setitem__("order", "20"), "must be an integer in [1, 40]"),
     (lambda d: d["region"].__setitem__(0, ["-inf", "inf"]), "malformed"),
     # session 3 review F5: each of these verified
     (lambda d: d.__setitem__("contraction_bound", 0.999999), "contraction_bound"),
@@ -105,7 +105,9 @@ def test_tampering_is_rejected(cert):
     (lambda d: d["boxes"][0].__setitem__("claim", "x"), "box 0: fields"),
     (lambda d: d.__setitem__("seconds", -1.0), "'seconds' must be"),
     (lambda d: d["boxes"][0].__setitem__("time", ["0x1.0p+0", "0x1.0p-60"]),
-     "does not contain the recomputed"),
+     "return time must be a finite interval"),
+    (lambda d: d["boxes"][0].__setitem__("time", ["-inf", "inf"]),
+     "return time must be a finite interval"),
 ])
 def test_malformed_or_overclaiming_files_are_not_verified(cert, edit, why):
     """Found by review: zip() let an emptied image verify; stored verdict fields were

@@ -32,11 +32,12 @@ import numpy as np
 from .chain import ChainPlan, chain_links_inside, chains_tile
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 from .problems import BoxImage, VanDerPol, enclose_box
+from .workers import die_with_parent
 
 __all__ = ["grid", "certify_region", "verify_region", "RegionResult", "norm_bound",
            "box_task", "norm_matrix"]
 
-FORMAT = "symhop.region/2"  # /2: chains of sets (drops) replace one-hop feeder boxes
+FORMAT = "symhop.region/3"  # /3: the problem names its origin and the digest of its loop
 
 
 def norm_matrix(a: np.ndarray) -> np.ndarray:
@@ -75,6 +76,7 @@ def norm_bound(dp: Any, t: np.ndarray) -> Any:
 
 def box_task(task: tuple[Any, list[tuple[float, float]]]) -> dict[str, Any]:
     """Worker: enclose one box (errors become data)."""
+    die_with_parent()
     spec, box = task
     try:
         res: BoxImage = enclose_box(spec, [ball_of(a, b) for a, b in box])
@@ -164,6 +166,10 @@ def _judge(boxes: list[dict[str, Any]], region: Sequence[tuple[float, float]],
         for v, (lo, hi) in zip(b["image"], region):
             if not strictly_inside(load_ball(v), lo, hi):
                 return False, float("nan"), f"box {k}: its image is not inside the region"
+        t_lo, t_hi = (float.fromhex(v) for v in b.get("time", ("nan", "nan")))
+        if not (math.isfinite(t_lo) and math.isfinite(t_hi) and 0 <= t_lo <= t_hi):
+            return False, float("nan"), (f"box {k}: its return time must be a finite "
+                                         "interval of times >= 0")
         dp = arb_mat([[load_ball(e) for e in row] for row in b["dp"]])
         q = norm_bound(dp, t)
         worst = max(worst, float(q.upper()))
@@ -200,48 +206,134 @@ def certify_region(spec: Any, lower: Sequence[float], upper: Sequence[float],
                         time.perf_counter() - start - seconds)
 
 
-def spec_from_dict(d: dict[str, Any]) -> Any:
+#: Bounds of what a certificate may ask verify to compute, each checked before any
+#: enclosure (a file is data: it must not choose an unbounded amount of work).
+LIMITS = {"order": (1, 40), "h0": (1e-12, 10.0), "tol": (1e-300, 1.0),
+          "t_min": (0.0, 1000.0), "window_step": (1e-12, 1.0),
+          "touchdown_section": (0.0, 1.0)}
+MAX_BOXES = 4096  # sub-boxes of S
+MAX_TILES = 4096  # tiles of the drop set D
+MAX_LINKS = 32  # returns of one chain
+MAX_SHRINK = 1e3  # the chains' search rule: a link at most this many times the last
+
+
+def _number(d: dict[str, Any], key: str, integer: bool = False) -> float:
+    """``d[key]`` as a number within :data:`LIMITS` (one-line ``ValueError`` otherwise)."""
+    v = d[key]
+    lo, hi = LIMITS[key]
+    kinds = (int,) if integer else (int, float)
+    if isinstance(v, bool) or not isinstance(v, kinds) or not lo <= v <= hi:
+        what = "an integer" if integer else "a number"
+        raise ValueError(f"problem.{key} must be {what} in [{lo:g}, {hi:g}], got {v!r}")
+    return v
+
+
+def spec_from_dict(d: dict[str, Any], trust_model: bool = False) -> Any:
+    """The problem the file's ``problem`` names, bound to its model: the settings within
+    :data:`LIMITS`, the model rebuilt from the origin (:func:`.binding.rebuild`) and its
+    extracted closed loop's digest equal to the file's (:class:`.binding.BindingError`
+    otherwise)."""
+    from .binding import BindingError, rebuild
     from .problems import Settings
 
     kind = d.get("kind")
-    for key, types in (("order", (int,)), ("h0", (int, float)), ("tol", (int, float)),
-                       ("mu", (int, float)), ("t_min", (int, float))):
-        if key in d and (isinstance(d[key], bool) or not isinstance(d[key], types)):
-            raise ValueError(f"problem.{key} must be a number, got {d[key]!r}")
-    settings = Settings(int(d["order"]), float(d["h0"]), float(d["tol"]))
+    if kind not in ("van_der_pol", "hopper"):
+        raise ValueError(f"unknown problem kind {kind!r}")
+    settings = Settings(int(_number(d, "order", integer=True)), float(_number(d, "h0")),
+                        float(_number(d, "tol")))
+    if not isinstance(d.get("origin"), dict) or not isinstance(d.get("digest"), str):
+        raise ValueError("problem.origin must be an object and problem.digest a string")
+    model = rebuild(d["origin"], trust_model)
+    spec: Any
     if kind == "van_der_pol":
-        return VanDerPol(float(d["mu"]), float(d["t_min"]), settings)
-    if kind == "hopper":
+        spec = VanDerPol.of(model, t_min=float(_number(d, "t_min")), settings=settings)
+    else:
+        from symhop.models.hopper import HopperSpec
+
         from .hopper_map import HopperRegion
 
-        return HopperRegion.from_dict(d, settings)
-    raise ValueError(f"unknown problem kind {kind!r}")
+        if not isinstance(model, HopperSpec):
+            raise BindingError(f"its origin builds {model.name!r}, not a hopper")
+        spec = HopperRegion.of(model, settings=settings,
+                               window_step=float(_number(d, "window_step")),
+                               touchdown_section=float(_number(d, "touchdown_section")))
+    if spec.digest != d["digest"]:
+        raise BindingError(f"its digest {d['digest'][:16]}... is not the digest "
+                           f"{spec.digest[:16]}... of the closed loop its origin builds "
+                           f"({d['origin'].get('target')}): the proof is of another system")
+    return spec
+
+
+def _plan_checked(d: Any, n: int) -> ChainPlan:
+    """The file's drop plan with every field in its range (the plan is a search rule,
+    but what it states must be true of the chains; :func:`_stored_chains`)."""
+    if not isinstance(d, dict) or set(d) != {"lower", "upper", "counts", "max_links",
+                                             "min_side", "shrink"}:
+        raise ValueError("drops must hold lower, upper, counts, max_links, min_side, shrink")
+    plan = _plan_of(d)
+    if len(plan.lower) != n or len(plan.upper) != n or len(plan.counts) != n:
+        raise ValueError(f"drops.lower, upper and counts need {n} entries each")
+    if not all(math.isfinite(a) and math.isfinite(b) and a <= b
+               for a, b in zip(plan.lower, plan.upper)):
+        raise ValueError("drops: each side must be a finite interval lower <= upper")
+    if any(isinstance(c, bool) or not isinstance(c, int) or c < 1 for c in d["counts"]) or (
+            math.prod(plan.counts) > MAX_TILES):
+        raise ValueError(f"drops.counts must be integers >= 1, at most {MAX_TILES} tiles")
+    ml = d["max_links"]
+    if isinstance(ml, bool) or not isinstance(ml, int) or not 1 <= ml <= MAX_LINKS:
+        raise ValueError(f"drops.max_links must be an integer in [1, {MAX_LINKS}], got {ml!r}")
+    for key, hi in (("min_side", 1.0), ("shrink", MAX_SHRINK)):
+        v = d[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v <= hi:
+            raise ValueError(f"drops.{key} must be a number in (0, {hi:g}], got {v!r}")
+    return plan
 
 
 def verify_region(doc: dict[str, Any], *, scheduler: Any = None, workers: int | None = None,
-                  progress: bool = True) -> tuple[bool, str]:
+                  progress: bool = True, trust_model: bool = False) -> tuple[bool, str]:
     """Re-check a certificate (module docstring): ``(verified, reason)``.  A malformed
-    file (shapes, non-finite or singular numbers) is not verified, with the reason."""
+    file (shapes, non-finite or singular numbers, values past :data:`LIMITS`) is not
+    verified, with the reason; nor is one whose digest is not its origin's model's
+    (``trust_model``: an origin outside the registry may be imported)."""
+    from .binding import BindingError
+
     try:
-        return _verify_region(doc, scheduler=scheduler, workers=workers, progress=progress)
+        return _verify_region(doc, scheduler=scheduler, workers=workers, progress=progress,
+                              trust_model=trust_model)
+    except BindingError as exc:
+        return False, f"not bound to its model: {exc}"
     except (KeyError, TypeError, ValueError, ZeroDivisionError, OverflowError,
             IndexError) as exc:
         return False, f"malformed certificate: {type(exc).__name__}: {exc}"
 
 
 def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
-                   progress: bool) -> tuple[bool, str]:
+                   progress: bool, trust_model: bool) -> tuple[bool, str]:
+    from .binding import BindingError
+
+    if doc.get("format") != FORMAT:
+        return False, (f"written in format {doc.get('format')!r}; this verifier reads {FORMAT} "
+                       "(certify the region again)")
+    if not isinstance(doc.get("boxes"), list) or not isinstance(doc.get("chains", []), list):
+        return False, "malformed certificate: boxes and chains must be lists"
+    if len(doc["boxes"]) > MAX_BOXES or len(doc.get("chains", [])) > MAX_TILES:
+        return False, (f"malformed certificate: at most {MAX_BOXES} boxes and {MAX_TILES} "
+                       "chains")
+    if any(not isinstance(c, dict) or not isinstance(c.get("links", []), list)
+           or len(c.get("links", [])) > MAX_LINKS for c in doc.get("chains", [])):
+        return False, f"malformed certificate: a chain has at most {MAX_LINKS} links"
     try:
-        if doc.get("format") != FORMAT:
-            return False, f"not a {FORMAT} certificate"
-        spec = spec_from_dict(doc["problem"])
+        spec = spec_from_dict(doc["problem"], trust_model)
         region = [(float.fromhex(a), float.fromhex(b)) for a, b in doc["region"]]
         t = np.array([[float.fromhex(v) for v in row] for row in doc["norm_T"]])
         boxes = [dict(b, box=[(float.fromhex(a), float.fromhex(c)) for a, c in b["box"]])
                  for b in doc["boxes"]]
-        drops = None if doc.get("drops") is None else _plan_of(doc["drops"])
+        drops = None if doc.get("drops") is None else _plan_checked(doc["drops"],
+                                                                     len(region))
         chains = [dict(c, box=[(float.fromhex(a), float.fromhex(b)) for a, b in c["box"]])
                   for c in doc.get("chains", [])]
+    except BindingError:
+        raise
     except (KeyError, TypeError, ValueError) as exc:
         return False, f"malformed certificate: {exc}"
     if not (np.all(np.isfinite(t)) and t.shape == (len(region), len(region))
@@ -349,6 +441,15 @@ def _stored_chains(doc: dict[str, Any], drops: ChainPlan | None,
     why = chains_tile(chains, drops.lower, drops.upper)
     if why is not None:
         return [], f"the chains' tiles do not tile the set D: {why}"
+    full = [b - a for a, b in zip(drops.lower, drops.upper)]
+    for k, c in enumerate(chains):
+        if len(c["links"]) > drops.max_links:
+            return [], (f"chain {k} has {len(c['links'])} links, the plan's max_links is "
+                        f"{drops.max_links}")
+        # the search stops splitting a tile at min_side of D's side (chain.certify_chains)
+        if any(b - a < drops.min_side * f * (1 - 1e-9) for (a, b), f in zip(c["box"], full)
+               if f > 0):
+            return [], f"chain {k}: its tile is narrower than the plan's min_side"
     proven = [c for c in chains if "error" not in c]
     for k, c in enumerate(proven):
         bad = chain_links_inside(c, region, len(region))

@@ -67,7 +67,9 @@ def chain_task(task: tuple[Any, Box, Box, int, float]) -> dict[str, Any]:
     Returns ``{"box", "links"}`` (the last link strictly inside ``S``) or, on failure,
     ``{"box", "links", "error"}``."""
     from .problems import enclose_image
+    from .workers import die_with_parent
 
+    die_with_parent()
     spec, tile, region, max_links, shrink = task
     links: list[list[list[str]]] = []
     cur: Box = list(tile)
@@ -169,7 +171,9 @@ def recheck_task(task: tuple[Any, dict[str, Any]]) -> str | None:
     """Worker of ``verify``: recompute every link of one stored chain from the box
     before it; ``None`` if each recomputed enclosure lies in the stored link."""
     from .problems import enclose_image
+    from .workers import die_with_parent
 
+    die_with_parent()
     spec, chain = task
     cur = list(chain["box"])
     for k, link in enumerate(chain["links"]):

@@ -27,21 +27,28 @@ WINDOW = (TOUCHING, LEAVING)
 
 @dataclass
 class HopperTapes:
-    """Ball-arithmetic tapes of one hopper, built per contact set on demand."""
+    """Ball-arithmetic tapes of one hopper, built per contact set on demand from its
+    extracted closed loop (:class:`.binding.HopperLoop`: the user's own functions)."""
 
     x: ca.SX
     p: ca.SX
-    model: Any
-    law_of: Any
+    model: Any  # the library HopperModel of the loop's kinematics (symbols, structure)
+    loop: Any  # HopperLoop
     params: list[Any]
     legs: tuple[str, ...]
+    _laws: dict[frozenset, ca.SX] = field(default_factory=dict)
     _fields: dict[frozenset, Vectorfield] = field(default_factory=dict)
     _guards: dict[tuple[frozenset, str], tuple[Tape, Tape, Tape]] = field(default_factory=dict)
     _jumps: dict[tuple[frozenset, frozenset], Tape] = field(default_factory=dict)
 
+    def law(self, contact: frozenset) -> ca.SX:
+        """The loop's feedback ``u = k(x, p)`` of the contact set, as an expression."""
+        if contact not in self._laws:
+            self._laws[contact] = self.loop.law(contact)(self.x, self.p)
+        return self._laws[contact]
+
     def flow_expr(self, contact: frozenset) -> ca.SX:
-        law = self.law_of.law(self.model, contact, ())
-        return ca.substitute(self.model.flow(contact), self.model.u, law)
+        return self.loop.flow(contact)(self.x, self.law(contact), self.p)
 
     def field(self, contact: frozenset) -> Vectorfield:
         if contact not in self._fields:
@@ -57,8 +64,7 @@ class HopperTapes:
         key = (before, after)
         if key not in self._jumps:
             m, k = self.model, self.model.par("k")
-            la = self.law_of.law(m, after, ())
-            lb = self.law_of.law(m, before, ())
+            la, lb = self.law(after), self.law(before)
             q = self.x[0:3]
             mass, inertia = m.par("M"), m.par("I")
             acc = ca.SX.zeros(3)
@@ -84,9 +90,7 @@ class HopperTapes:
         ``c_i`` (law substituted) if the leg is in contact, else ``z_i - z0``."""
         key = (contact, leg)
         if key not in self._guards:
-            law = self.law_of.law(self.model, contact, ())
-            c = ca.substitute(self.model.compression(leg, law), self.model.u, law)
-            g = c if leg in contact else -c
+            g = self.loop.guard(contact, leg)(self.x, self.p)
             grad = ca.densify(ca.gradient(g, self.x))
             lie = ca.dot(grad, self.flow_expr(contact))
             nm = f"g_{leg}_" + ("_".join(sorted(contact)) or "flight")
@@ -94,7 +98,6 @@ class HopperTapes:
                                  Tape(ca.Function(nm + "_lie", [self.x, self.p], [lie])),
                                  Tape(ca.Function(nm + "_grad", [self.x, self.p], [grad])))
         return self._guards[key]
-
 
 
 def value(t: Tape, x: Sequence[Any], p: Sequence[Any]) -> Any:

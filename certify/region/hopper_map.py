@@ -30,10 +30,12 @@ covered, including the simultaneous touchdown of the level gait.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any, Sequence
 
+from .binding import HopperLoop, hopper_loop, origin_of
 from .contacts import (
     AIR,
     CONTACT,
@@ -55,13 +57,29 @@ __all__ = ["HopperRegion", "enclose_hopper_box", "HopperTapes"]
 SECTION_COORDS = ("z", "theta", "phi", "thetadot", "phidot")
 
 
+def _default_spec() -> Any:
+    from symhop.models import load_model
+
+    return load_model("hopper", {"controller": "symhop"})
+
+
+def _default_loop() -> HopperLoop:
+    return hopper_loop(_default_spec().the_hopper)
+
+
+def _default_origin() -> str:
+    return origin_of(_default_spec())
+
+
 @dataclass(frozen=True)
 class HopperRegion:
-    """A hopper (controller, parameter overrides, kinematics) and enclosure settings."""
+    """A hopper's extracted closed loop (:class:`.binding.HopperLoop`, the functions the
+    proof uses), its readable origin (canonical JSON, :func:`.binding.origin_of`) and
+    the enclosure settings.  The default is the registry's hopper with the ``symhop``
+    law; :meth:`of` takes any model spec's own functions."""
 
-    controller: str = "symhop"
-    overrides: tuple[tuple[str, float], ...] = ()
-    kinematics: str = "small"
+    loop: HopperLoop = field(default_factory=_default_loop)
+    origin: str = field(default_factory=_default_origin)
     settings: Settings = field(default_factory=lambda: Settings(order=14, h0=0.02, tol=1e-15))
     window_step: float = 1e-5  # [s] longest window (contact change) step
     #: [m] the enclosures first cross the flight section ``z = z0 + touchdown_section``
@@ -69,37 +87,38 @@ class HopperRegion:
     touchdown_section: float = 0.01
     kind: str = "hopper"
 
+    @classmethod
+    def of(cls, spec: Any, **settings: Any) -> "HopperRegion":
+        """The region problem of the hopper model spec ``spec``: its own functions and
+        parameters (:func:`.binding.hopper_loop`), never a law rebuilt by name."""
+        return cls(hopper_loop(spec.the_hopper), origin_of(spec), **settings)
+
     @property
     def coordinates(self) -> tuple[str, ...]:
         return SECTION_COORDS
 
+    @property
+    def digest(self) -> str:
+        return self.loop.digest
+
     def as_dict(self) -> dict[str, Any]:
-        return {"kind": self.kind, "controller": self.controller,
-                "overrides": [list(o) for o in self.overrides],
-                "kinematics": self.kinematics, "window_step": self.window_step,
+        return {"kind": self.kind, "origin": json.loads(self.origin), "digest": self.digest,
+                "kinematics": self.loop.kinematics, "window_step": self.window_step,
                 "touchdown_section": self.touchdown_section,
                 "order": self.settings.order, "h0": self.settings.h0, "tol": self.settings.tol}
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any], settings: Settings) -> "HopperRegion":
-        # files written before the touchdown section existed were made without it
-        return cls(str(d["controller"]), tuple((str(k), float(v)) for k, v in d["overrides"]),
-                   str(d["kinematics"]), settings, float(d["window_step"]),
-                   float(d.get("touchdown_section", 0.0)))
 
 
 @lru_cache(maxsize=4)
 def hopper_tapes(spec: HopperRegion) -> tuple[HopperTapes, Section]:
+    """The tapes of ``spec``'s extracted loop (the library model gives the symbols and
+    the contact structure; every function of the closed loop is the loop's)."""
     from flint import arb
 
-    from symhop.hopper.controllers import make_controller
     from symhop.hopper.model import LEGS, HopperModel
-    from symhop.hopper.params import HopperParams
 
-    params = HopperParams().with_overrides(dict(spec.overrides))
-    model = HopperModel(spec.kinematics)
-    tapes = HopperTapes(model.x, model.p, model, make_controller(spec.controller),
-                        [arb(float(v)) for v in params.vector()], LEGS)
+    model = HopperModel(spec.loop.kinematics)
+    tapes = HopperTapes(model.x, model.p, model, spec.loop,
+                        [arb(float(v)) for v in spec.loop.params], LEGS)
     flight = tapes.flow_expr(frozenset())
     apex = section("apex", model.x, model.p, model.s("zdot"), flight)
     return tapes, apex

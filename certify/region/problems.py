@@ -11,12 +11,14 @@ coordinate ``x``; for ``mu = 1`` the cycle crosses at ``x* = 2.00861986...``, pe
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import json
+from dataclasses import dataclass, field
 from functools import lru_cache
 from typing import Any, Sequence
 
 import casadi as ca
 
+from .binding import VdpLoop, origin_of, vdp_loop
 from .crossing import Section, cross, flow_to, section
 from .flow import Vectorfield, start, vectorfield
 from .spec import BoxImage, Settings
@@ -25,33 +27,61 @@ __all__ = ["VanDerPol", "BoxImage", "enclose_box", "enclose_image", "Settings",
            "vdp_crossing_guess"]
 
 
+def _zoo_vdp() -> Any:
+    from symhop.models import load_model
+
+    return load_model("van_der_pol")
+
+
+def _zoo_loop() -> VdpLoop:
+    return vdp_loop(_zoo_vdp().system)
+
+
+def _zoo_origin() -> str:
+    return origin_of(_zoo_vdp())
+
+
 @dataclass(frozen=True)
 class VanDerPol:
-    """Van der Pol with parameter ``mu``; its section map starts looking for the
-    return after ``t_min`` (any ``t_min`` below the period defines a valid map
-    ``x -> phi(tau(x), x)``, ``tau`` the first downward crossing after ``t_min``)."""
+    """Van der Pol: the extracted flow and parameter ``mu`` (:class:`.binding.VdpLoop`)
+    of a model spec (:meth:`of`; default: the zoo's with ``mu = 1``); its section map
+    starts looking for the return after ``t_min`` (any ``t_min`` below the period
+    defines a valid map ``x -> phi(tau(x), x)``, ``tau`` the first downward crossing
+    after ``t_min``)."""
 
-    mu: float = 1.0
+    loop: VdpLoop = field(default_factory=_zoo_loop)
+    origin: str = field(default_factory=_zoo_origin)
     t_min: float = 4.0
     settings: Settings = Settings()
     kind: str = "van_der_pol"
+
+    @classmethod
+    def of(cls, spec: Any, **settings: Any) -> "VanDerPol":
+        """The problem of the model spec ``spec``, from its own flow and parameter."""
+        return cls(vdp_loop(spec.system), origin_of(spec), **settings)
+
+    @property
+    def mu(self) -> float:
+        return self.loop.params[0]
+
+    @property
+    def digest(self) -> str:
+        return self.loop.digest
 
     @property
     def coordinates(self) -> tuple[str, ...]:
         return ("x",)
 
     def as_dict(self) -> dict[str, Any]:
-        return {"kind": self.kind, "mu": self.mu, "t_min": self.t_min,
-                "order": self.settings.order, "h0": self.settings.h0,
+        return {"kind": self.kind, "origin": json.loads(self.origin), "digest": self.digest,
+                "t_min": self.t_min, "order": self.settings.order, "h0": self.settings.h0,
                 "tol": self.settings.tol}
 
 
 @lru_cache(maxsize=8)
-def _vdp_tapes(mu: float) -> tuple[Vectorfield, Section]:
-    from symhop.models.van_der_pol import build
-
-    # the zoo's model itself (its CasADi flow), not a second copy of the equations
-    flow = build().system.modes[0].flow
+def _vdp_tapes(loop: VdpLoop) -> tuple[Vectorfield, Section]:
+    # the model's own CasADi flow, as extracted (not a second copy of the equations)
+    flow = ca.Function.deserialize(loop.flow)
     x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
     f = flow(x, ca.SX(0, 1), p)
     return vectorfield("vdp", x, p, f), section("vdp_y", x, p, x[1], f)
@@ -60,12 +90,12 @@ def _vdp_tapes(mu: float) -> tuple[Vectorfield, Section]:
 def _vdp_box(spec: VanDerPol, box: Sequence[Any]) -> BoxImage:
     from flint import arb, arb_mat
 
-    field, sec = _vdp_tapes(spec.mu)
-    par = [arb(spec.mu)]
+    field_, sec = _vdp_tapes(spec.loop)
+    par = [arb(v) for v in spec.loop.params]
     s = spec.settings
     enc = start([box[0], arb(0)])
-    enc, h = flow_to(field, enc, par, spec.t_min, h=s.h0, order=s.order, tol=s.tol)
-    c = cross(field, sec, enc, par, h=h, order=s.order, tol=s.tol)
+    enc, h = flow_to(field_, enc, par, spec.t_min, h=s.h0, order=s.order, tol=s.tol)
+    c = cross(field_, sec, enc, par, h=h, order=s.order, tol=s.tol)
     return BoxImage((c.image[0],), arb_mat([[c.dp[0, 0]]]), c.time)
 
 

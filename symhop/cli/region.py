@@ -9,8 +9,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from contextlib import contextmanager
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Iterator
 
 from ..io import write_text
 
@@ -57,16 +58,24 @@ def add_region_options(p: argparse.ArgumentParser, positive: Any) -> None:
 
 def check_region_args(args: argparse.Namespace, spec: Any) -> None:
     """Reject bad region options before any computation (one-line errors, exit 2)."""
+    from certify.region.certificate import MAX_BOXES, MAX_TILES
+
     from ..models.hopper import HopperSpec
 
-    if args.region_boxes < 1:
-        raise ValueError(f"--region-boxes must be >= 1, got {args.region_boxes}")
+    if not 1 <= args.region_boxes ** 2 <= MAX_BOXES:
+        raise ValueError(f"--region-boxes must be >= 1 with at most {MAX_BOXES} boxes in all "
+                         f"(<= {int(MAX_BOXES ** 0.5)} per side), got {args.region_boxes}")
     if not args.certificate.endswith(".json"):
         raise ValueError(f"--certificate must name a .json file, got {args.certificate!r}")
     if args.region_drop_tiles < 1:
         raise ValueError(f"--region-drop-tiles must be >= 1, got {args.region_drop_tiles}")
     if args.region_split < 0:
         raise ValueError(f"--region-split must be >= 0, got {args.region_split}")
+    side = args.region_drop_tiles * 2 ** min(args.region_split, 64)
+    if side ** 2 > MAX_TILES:
+        raise ValueError(f"--region-drop-tiles N and --region-split K make up to (N 2^K)^2 "
+                         f"drop tiles, at most {MAX_TILES} are allowed; got N = "
+                         f"{args.region_drop_tiles}, K = {args.region_split}")
     if args.region_samples < 0:
         raise ValueError(f"--region-samples must be >= 0, got {args.region_samples}")
     if args.workers is not None and args.workers < 1:
@@ -91,6 +100,14 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
 
     if not result.full.converged:
         raise ValueError("--certify-region needs the cycle's fixed point (Newton did not converge)")
+    refused = unstable_reason(result)
+    if refused is not None:  # a guard, not part of the proof: no proof work, no file
+        if args.json:
+            json.dump({"certified": False, "reason": refused, "certificate": None}, sys.stdout)
+            sys.stdout.write("\n")
+        else:
+            print(f"region of attraction: NOT CERTIFIED: {refused}")
+        return 1
     problem, y, half, counts, t, drops = _problem(args, spec, result)
     res = certify_region(problem, list(y - half), list(y + half), counts, t,
                          scheduler=args.scheduler, workers=args.workers,
@@ -122,6 +139,26 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
     return 0 if res.certified else 1
 
 
+def unstable_reason(result: Any) -> str | None:
+    """``None`` when the float analysis says the fixed point is asymptotically stable,
+    resolved (every nontrivial multiplier inside the unit circle by more than the
+    accuracy check's change of the multipliers, when that was measured); else why a
+    region proof is not attempted."""
+    from symhop.verdict import Verdict
+
+    full = result.full
+    rho, err = float(full.spectral_radius), float(result.multiplier_step_error)
+    if full.verdict is not Verdict.HOLDS:
+        return (f"the float analysis says the fixed point is {full.stability} (spectral "
+                f"radius {rho:.4g}); a region proof starts only from an asymptotically "
+                "stable one")
+    if err == err and not rho + err < 1:
+        return (f"the spectral radius {rho:.4g} is not resolved below 1 (the accuracy check "
+                f"moved the multipliers by {err:.2g}); a region proof starts only from a "
+                "resolved asymptotically stable fixed point")
+    return None
+
+
 def _problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[Any, ...]:
     """``(problem, centre, half-widths, counts, T, drops)`` of the hopper or Van der Pol."""
     import numpy as np
@@ -134,17 +171,14 @@ def _problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[Any, ...
     from ..models.hopper import HopperSpec
 
     n = args.region_boxes
+    # the proof's functions are those of the spec itself (certify.region.binding)
     if spec.name == "van_der_pol":
-        mu = float(spec.system.params[0])
-        y = np.array([vdp_crossing_guess(mu)])
-        return VanDerPol(mu), y, np.array([args.region_x]), [n], np.eye(1), None
+        vdp = VanDerPol.of(spec)
+        y = np.array([vdp_crossing_guess(vdp.mu)])
+        return vdp, y, np.array([args.region_x]), [n], np.eye(1), None
     if not isinstance(spec, HopperSpec):  # check_region_args admitted only the two
         raise ValueError(f"--certify-region does not support {spec.name!r}")
-    hop = spec.the_hopper
-    overrides = tuple(sorted((k, float(getattr(hop.params, k)))
-                             for k in type(hop.params).__dataclass_fields__
-                             if getattr(hop.params, k) != getattr(type(hop.params)(), k)))
-    problem = HopperRegion(hop.controller.name, overrides, hop.model.kinematics)
+    problem = HopperRegion.of(spec)
     y = np.asarray(result.full.y, dtype=float)  # chart z, theta, phi, thetadot, phidot
     half = np.array([args.region_z, args.region_tilt, args.region_tilt,
                      args.region_rate, args.region_rate])
@@ -211,8 +245,9 @@ def region_file(path: str) -> RegionFile | None:
             doc, violations = load_strict(fh.read(), path)
     except (OSError, ValueError, CertificateInputError):
         return None  # the other verifier reports unreadable files
-    if not (isinstance(doc, dict) and doc.get("format") == FORMAT):
-        return None
+    if not (isinstance(doc, dict) and isinstance(doc.get("format"), str)
+            and doc["format"].startswith(FORMAT.split("/")[0] + "/")):
+        return None  # a region file of another format version is rejected by name
     return RegionFile(doc, tuple(violations))
 
 
@@ -223,11 +258,33 @@ def run_verify(args: argparse.Namespace, region: RegionFile) -> int:
     if args.standalone:
         raise ValueError("--standalone does not apply to a region certificate: its check "
                          "always recomputes every enclosure from the model it names")
-    ok, why = ((False, "; ".join(region.violations)) if region.violations
-               else verify_region(region.doc, progress=not args.json))
+    if region.violations:
+        ok, why = False, "; ".join(region.violations)
+    else:
+        with _signals_end_workers():
+            ok, why = verify_region(region.doc, progress=not args.json,
+                                    trust_model=args.trust_model)
     if args.json:
         json.dump({"ok": ok, "reason": why, "kind": "region"}, sys.stdout)
         sys.stdout.write("\n")
     else:
         print(("verified: " if ok else "rejected: ") + why)
     return 0 if ok else 1
+
+
+@contextmanager
+def _signals_end_workers() -> Iterator[None]:
+    """SIGTERM and SIGHUP raise ``SystemExit`` while verify runs, so the worker pool's
+    cleanup (:func:`certify.orbit.sweep.run_tasks`) terminates its processes; a worker
+    whose parent dies anyway (SIGKILL) ends itself (:func:`certify.region.workers`)."""
+    import signal
+
+    def stop(signum: int, frame: Any) -> None:
+        raise SystemExit(128 + signum)
+
+    old = {s: signal.signal(s, stop) for s in (signal.SIGTERM, signal.SIGHUP)}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
