@@ -58,7 +58,8 @@ def add_region_options(p: argparse.ArgumentParser, positive: Any) -> None:
 
 def check_region_args(args: argparse.Namespace, spec: Any) -> None:
     """Reject bad region options before any computation (one-line errors, exit 2)."""
-    from certify.region.certificate import MAX_BOXES, MAX_TILES
+    from certify.region.binding import hopper_loop, origin_of, vdp_loop
+    from certify.region.certificate import MAX_BOXES, MAX_SHRINK, MAX_TILES
 
     from ..models.hopper import HopperSpec
 
@@ -76,6 +77,8 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
         raise ValueError(f"--region-drop-tiles N and --region-split K make up to (N 2^K)^2 "
                          f"drop tiles, at most {MAX_TILES} are allowed; got N = "
                          f"{args.region_drop_tiles}, K = {args.region_split}")
+    if args.region_shrink > MAX_SHRINK:
+        raise ValueError(f"--region-shrink must be <= {MAX_SHRINK:g}, got {args.region_shrink}")
     if args.region_samples < 0:
         raise ValueError(f"--region-samples must be >= 0, got {args.region_samples}")
     if args.workers is not None and args.workers < 1:
@@ -88,6 +91,13 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
         raise ValueError("--certify-region supports hopper laws without switches (none, "
                          "symhop, symhop-poly, paper --psi sat), not --controller "
                          f"{spec.controller}")
+    # the functions the proof will use, extracted now: a model the proof does not cover
+    # (another contact physics, no loader origin) is refused before the float analysis
+    if isinstance(spec, HopperSpec):
+        hopper_loop(spec.the_hopper)
+    else:
+        vdp_loop(spec.system)
+    origin_of(spec)
 
 
 def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
