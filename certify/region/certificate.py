@@ -22,6 +22,7 @@ into ``S`` (:mod:`.chain`); the file stores every tile of ``D`` with its chain, 
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -392,8 +393,11 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
         extra = (f"; the set D: {len(proven)} of {len(chains)} tiles proven to enter S by "
                  f"chains of up to {max((len(c['links']) for c in proven), default=0)} "
                  "returns, every link recomputed")
+    origin = json.loads(spec.origin)
     return True, ("tiling exact, claim re-derived from the stored enclosures, every "
-                  "enclosure recomputed from the model and inside the stored one" + extra)
+                  "enclosure recomputed from the model and inside the stored one" + extra
+                  + f"; bound to model {origin['model']!r} ({origin['target']}, controller "
+                  f"{origin['controller']!r}), loop digest {spec.digest[:16]}")
 
 
 TOP_KEYS = frozenset({"format", "problem", "coordinates", "region", "norm_T", "boxes",
