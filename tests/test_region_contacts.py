@@ -67,8 +67,8 @@ def test_the_problem_is_written_with_its_origin_digest_and_settings_and_read_bac
     """The touchdown section changes the enclosure, so it is stored with the problem;
     the file's problem, read back, rebuilds the model from its origin and is the same
     problem (same extracted loop, same settings)."""
-    from certify.region.certificate import spec_from_dict
     from certify.region.hopper_map import HopperRegion
+    from certify.region.schema import spec_from_dict
 
     spec = HopperRegion()
     d = spec.as_dict()

@@ -32,7 +32,8 @@ import numpy as np
 
 from .chain import ChainPlan, chain_links_inside, chains_tile
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
-from .problems import BoxImage, VanDerPol, enclose_box
+from .problems import BoxImage, enclose_box
+from .schema import plan_checked, spec_from_dict, too_large
 from .workers import die_with_parent
 
 __all__ = ["grid", "certify_region", "verify_region", "RegionResult", "norm_bound",
@@ -136,13 +137,6 @@ def _plan_json(p: ChainPlan) -> dict[str, Any]:
             "shrink": p.shrink}
 
 
-def _plan_of(d: dict[str, Any]) -> ChainPlan:
-    return ChainPlan(tuple(float.fromhex(v) for v in d["lower"]),
-                     tuple(float.fromhex(v) for v in d["upper"]),
-                     tuple(int(v) for v in d["counts"]), int(d["max_links"]),
-                     float(d["min_side"]), float(d["shrink"]))
-
-
 def _box_json(b: dict[str, Any]) -> dict[str, Any]:
     out = dict(b)
     out["box"] = [[a.hex(), c.hex()] for a, c in b["box"]]
@@ -207,89 +201,6 @@ def certify_region(spec: Any, lower: Sequence[float], upper: Sequence[float],
                         time.perf_counter() - start - seconds)
 
 
-#: Bounds of what a certificate may ask verify to compute, each checked before any
-#: enclosure (a file is data: it must not choose an unbounded amount of work).
-LIMITS = {"order": (1, 40), "h0": (1e-12, 10.0), "tol": (1e-300, 1.0),
-          "t_min": (0.0, 1000.0), "window_step": (1e-12, 1.0),
-          "touchdown_section": (0.0, 1.0)}
-MAX_BOXES = 4096  # sub-boxes of S
-MAX_TILES = 4096  # tiles of the drop set D
-MAX_LINKS = 32  # returns of one chain
-MAX_SHRINK = 1e3  # the chains' search rule: a link at most this many times the last
-
-
-def _number(d: dict[str, Any], key: str, integer: bool = False) -> float:
-    """``d[key]`` as a number within :data:`LIMITS` (one-line ``ValueError`` otherwise)."""
-    v = d[key]
-    lo, hi = LIMITS[key]
-    kinds = (int,) if integer else (int, float)
-    if isinstance(v, bool) or not isinstance(v, kinds) or not lo <= v <= hi:
-        what = "an integer" if integer else "a number"
-        raise ValueError(f"problem.{key} must be {what} in [{lo:g}, {hi:g}], got {v!r}")
-    return v
-
-
-def spec_from_dict(d: dict[str, Any], trust_model: bool = False) -> Any:
-    """The problem the file's ``problem`` names, bound to its model: the settings within
-    :data:`LIMITS`, the model rebuilt from the origin (:func:`.binding.rebuild`) and its
-    extracted closed loop's digest equal to the file's (:class:`.binding.BindingError`
-    otherwise)."""
-    from .binding import BindingError, rebuild
-    from .problems import Settings
-
-    kind = d.get("kind")
-    if kind not in ("van_der_pol", "hopper"):
-        raise ValueError(f"unknown problem kind {kind!r}")
-    settings = Settings(int(_number(d, "order", integer=True)), float(_number(d, "h0")),
-                        float(_number(d, "tol")))
-    if not isinstance(d.get("origin"), dict) or not isinstance(d.get("digest"), str):
-        raise ValueError("problem.origin must be an object and problem.digest a string")
-    model = rebuild(d["origin"], trust_model)
-    spec: Any
-    if kind == "van_der_pol":
-        spec = VanDerPol.of(model, t_min=float(_number(d, "t_min")), settings=settings)
-    else:
-        from symhop.models.hopper import HopperSpec
-
-        from .hopper_map import HopperRegion
-
-        if not isinstance(model, HopperSpec):
-            raise BindingError(f"its origin builds {model.name!r}, not a hopper")
-        spec = HopperRegion.of(model, settings=settings,
-                               window_step=float(_number(d, "window_step")),
-                               touchdown_section=float(_number(d, "touchdown_section")))
-    if spec.digest != d["digest"]:
-        raise BindingError(f"its digest {d['digest'][:16]}... is not the digest "
-                           f"{spec.digest[:16]}... of the closed loop its origin builds "
-                           f"({d['origin'].get('target')}): the proof is of another system")
-    return spec
-
-
-def _plan_checked(d: Any, n: int) -> ChainPlan:
-    """The file's drop plan with every field in its range (the plan is a search rule,
-    but what it states must be true of the chains; :func:`_stored_chains`)."""
-    if not isinstance(d, dict) or set(d) != {"lower", "upper", "counts", "max_links",
-                                             "min_side", "shrink"}:
-        raise ValueError("drops must hold lower, upper, counts, max_links, min_side, shrink")
-    plan = _plan_of(d)
-    if len(plan.lower) != n or len(plan.upper) != n or len(plan.counts) != n:
-        raise ValueError(f"drops.lower, upper and counts need {n} entries each")
-    if not all(math.isfinite(a) and math.isfinite(b) and a <= b
-               for a, b in zip(plan.lower, plan.upper)):
-        raise ValueError("drops: each side must be a finite interval lower <= upper")
-    if any(isinstance(c, bool) or not isinstance(c, int) or c < 1 for c in d["counts"]) or (
-            math.prod(plan.counts) > MAX_TILES):
-        raise ValueError(f"drops.counts must be integers >= 1, at most {MAX_TILES} tiles")
-    ml = d["max_links"]
-    if isinstance(ml, bool) or not isinstance(ml, int) or not 1 <= ml <= MAX_LINKS:
-        raise ValueError(f"drops.max_links must be an integer in [1, {MAX_LINKS}], got {ml!r}")
-    for key, hi in (("min_side", 1.0), ("shrink", MAX_SHRINK)):
-        v = d[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v <= hi:
-            raise ValueError(f"drops.{key} must be a number in (0, {hi:g}], got {v!r}")
-    return plan
-
-
 def verify_region(doc: dict[str, Any], *, scheduler: Any = None, workers: int | None = None,
                   progress: bool = True, trust_model: bool = False) -> tuple[bool, str]:
     """Re-check a certificate (module docstring): ``(verified, reason)``.  A malformed
@@ -315,22 +226,16 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
     if doc.get("format") != FORMAT:
         return False, (f"written in format {doc.get('format')!r}; this verifier reads {FORMAT} "
                        "(certify the region again)")
-    if not isinstance(doc.get("boxes"), list) or not isinstance(doc.get("chains", []), list):
-        return False, "malformed certificate: boxes and chains must be lists"
-    if len(doc["boxes"]) > MAX_BOXES or len(doc.get("chains", [])) > MAX_TILES:
-        return False, (f"malformed certificate: at most {MAX_BOXES} boxes and {MAX_TILES} "
-                       "chains")
-    if any(not isinstance(c, dict) or not isinstance(c.get("links", []), list)
-           or len(c.get("links", [])) > MAX_LINKS for c in doc.get("chains", [])):
-        return False, f"malformed certificate: a chain has at most {MAX_LINKS} links"
+    why = too_large(doc)
+    if why is not None:
+        return False, f"malformed certificate: {why}"
     try:
         spec = spec_from_dict(doc["problem"], trust_model)
         region = [(float.fromhex(a), float.fromhex(b)) for a, b in doc["region"]]
         t = np.array([[float.fromhex(v) for v in row] for row in doc["norm_T"]])
         boxes = [dict(b, box=[(float.fromhex(a), float.fromhex(c)) for a, c in b["box"]])
                  for b in doc["boxes"]]
-        drops = None if doc.get("drops") is None else _plan_checked(doc["drops"],
-                                                                     len(region))
+        drops = None if doc.get("drops") is None else plan_checked(doc["drops"], len(region))
         chains = [dict(c, box=[(float.fromhex(a), float.fromhex(b)) for a, b in c["box"]])
                   for c in doc.get("chains", [])]
     except BindingError:
@@ -371,18 +276,9 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
 
     from .chain import recheck_task
 
-    fresh = run_tasks(box_task, [(spec, b["box"]) for b in boxes], scheduler=scheduler,
-                      workers=workers, progress=progress, desc="verify boxes")
-    for k, (old, new) in enumerate(zip(boxes, fresh)):
-        if "error" in new:
-            return False, f"box {k}: recomputation failed: {new['error']}"
-        if len(new["image"]) != len(old["image"]):
-            return False, f"box {k}: the recomputed image has another dimension"
-        pairs = list(zip(old["image"], new["image"])) + [(old["time"], new["time"])]
-        pairs += [(o, nw) for ro, rn in zip(old["dp"], new["dp"]) for o, nw in zip(ro, rn)]
-        for o, nw in pairs:
-            if not within(nw, o):
-                return False, f"box {k}: a stored enclosure does not contain the recomputed one"
+    why = _recomputed(spec, boxes, scheduler=scheduler, workers=workers, progress=progress)
+    if why is not None:
+        return False, why
     again = run_tasks(recheck_task, [(spec, c) for c in proven], scheduler=scheduler,
                       workers=workers, progress=progress, desc="verify chains")
     for k, bad in enumerate(again):
@@ -398,6 +294,27 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
                   "enclosure recomputed from the model and inside the stored one" + extra
                   + f"; bound to model {origin['model']!r} ({origin['target']}, controller "
                   f"{origin['controller']!r}), loop digest {spec.digest[:16]}")
+
+
+def _recomputed(spec: Any, boxes: list[dict[str, Any]], *, scheduler: Any,
+                workers: int | None, progress: bool) -> str | None:
+    """``None`` if every box's enclosures, recomputed from ``spec``, lie in the stored
+    ones; else the first box that fails."""
+    from certify.orbit.sweep import run_tasks
+
+    fresh = run_tasks(box_task, [(spec, b["box"]) for b in boxes], scheduler=scheduler,
+                      workers=workers, progress=progress, desc="verify boxes")
+    for k, (old, new) in enumerate(zip(boxes, fresh)):
+        if "error" in new:
+            return f"box {k}: recomputation failed: {new['error']}"
+        if len(new["image"]) != len(old["image"]):
+            return f"box {k}: the recomputed image has another dimension"
+        pairs = list(zip(old["image"], new["image"])) + [(old["time"], new["time"])]
+        pairs += [(o, nw) for ro, rn in zip(old["dp"], new["dp"]) for o, nw in zip(ro, rn)]
+        for o, nw in pairs:
+            if not within(nw, o):
+                return f"box {k}: a stored enclosure does not contain the recomputed one"
+    return None
 
 
 TOP_KEYS = frozenset({"format", "problem", "coordinates", "region", "norm_T", "boxes",

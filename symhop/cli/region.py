@@ -59,7 +59,7 @@ def add_region_options(p: argparse.ArgumentParser, positive: Any) -> None:
 def check_region_args(args: argparse.Namespace, spec: Any) -> None:
     """Reject bad region options before any computation (one-line errors, exit 2)."""
     from certify.region.binding import hopper_loop, origin_of, vdp_loop
-    from certify.region.certificate import MAX_BOXES, MAX_SHRINK, MAX_TILES
+    from certify.region.schema import MAX_BOXES, MAX_SHRINK, MAX_TILES
 
     from ..models.hopper import HopperSpec
 

@@ -1,0 +1,121 @@
+"""What a region certificate may ask ``verify`` to compute, and its problem read back.
+
+Every number a file chooses that sets an amount of work (Taylor order, step lengths,
+box, tile and link counts, the drop plan) is checked against :data:`LIMITS` and the
+``MAX_*`` bounds before any enclosure, each violation one message; the problem is read
+back bound to its model (:func:`spec_from_dict`, :mod:`.binding`).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from .chain import ChainPlan
+from .problems import VanDerPol
+
+__all__ = ["LIMITS", "MAX_BOXES", "MAX_LINKS", "MAX_SHRINK", "MAX_TILES", "plan_checked",
+           "plan_of", "spec_from_dict", "too_large"]
+
+#: Bounds of what a certificate may ask verify to compute, each checked before any
+#: enclosure (a file is data: it must not choose an unbounded amount of work).
+LIMITS = {"order": (1, 40), "h0": (1e-12, 10.0), "tol": (1e-300, 1.0),
+          "t_min": (0.0, 1000.0), "window_step": (1e-12, 1.0),
+          "touchdown_section": (0.0, 1.0)}
+MAX_BOXES = 4096  # sub-boxes of S
+MAX_TILES = 4096  # tiles of the drop set D
+MAX_LINKS = 32  # returns of one chain
+MAX_SHRINK = 1e3  # the chains' search rule: a link at most this many times the last
+
+
+def too_large(doc: dict[str, Any]) -> str | None:
+    """Why the file's boxes or chains are more than verify computes, or ``None``."""
+    boxes, chains = doc.get("boxes"), doc.get("chains", [])
+    if not isinstance(boxes, list) or not isinstance(chains, list):
+        return "boxes and chains must be lists"
+    if len(boxes) > MAX_BOXES or len(chains) > MAX_TILES:
+        return f"at most {MAX_BOXES} boxes and {MAX_TILES} chains"
+    if any(not isinstance(c, dict) or not isinstance(c.get("links", []), list)
+           or len(c.get("links", [])) > MAX_LINKS for c in chains):
+        return f"a chain has at most {MAX_LINKS} links"
+    return None
+
+
+def _number(d: dict[str, Any], key: str, integer: bool = False) -> float:
+    """``d[key]`` as a number within :data:`LIMITS` (one-line ``ValueError`` otherwise)."""
+    v = d[key]
+    lo, hi = LIMITS[key]
+    kinds = (int,) if integer else (int, float)
+    if isinstance(v, bool) or not isinstance(v, kinds) or not lo <= v <= hi:
+        what = "an integer" if integer else "a number"
+        raise ValueError(f"problem.{key} must be {what} in [{lo:g}, {hi:g}], got {v!r}")
+    return v
+
+
+def spec_from_dict(d: dict[str, Any], trust_model: bool = False) -> Any:
+    """The problem the file's ``problem`` names, bound to its model: the settings within
+    :data:`LIMITS`, the model rebuilt from the origin (:func:`.binding.rebuild`) and its
+    extracted closed loop's digest equal to the file's (:class:`.binding.BindingError`
+    otherwise)."""
+    from .binding import BindingError, rebuild
+    from .problems import Settings
+
+    kind = d.get("kind")
+    if kind not in ("van_der_pol", "hopper"):
+        raise ValueError(f"unknown problem kind {kind!r}")
+    settings = Settings(int(_number(d, "order", integer=True)), float(_number(d, "h0")),
+                        float(_number(d, "tol")))
+    if not isinstance(d.get("origin"), dict) or not isinstance(d.get("digest"), str):
+        raise ValueError("problem.origin must be an object and problem.digest a string")
+    model = rebuild(d["origin"], trust_model)
+    spec: Any
+    if kind == "van_der_pol":
+        spec = VanDerPol.of(model, t_min=float(_number(d, "t_min")), settings=settings)
+    else:
+        from symhop.models.hopper import HopperSpec
+
+        from .hopper_map import HopperRegion
+
+        if not isinstance(model, HopperSpec):
+            raise BindingError(f"its origin builds {model.name!r}, not a hopper")
+        spec = HopperRegion.of(model, settings=settings,
+                               window_step=float(_number(d, "window_step")),
+                               touchdown_section=float(_number(d, "touchdown_section")))
+    if spec.digest != d["digest"]:
+        raise BindingError(f"its digest {d['digest'][:16]}... is not the digest "
+                           f"{spec.digest[:16]}... of the closed loop its origin builds "
+                           f"({d['origin'].get('target')}): the proof is of another system")
+    return spec
+
+
+def plan_checked(d: Any, n: int) -> ChainPlan:
+    """The file's drop plan with every field in its range (the plan is a search rule,
+    but what it states must be true of the chains; :func:`_stored_chains`)."""
+    if not isinstance(d, dict) or set(d) != {"lower", "upper", "counts", "max_links",
+                                             "min_side", "shrink"}:
+        raise ValueError("drops must hold lower, upper, counts, max_links, min_side, shrink")
+    plan = plan_of(d)
+    if len(plan.lower) != n or len(plan.upper) != n or len(plan.counts) != n:
+        raise ValueError(f"drops.lower, upper and counts need {n} entries each")
+    if not all(math.isfinite(a) and math.isfinite(b) and a <= b
+               for a, b in zip(plan.lower, plan.upper)):
+        raise ValueError("drops: each side must be a finite interval lower <= upper")
+    if any(isinstance(c, bool) or not isinstance(c, int) or c < 1 for c in d["counts"]) or (
+            math.prod(plan.counts) > MAX_TILES):
+        raise ValueError(f"drops.counts must be integers >= 1, at most {MAX_TILES} tiles")
+    ml = d["max_links"]
+    if isinstance(ml, bool) or not isinstance(ml, int) or not 1 <= ml <= MAX_LINKS:
+        raise ValueError(f"drops.max_links must be an integer in [1, {MAX_LINKS}], got {ml!r}")
+    for key, hi in (("min_side", 1.0), ("shrink", MAX_SHRINK)):
+        v = d[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 < v <= hi:
+            raise ValueError(f"drops.{key} must be a number in (0, {hi:g}], got {v!r}")
+    return plan
+
+
+def plan_of(d: dict[str, Any]) -> ChainPlan:
+    """The drop plan as written (:func:`.certificate._plan_json`), unchecked."""
+    return ChainPlan(tuple(float.fromhex(v) for v in d["lower"]),
+                     tuple(float.fromhex(v) for v in d["upper"]),
+                     tuple(int(v) for v in d["counts"]), int(d["max_links"]),
+                     float(d["min_side"]), float(d["shrink"]))
