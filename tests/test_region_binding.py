@@ -307,3 +307,23 @@ def test_workers_end_with_their_parent(tmp_path, sig):
     while any(_alive(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert not any(_alive(p) for p in pids), f"orphaned workers {pids} after {sig!r}"
+
+
+def test_parameter_overrides_are_bound_and_read_back_exactly():
+    """A parameter override is part of the loop (its double is digested) and of the
+    origin; the file's problem rebuilds the same problem."""
+    from certify.region.hopper_map import HopperRegion
+    from certify.region.schema import spec_from_dict
+    from symhop.models import load_model
+
+    spec = load_model("hopper", {"controller": "symhop"}, {"Kd_phi": 0.006})
+    region = HopperRegion.of(spec)
+    assert region.digest != HopperRegion().digest
+    d = region.as_dict()
+    assert d["origin"]["overrides"] == {"Kd_phi": 0.006}
+    assert spec_from_dict(d) == region
+    d["origin"]["overrides"] = {"Kd_phi": 0.0060000000000000001}  # the same double
+    assert spec_from_dict(d) == region
+    d["origin"]["overrides"] = {"Kd_phi": 0.006000000000000001}  # the next double up
+    with pytest.raises(ValueError, match="is not the digest"):
+        spec_from_dict(d)
