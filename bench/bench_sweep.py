@@ -4,7 +4,7 @@ Prints the wall time of the same ``N x N`` basin map of the ``symhop`` gait (or 
 uncontrolled hopper if ``symhop`` is not registered) for each engine and checks the
 three give identical outcomes and distances equal to rounding.
 ``python bench/bench_sweep.py [N] [--controller NAME] [--skip-serial]`` (default 15, the
-symhop gait).  The reference figure is ``N = 100 --controller none`` (``symhop sweep basin
+symhop gait).  The issue's figure is ``N = 100 --controller none`` (``symhop sweep basin
 --n 100``, whose default law is ``none``); the Dask row runs the sweep through a
 scheduler address, as ``symhop sweep basin --scheduler ADDRESS`` does.
 """
