@@ -77,6 +77,7 @@ class Trajectory:
     config: EngineConfig = DEFAULT
     observations: list[Observation] = field(default_factory=list)
     stats: RunStats | None = None
+    watched: tuple[str, ...] = ()  # the names of the observers the run watched
 
     @property
     def transitions(self) -> list[Transition]:
@@ -227,6 +228,7 @@ def simulate(
     if raw.status is Status.FAILED and raw.detail == -2:
         raise HybridSystemError(f"state {x.tolist()} lies in no mode's domain")
     traj = trajectory(system, p, raw, model.layout, cfg, t_end)
+    traj.watched = tuple(o.name for o in observers)
     if on_event is not None:
         for event in traj.events:
             on_event(event)
@@ -270,8 +272,11 @@ def message_of(system: HybridSystem, layout: Layout, raw: RawRun, cfg: EngineCon
         return c.message or c.name
     if s is Status.ZENO:
         if raw.detail == -1:
-            return (f"{cfg.zeno_count} consecutive dwell times under {cfg.zeno_dwell:g} s "
-                    f"before t = {t:.12g} s")
+            if t == 0.0:
+                return (f"{cfg.zeno_count} events at t = 0 s: the start state is on a guard "
+                        "that its reset does not leave")
+            return (f"{cfg.zeno_count} consecutive dwell times under {cfg.zeno_dwell:g} s, "
+                    f"the last ending at t = {t:.12g} s")
         recent = ", ".join(dict.fromkeys(lab for e in events[-8:] for lab in e.labels))
         return f"endless cascade of events at t = {t:.12g} s ({recent})"
     if s is Status.MAX_EVENTS:

@@ -1,20 +1,23 @@
-"""Sampled basin of attraction of a hopper gait over the initial tilt ``(theta0, phi0)``.
+"""Sampled basin of attraction of a model's cycle over a family of starting states.
 
-Each cell drops the hopper from rest at ``height`` with pitch ``theta0`` and roll
-``phi0`` (rates zero) and simulates ``t_end`` seconds with
-:func:`symhop.simulate.simulate`.  At every apex in flight (``zdot`` falling through 0,
-located on the engine's dense output by the apex observer) the distance to the fixed
-point ``x*`` is
+The family is the model's (:class:`symhop.models.StartFamily`): two keys of its
+initial-state builder varied over ``[-extent, extent]`` (the hopper's: drops from rest
+with pitch ``theta0`` and roll ``phi0``).  Each cell simulates ``t_end`` seconds with
+:func:`symhop.simulate.simulate`.  At every crossing of the model's section (its
+observer, located on the engine's dense output like an event: the hopper's apexes) the
+distance to the fixed point ``x*`` is
 
-.. math:: d = \\max(|z - z^*|, |\\theta|, |\\phi|, |\\dot\\theta|, |\\dot\\phi|)
+.. math:: d = \\max_i |y_i - y_i^*|
 
-(metres, radians, rad/s).  A cell *converges* when ``d <= tol`` at the last apex of
-a completed run; the number of hops to the first apex with ``d <= tol`` is recorded.
-Other outcomes are ``low_hop`` (a completed run whose last apex is below half the
-fixed point's apex height: the gait was lost), the simulator's status (a violated
-constraint such as the body hitting the ground or an actuator past its stroke, Zeno,
-non-finite) or ``not_converged``.  This is a sampled estimate of the region of attraction, not a
-certificate: a cell between two converging samples is not proven to converge.
+over the section's chart coordinates (every state but the eliminated one: for the
+hopper metres, radians, rad/s).  A cell *converges* when ``d <= tol`` at the last
+crossing of a completed run; the number of crossings to the first with ``d <= tol`` is
+recorded.  Other outcomes are ``low_hop`` (the family's ``lost`` rule: a completed run
+whose last crossing has the named state below a fraction of the fixed point's, the
+hopper barely leaving the ground), the simulator's status (a violated constraint, Zeno,
+non-finite) or ``not_converged``.  This is a sampled estimate of the region of
+attraction, not a certificate: a cell between two converging samples is not proven to
+converge.
 """
 
 from __future__ import annotations
@@ -26,10 +29,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from symhop.engine.observers import Observer
-from symhop.hopper.analysis import apex_observer
-from symhop.hopper.system import Hopper
-from symhop.models.hopper import HopperSpec
-from symhop.models.spec import ModelSpec
+from symhop.models.spec import ModelSpec, StartFamily
 from symhop.simulate import simulate
 
 from .sweep import run_tasks
@@ -39,14 +39,14 @@ OUTCOMES: tuple[str, ...] = ("converged", "low_hop", "not_converged", "constrain
 
 @dataclass(frozen=True)
 class BasinTask:
-    """One cell of a basin map (picklable): the hopper spec itself (law, kinematics, psi,
-    parameters), the tilt and the run settings."""
+    """One cell of a basin map (picklable): the model spec itself (law, options,
+    parameters), the start's values for its initial-state builder, the fixed point and
+    the run settings."""
 
-    model: HopperSpec
-    theta0: float
-    phi0: float
-    target: tuple[float, ...]  # x* (full state at the apex)
-    height: float = 3.5
+    model: ModelSpec
+    start: tuple[tuple[str, float], ...]
+    target: tuple[float, ...]  # x* (full state on the section)
+    lost: tuple[str, float] | None = None  # the family's rule (StartFamily.lost)
     t_end: float = 12.0
     step: float | None = None
     tol: float = 1e-3
@@ -55,57 +55,65 @@ class BasinTask:
     atol: float | None = None
 
 
-def apex_distances(apex_states: list[np.ndarray], target: np.ndarray) -> list[float]:
-    """``d`` (module docstring) at each apex (the states where the apex observer fired)."""
-    cols = [0, 1, 2, 4, 5]
-    return [float(np.max(np.abs(x[cols] - target[cols]))) for x in apex_states]
+def section_distances(spec: ModelSpec, states: list[np.ndarray],
+                      target: np.ndarray) -> list[float]:
+    """``d`` (module docstring) at each crossing of the section (its states)."""
+    s = spec.the_section()
+    j = spec.system.state_names.index(s.eliminate or s.state)
+    cols = [i for i in range(spec.system.nx) if i != j]
+    return [float(np.max(np.abs(x[cols] - target[cols]))) for x in states]
 
 
-_APEX: dict[int, tuple[Hopper, tuple[Observer, ...]]] = {}
+_OBSERVERS: dict[int, tuple[ModelSpec, tuple[Observer, ...]]] = {}
 
 
-def _apex_observers(hopper: Hopper) -> tuple[Observer, ...]:
-    """The apex observer of ``hopper``, made once per worker (not once per cell)."""
-    hit = _APEX.get(id(hopper))
-    if hit is None or hit[0] is not hopper:
-        hit = _APEX[id(hopper)] = (hopper, (apex_observer(hopper),))
+def _observers(spec: ModelSpec) -> tuple[Observer, ...]:
+    """The section observer of ``spec``, made once per worker (not once per cell)."""
+    hit = _OBSERVERS.get(id(spec))
+    if hit is None or hit[0] is not spec:
+        hit = _OBSERVERS[id(spec)] = (spec, (spec.section_observer(),))
     return hit[1]
 
 
 def basin_cell(task: BasinTask) -> dict[str, Any]:
-    """Simulate one cell; returns ``outcome``, ``hops`` (to converge, or -1), ``distance``.
+    """Simulate one cell; returns ``outcome``, ``hops`` (crossings to converge, or -1),
+    ``distance``.
 
-    Apexes are the crossings of :func:`symhop.hopper.analysis.apex_observer` (located
-    on the engine's dense output).  The run is simulated in pieces of ``task.segment`` s
-    and stops early once the last apex is within ``tol`` (the rest would only confirm
-    it)."""
-    hopper = task.model.the_hopper
-    x = hopper.initial_state(task.height, task.theta0, task.phi0)
+    The crossings are the section observer's (located on the engine's dense output).
+    The run is simulated in pieces of ``task.segment`` s and stops early once the last
+    crossing is within ``tol`` (the rest would only confirm it)."""
+    spec = task.model
+    system = spec.system
+    x = spec.initial_state(dict(task.start))
     target = np.asarray(task.target)
-    observers = _apex_observers(hopper)
+    observers = _observers(spec)
     start = time.perf_counter()
     t0, mode, status, message = 0.0, None, "completed", ""
-    apexes: list[np.ndarray] = []
+    crossings: list[np.ndarray] = []
     d: list[float] = []
     while t0 < task.t_end - 1e-9:
         span = min(task.segment, task.t_end - t0)
-        traj = simulate(hopper.system, x, span, step=task.step, mode=mode, observers=observers,
+        traj = simulate(system, x, span, step=task.step, mode=mode, observers=observers,
                         rtol=task.rtol, atol=task.atol)
-        apexes += [o.x for o in traj.observations]
+        crossings += [o.x for o in traj.observations]
         status, message = traj.status.value, traj.message
         t0 += span
         if status != "completed":
             break
-        x, mode = traj.x[-1].copy(), hopper.system.modes[int(traj.mode[-1])].name
-        d = apex_distances(apexes, target)
+        x, mode = traj.x[-1].copy(), system.modes[int(traj.mode[-1])].name
+        d = section_distances(spec, crossings, target)
         if d and d[-1] <= task.tol:
             break
-    d = apex_distances(apexes, target)
+    d = section_distances(spec, crossings, target)
+    lost = False
+    if task.lost is not None and crossings:
+        k = system.state_names.index(task.lost[0])
+        lost = bool(crossings[-1][k] < task.lost[1] * target[k])
     if status != "completed":
         outcome = status
     elif d and d[-1] <= task.tol:
         outcome = "converged"
-    elif d and apexes[-1][0] < 0.5 * target[0]:
+    elif lost:
         outcome = "low_hop"
     else:
         outcome = "not_converged"
@@ -117,17 +125,23 @@ def basin_cell(task: BasinTask) -> dict[str, Any]:
 
 @dataclass
 class BasinMap:
-    """A basin map: outcome of every ``(theta0, phi0)`` cell and how long it took."""
+    """A basin map: outcome of every cell of a start family and how long it took.
+
+    ``axes = (a, b)`` are the family's keys; ``outcome[i, j]`` is the cell
+    ``b = y[i]``, ``a = x[j]`` (rows the second key, columns the first)."""
 
     controller: str
-    theta: np.ndarray  # (n_theta,)
-    phi: np.ndarray  # (n_phi,)
-    outcome: np.ndarray  # (n_phi, n_theta) of str: outcome[i, j] is phi[i], theta[j]
-    hops: np.ndarray  # (n_phi, n_theta) int, -1 unless converged
+    axes: tuple[str, str]
+    x: np.ndarray  # (n_x,) values of axes[0]
+    y: np.ndarray  # (n_y,) values of axes[1]
+    outcome: np.ndarray  # (n_y, n_x) of str
+    hops: np.ndarray  # (n_y, n_x) int, -1 unless converged
     distance: np.ndarray
     wall_time: float  # [s]
     engine: str
     settings: Mapping[str, Any] = field(default_factory=dict)
+    model: str = ""
+    family: str = ""
 
     @property
     def fraction_converged(self) -> float:
@@ -137,8 +151,8 @@ class BasinMap:
         return {o: int(np.sum(self.outcome == o)) for o in OUTCOMES if np.any(self.outcome == o)}
 
     def radius_estimate(self) -> float | None:
-        """Largest sampled ``r`` such that every cell with ``max(|theta0|, |phi0|) <= r``
-        converged; ``None`` when the cell nearest to upright did not (a sampled
+        """Largest sampled ``r`` such that every cell with ``max(|a|, |b|) <= r``
+        converged; ``None`` when the cell nearest to the centre did not (a sampled
         estimate, not a certificate)."""
         dist = self.tilt()
         best = None
@@ -149,9 +163,9 @@ class BasinMap:
         return best
 
     def tilt(self) -> np.ndarray:
-        """``max(|theta0|, |phi0|)`` [rad] of every cell, indexed like :attr:`outcome`."""
-        th, ph = np.meshgrid(self.theta, self.phi)  # rows phi, columns theta
-        return np.maximum(np.abs(th), np.abs(ph))
+        """``max(|a|, |b|)`` of every cell, indexed like :attr:`outcome`."""
+        a, b = np.meshgrid(self.x, self.y)  # rows b, columns a
+        return np.maximum(np.abs(a), np.abs(b))
 
     def summary(self) -> str:
         """One line: how many cells converged and the largest all-converged square."""
@@ -159,63 +173,79 @@ class BasinMap:
         r = self.radius_estimate()
         head = f"{ok} of {n} cells converged ({100 * ok / n:.1f}%)"
         if r is None:
-            return head + "; the cell nearest to upright did not (sampled, not certified)"
+            return head + "; the cell nearest to the centre did not (sampled, not certified)"
         inside = int(np.sum(self.tilt() <= r))
-        return (head + f"; every sampled tilt with max(|theta0|, |phi0|) <= {r:.3f} rad "
+        a, b = self.axes
+        return (head + f"; every sampled start with max(|{a}|, |{b}|) <= {r:.3f} "
                 f"converged ({inside} cell{'s' if inside != 1 else ''}; sampled, not certified)")
 
     def as_dict(self) -> dict:
-        """JSON form.  ``outcome[i][j]`` (and ``hops``) is the cell ``phi0 = phi[i]``,
-        ``theta0 = theta[j]``: rows roll, columns pitch, as ``axes`` says."""
-        return {"controller": self.controller, "axes": ["phi", "theta"],
-                "phi": self.phi.tolist(), "theta": self.theta.tolist(),
+        """JSON form.  ``outcome[i][j]`` (and ``hops``) is the cell ``axes[0] =
+        values[axes[0]][i]``, ``axes[1] = values[axes[1]][j]``: rows the second key of
+        the family, columns the first."""
+        a, b = self.axes
+        return {"model": self.model, "controller": self.controller, "family": self.family,
+                "axes": [b, a], "values": {b: self.y.tolist(), a: self.x.tolist()},
                 "outcome": self.outcome.tolist(),
                 "hops": self.hops.tolist(), "wall_time": self.wall_time, "engine": self.engine,
                 "counts": self.counts(), "fraction_converged": self.fraction_converged,
                 "radius_estimate": self.radius_estimate(), "settings": dict(self.settings)}
 
 
-def basin_map(model: ModelSpec | str, target: np.ndarray, *, n: int = 41, extent: float = 1.0,
-              height: float = 3.5, t_end: float = 12.0, step: float | None = None,
-              tol: float = 1e-3, rtol: float | None = None, atol: float | None = None,
-              overrides: Mapping[str, float] | None = None, kinematics: str = "small",
-              psi: str = "sign", scheduler: Any = None, workers: int | None = None,
+#: the most cells a basin map takes (each is a simulation of t_end seconds)
+MAX_BASIN_CELLS = 250_000
+
+
+def basin_map(spec: ModelSpec, target: np.ndarray, *, family: StartFamily | None = None,
+              n: int = 41, extent: float | None = None,
+              start: Mapping[str, float] | None = None, t_end: float = 12.0,
+              step: float | None = None, tol: float = 1e-3, rtol: float | None = None,
+              atol: float | None = None, scheduler: Any = None, workers: int | None = None,
               progress: bool = True) -> BasinMap:
-    """The basin map on an ``n x n`` grid of ``[-extent, extent]^2`` rad (see module doc).
-
-    ``model`` is a hopper spec, or a controller name (with ``kinematics``, ``psi`` and
-    ``overrides``); the tasks carry the spec."""
-    from .hopper import hopper_spec
-
-    spec = hopper_spec(model, kinematics, psi, overrides)
-    if not isinstance(spec, HopperSpec):
-        raise ValueError(f"the tilt basin is defined for the hopper, not model {spec.name!r} "
-                         "(use `sweep param`)")
-    controller = spec.controller
+    """The basin map on an ``n x n`` grid of ``[-extent, extent]^2`` of the start family
+    (default: the spec's first, :meth:`ModelSpec.start_family`; ``extent`` its own);
+    ``start`` sets the builder's other keys (the hopper's ``height``)."""
+    fam = family or spec.start_family()
+    if len(fam.axes) != 2:
+        raise ValueError(f"a basin map needs a family of two keys; {fam.name!r} has "
+                         f"{len(fam.axes)}")
     if n < 1:
         raise ValueError(f"n must be >= 1, got {n}")
-    if not extent > 0:
-        raise ValueError(f"extent must be > 0 rad, got {extent}")
-    grid = np.linspace(-extent, extent, n) if n > 1 else np.zeros(1)
-    ov = tuple(sorted((overrides or {}).items()))
+    if n * n > MAX_BASIN_CELLS:
+        raise ValueError(f"n: at most {MAX_BASIN_CELLS} cells ({int(MAX_BASIN_CELLS ** 0.5)}"
+                         f" per axis), got {n} x {n}")
+    ext = fam.extent if extent is None else extent
+    if not ext > 0:
+        raise ValueError(f"extent must be > 0, got {ext}")
+    spec.the_section()
+    grid = np.linspace(-ext, ext, n) if n > 1 else np.zeros(1)
+    base = {**dict(fam.base), **dict(start or {})}
+    for k in base:
+        if k in fam.axes:
+            raise ValueError(f"start: {k!r} is an axis of the family {fam.name!r}")
+    spec.initial_state(base)  # a bad key fails here, not in every worker
     tgt = tuple(float(v) for v in np.asarray(target, dtype=float))
     if workers != 1 and n > 1:
         spec.check_picklable()
-    tasks = [BasinTask(spec, float(th), float(ph), tgt, height, t_end, step, tol,
-                       rtol=rtol, atol=atol) for ph in grid for th in grid]
-    start = time.perf_counter()
+    a, b = fam.axes
+    h = spec.step if step is None else step
+    tasks = [BasinTask(spec, tuple(sorted({**base, a: float(va), b: float(vb)}.items())), tgt,
+                       fam.lost, t_end, h, tol, rtol=rtol, atol=atol)
+             for vb in grid for va in grid]
+    begin = time.perf_counter()
     results = run_tasks(basin_cell, tasks, scheduler=scheduler, workers=workers,
-                        progress=progress, desc=f"basin {controller} {n}x{n}")
-    wall = time.perf_counter() - start
+                        progress=progress, desc=f"basin {spec.name} {n}x{n}")
+    wall = time.perf_counter() - begin
     shape = (n, n)
     engine = (f"dask ({scheduler})" if isinstance(scheduler, str) else "dask"
               ) if scheduler is not None else f"local processes ({workers or 'all cores'})"
-    return BasinMap(controller, grid, grid,
+    return BasinMap(spec.controller, (a, b), grid, grid,
                     np.array([r["outcome"] for r in results], dtype=object).reshape(shape),
                     np.array([r["hops"] for r in results]).reshape(shape),
                     np.array([r["distance"] for r in results]).reshape(shape), wall, engine,
-                    {"height": height, "t_end": t_end, "step": step, "tol": tol,
-                     "rtol": rtol, "atol": atol,
-                     "kinematics": dict(spec.options).get("kinematics", kinematics),
-                     "overrides": dict(ov),
-                     "cell_seconds_mean": float(np.mean([r["seconds"] for r in results]))})
+                    {**base, "t_end": t_end, "step": h, "tol": tol, "rtol": rtol,
+                     "atol": atol, "options": dict(spec.options),
+                     "params": {p: float(v) for p, v in zip(spec.system.param_names,
+                                                            spec.system.params)},
+                     "cell_seconds_mean": float(np.mean([r["seconds"] for r in results]))},
+                    spec.name, fam.name)

@@ -22,6 +22,22 @@ on the unit circle, linearisation decides nothing, e.g. a continuum of cycles); 
 when the map is not differentiable at the fixed point (a corner: one Jacobian per
 piece); undecided when Newton found no fixed point.  :data:`STABILITY` holds the words
 printed for each.
+
+Settings.  :data:`NEWTON` (:class:`NewtonSettings`) is the one configuration of
+Newton's tolerance, its step budget and the verdict's tolerance: ``symhop orbit``, both
+sweeps and the region path all use it.
+
+Convergence.  Newton has converged when ``|P(y) - y|_inf <= tol max(1, |y|_inf)`` *and*
+the cycle is resolved: a residual that is not small against the cycle itself (more than
+``stability_tol`` of the orbit's extent in the chart coordinates), or a period under the
+engine's Zeno dwell, is an orbit collapsing toward a point (a Zeno accumulation: the
+bouncing ball's apexes shrink by ``e^2`` each bounce, so every absolute tolerance is met
+near rest), never a cycle.
+
+Resolution.  A multiplier is a number only as far as the run resolves it:
+:attr:`FixedPoint.resolution` is the run's error bound on the multipliers (set by
+:func:`certify.orbit.cycle.analyse_cycle` from its accuracy checks), and a multiplier
+whose modulus is below it is reported as ``< bound``.
 """
 
 from __future__ import annotations
@@ -35,6 +51,25 @@ from symhop.hybrid import HybridSystemError
 from symhop.verdict import Verdict, word
 
 from .returnmap import MapPoint, ReturnMap, ReturnMapError
+
+
+@dataclass(frozen=True)
+class NewtonSettings:
+    """Newton on the return map and the verdict (module docstring).
+
+    tol : ``|P(y) - y|_inf <= tol max(1, |y|_inf)`` stops Newton.
+    max_iter : Newton steps at most.
+    stability_tol : the verdict's tolerance on ``|rho - 1|`` (:func:`classify`), and the
+        largest residual, relative to the orbit's extent, of a resolved cycle.
+    """
+
+    tol: float = 1e-12
+    max_iter: int = 30
+    stability_tol: float = 1e-6
+
+
+#: The one configuration of every fixed-point search (orbit, sweeps, regions).
+NEWTON = NewtonSettings()
 
 STABILITY: dict[Verdict, str] = {
     Verdict.HOLDS: "asymptotically stable", Verdict.FAILS: "unstable",
@@ -69,6 +104,23 @@ class FixedPoint:
     state_names: tuple[str, ...] = ()
     chart_names: tuple[str, ...] = ()
     point: MapPoint | None = None
+    #: the run's error bound on the multipliers (nan: not measured); a multiplier whose
+    #: modulus is below it is not resolved, only bounded
+    resolution: float = float("nan")
+    #: where the multipliers come from: ``eigenvalues of A`` or, for a planar smooth
+    #: flow, ``exp of the integral of div f`` (Liouville: exact up to the quadrature)
+    multiplier_source: str = "eigenvalues of A"
+
+    def resolved(self, value: float) -> bool:
+        """Whether a modulus ``value`` is above the run's error bound (``True`` when the
+        bound was not measured: then :attr:`resolution` says so)."""
+        return not (self.resolution == self.resolution) or abs(value) > self.resolution
+
+    def modulus_text(self, value: float, fmt: str = ".6g") -> str:
+        """``|lambda|`` as a number, or ``< bound`` below the run's resolution."""
+        if self.resolved(value):
+            return format(abs(value), fmt)
+        return f"< {self.resolution:.1e}"
 
     @property
     def stability(self) -> str:
@@ -83,18 +135,30 @@ class FixedPoint:
         def cplx(z: complex) -> list[float]:
             return [float(np.real(z)), float(np.imag(z))]
 
+        ok = [self.resolved(float(abs(z))) for z in self.multipliers]
+        below = None if self.resolution != self.resolution else float(self.resolution)
         return {
             "converged": self.converged, "message": self.message,
             "state": {n: float(v) for n, v in zip(self.state_names, self.x)},
             "residual": self.residual, "iterations": self.iterations, "period": self.period,
             "modes": self.modes, "event_times": self.event_times,
             "chart": list(self.chart_names),
-            "multipliers": [cplx(z) for z in self.multipliers],
-            "multiplier_moduli": [float(abs(z)) for z in self.multipliers],
+            # a multiplier below the run's error bound is null here, and its entry of
+            # multiplier_below holds the bound: |lambda| < bound is all the run says
+            "multipliers": [cplx(z) if r else None for z, r in zip(self.multipliers, ok)],
+            "multiplier_moduli": [float(abs(z)) if r else None
+                                  for z, r in zip(self.multipliers, ok)],
+            "multiplier_below": [None if r else below for r in ok],
+            "multiplier_resolution": self.resolution,
+            "multiplier_source": self.multiplier_source,
             "trivial_multiplier": cplx(self.trivial),
             "trivial_error": float(abs(self.trivial - 1.0)),
             "flow_invariance": self.flow_invariance,
-            "spectral_radius": self.spectral_radius, "verdict": self.verdict.value,
+            "spectral_radius": (self.spectral_radius if self.resolved(self.spectral_radius)
+                                else None),
+            "spectral_radius_below": (None if self.resolved(self.spectral_radius)
+                                      else below),
+            "verdict": self.verdict.value,
             "stability": self.stability,
             "tolerance": self.tolerance, "differentiable": self.differentiable,
             "reasons": self.reasons, "piece_spectral_radii": self.piece_radii,
@@ -102,13 +166,38 @@ class FixedPoint:
         }
 
 
-def classify(radius: float, tol: float) -> Verdict:
-    """The verdict for spectral radius ``radius`` with tolerance ``tol`` (module docstring)."""
-    if radius < 1.0 - tol:
+def classify(radius: float, tol: float, resolution: float = 0.0) -> Verdict:
+    """The verdict for spectral radius ``radius`` with tolerance ``tol`` (module
+    docstring); ``resolution``, the error bound of ``radius`` (nan: not measured, taken
+    as 0), widens the undecided band."""
+    err = resolution if resolution == resolution else 0.0
+    if radius + err < 1.0 - tol:
         return Verdict.HOLDS
-    if radius > 1.0 + tol:
+    if radius - err > 1.0 + tol:
         return Verdict.FAILS
     return Verdict.UNDECIDED
+
+
+def collapse(rmap: ReturnMap, point: MapPoint, residual: float,
+             stability_tol: float = 0.0) -> str:
+    """Why the orbit through ``point`` collapses toward a point (module docstring:
+    Convergence), or ``""`` if it does not: its period is under the engine's Zeno dwell,
+    or ``residual`` exceeds ``stability_tol`` of its extent in the chart coordinates
+    (the largest range of a chart coordinate over the samples of the passage)."""
+    passage = point.passage
+    dwell = rmap.config.zeno_dwell
+    if passage.time <= dwell:
+        return (f"the period {passage.time:.3g} s is under the Zeno dwell {dwell:g} s: the "
+                "orbit accumulates (Zeno), no cycle")
+    extent = passage.extent
+    j = rmap.eliminate
+    if extent is not None and j is not None:
+        ext = float(np.max(np.delete(extent, j))) if extent.size > 1 else float(extent[0])
+        if residual > stability_tol * ext:
+            return (f"the orbit collapses toward a point: |P(y) - y| = {residual:.2e} is "
+                    f"{residual / max(ext, 1e-300):.2g} of the orbit's extent {ext:.2e} "
+                    f"after a period of {passage.time:.3g} s (a Zeno accumulation, no cycle)")
+    return ""
 
 
 def _trivial(monodromy: np.ndarray, nontrivial: np.ndarray) -> complex:
@@ -191,8 +280,8 @@ def _newton(rmap: ReturnMap, y: np.ndarray, point: MapPoint, mode: str | None, t
 
 
 def find_fixed_point(rmap: ReturnMap, x_guess: np.ndarray, *, mode: str | None = None,
-                     tol: float = 1e-10, max_iter: int = 30,
-                     stability_tol: float = 1e-6) -> FixedPoint:
+                     tol: float = NEWTON.tol, max_iter: int = NEWTON.max_iter,
+                     stability_tol: float = NEWTON.stability_tol) -> FixedPoint:
     """Newton on the return map from ``x_guess`` (a point near the section).
 
     Parameters
@@ -203,7 +292,8 @@ def find_fixed_point(rmap: ReturnMap, x_guess: np.ndarray, *, mode: str | None =
     mode : str, optional
         Mode of the starting points (default: the system's ``mode_of``).
     tol : float
-        Stop when ``|P(y) - y|_inf <= tol * max(1, |y|_inf)``.
+        Stop when ``|P(y) - y|_inf <= tol * max(1, |y|_inf)`` (default :data:`NEWTON`);
+        a collapsing orbit (:func:`collapse`) is not converged.
     max_iter : int
     stability_tol : float
         Tolerance of the verdict (see :func:`classify`); it should exceed the
@@ -221,6 +311,10 @@ def find_fixed_point(rmap: ReturnMap, x_guess: np.ndarray, *, mode: str | None =
         raise ReturnMapError(f"the return map is undefined at the initial guess "
                              f"{np.asarray(x_guess).tolist()}: {exc}") from None
     y, point, converged, message, it = _newton(rmap, y, point, mode, tol, max_iter)
+    if converged:
+        why = collapse(rmap, point, float(np.max(np.abs(point.y1 - y))), stability_tol)
+        if why:
+            converged, message = False, why
     A = point.jacobian
     M = point.passage.monodromy
     assert A is not None and M is not None

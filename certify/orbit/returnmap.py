@@ -70,6 +70,9 @@ class Passage:
     factors: list[list[np.ndarray]] = field(default_factory=list)
     projection: np.ndarray | None = None
     flow0: np.ndarray | None = None  # f(x0) in the starting mode
+    #: range (max - min) of each state over the passage's samples, its ends and the
+    #: states at its events: the size of the orbit
+    extent: np.ndarray | None = None
 
     @property
     def differentiable(self) -> bool:
@@ -326,7 +329,16 @@ class ReturnMap:
             modes.append(system.modes[target].name)
         if jacobian:
             factors.append([raw.z[nx:].reshape(nx, nx, order="F")])
-        return self._finish(x, x1, m1, raw.t, modes, events, factors, jacobian)
+        passage = self._finish(x, x1, m1, raw.t, modes, events, factors, jacobian)
+        pts = [x[None, :], x1[None, :]]
+        if raw.samples_x.size:
+            pts.append(np.asarray(raw.samples_x, dtype=float).reshape(len(raw.samples_t), -1)
+                       [:, :nx])
+        if n:
+            pts.append(np.asarray(raw.events.x_before[:n], dtype=float).reshape(n, -1)[:, :nx])
+        allpts = np.vstack(pts)
+        passage.extent = np.max(allpts, axis=0) - np.min(allpts, axis=0)
+        return passage
 
     def _check_section_alone(self, m: int, x: np.ndarray, t: float) -> None:
         """A section crossing that coincides with a guard event makes the map ambiguous."""

@@ -1,4 +1,5 @@
-"""``symhop orbit``: the hopping gait as a fixed point of the apex return map."""
+"""``symhop orbit``: a model's cycle as a fixed point of its return map (the hopper's:
+the hopping gait at the apex)."""
 
 from __future__ import annotations
 
@@ -9,19 +10,23 @@ from typing import Any
 
 from .common import add_model_options, model_from_args, params_record, positive
 
-HELP = "fixed point, Floquet multipliers and stability of the hopping gait"
+HELP = "fixed point, Floquet multipliers and stability of a model's cycle"
 #: what --help says of the command (argparse refills the lines)
 DESCRIPTION = """
-Newton on the apex return map (exact Jacobian: state-transition matrices and saltation
-matrices), from a level apex at --height. Exit status 1 when Newton does not converge."""
+Newton on the model's return map (exact Jacobian: state-transition matrices and saltation
+matrices), from its section's guess (the hopper: a level apex at --height). Every
+multiplier is given with the run's error bound; one below it is reported as < bound.
+Exit status 1 when there is no cycle: Newton does not converge, the orbit collapses
+(Zeno), or the flow never returns to the section from the guess."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("orbit", help=HELP, description=DESCRIPTION)
     add_model_options(p)
     p.add_argument("--height", type=positive, default=None,
-                   help="hopper: initial guess of the apex height [m] (default 3.5); other "
-                        "models start from their section's guess")
+                   help="a model whose initial state has a height (the hopper): Newton "
+                        "starts from a level drop at this height [m] (default: the "
+                        "section's guess, 3.5 m for the hopper)")
     p.add_argument("--step", type=positive, default=None,
                    help="a fixed step [s] instead of the adaptive engine (default: "
                         "adaptive, the accuracy check then repeats at rtol / 100)")
@@ -37,10 +42,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def run(args: argparse.Namespace) -> int:
-    from certify.orbit.model import cycle_events
+def seed_of(args: argparse.Namespace, spec: Any) -> dict[str, float] | None:
+    """Newton's seed of ``--height`` (a key of the model's initial-state builder)."""
+    if args.height is None:
+        return None
+    if "height" not in tuple(spec.initial.keys):
+        raise ValueError(f"--height: model {spec.name!r} has no initial height (its initial "
+                         "state takes " + ", ".join(spec.initial.keys) + "); it starts from "
+                         "its section's guess")
+    return {"height": args.height}
 
-    from ..models.hopper import HopperSpec
+
+def run(args: argparse.Namespace) -> int:
+    from certify.orbit import ReturnMapError
+    from certify.orbit.model import analyse_model, cycle_events, section_title
 
     spec = model_from_args(args)
     if args.certify_region:
@@ -48,7 +63,21 @@ def run(args: argparse.Namespace) -> int:
 
         check_region_args(args, spec)
     step = spec.step if args.step is None else args.step
-    result, title = _analyse(args, spec, step)
+    seed = seed_of(args, spec)
+    spec.the_section()  # a model without a section is a usage error (exit 2)
+    try:
+        result = analyse_model(spec, step=step, seed=seed, check_fd=not args.no_fd,
+                               check_step=not args.no_fd)
+    except ReturnMapError as exc:  # an answer: from the guess the map is undefined
+        line = f"no cycle of model {spec.name} ({spec.controller}): {exc}"
+        if args.json:
+            json.dump({"model": spec.name, "controller": spec.controller, "converged": False,
+                       "message": line}, sys.stdout)
+            sys.stdout.write("\n")
+        else:
+            print(f"NO CYCLE: {line}; exit status 1")
+        return 1
+    title = section_title(spec)
     # exit 1, like a rejected verification: the command ran, its answer is "no cycle"
     code = 0 if result.full.converged else 1
     if args.certify_region:
@@ -69,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
         data = result.as_dict()
         extra: dict[str, Any] = {"sublevel_estimate": None if roa is None else roa.as_dict(),
                  "params": params_record(spec)}
-        if not isinstance(spec, HopperSpec):
+        if spec.system.guards:
             extra["cycle_events"] = cycle_events(spec, result.full, step=step)
         data.update(finite_or_null(extra, "", data.setdefault("unmeasured", {})))
         json.dump(data, sys.stdout, allow_nan=False)  # strict JSON: no NaN, no Infinity
@@ -82,44 +111,24 @@ def run(args: argparse.Namespace) -> int:
     return code
 
 
-def _analyse(args: argparse.Namespace, spec: Any, step: float | None) -> tuple[Any, str]:
-    """The gait analysis of the hopper, or the cycle analysis of another model, and the
-    title of its full-model verdict."""
-    from certify.orbit.hopper import analyse_gait
-    from certify.orbit.model import analyse_model
-
-    from ..models.hopper import HopperSpec
-
-    if isinstance(spec, HopperSpec):
-        result = analyse_gait(spec.the_hopper, height=3.5 if args.height is None else args.height,
-                              step=step, check_fd=not args.no_fd, check_step=not args.no_fd)
-        return result, "full model (apex section, 5-D)"
-    if args.height is not None:
-        raise ValueError(f"--height is the hopper's apex guess; model {spec.name!r} starts "
-                         "from its section's guess")
-    result = analyse_model(spec, step=step, check_fd=not args.no_fd, check_step=not args.no_fd)
-    assert spec.section is not None  # analyse_model checked it
-    return result, (f"{spec.name} (section {spec.section.state} = {spec.section.value:g}, "
-                    f"{spec.section.direction})")
-
-
 def _print_text(spec: Any, result: Any, title: str, step: float | None, roa: Any) -> None:
     """The human-readable report of ``symhop orbit``."""
-    from certify.orbit.hopper import format_fixed_point
-    from certify.orbit.model import cycle_events
+    from certify.orbit.model import cycle_events, format_fixed_point
 
     from ..engine import DEFAULT
-    from ..models.hopper import HopperSpec
 
     print(f"model {spec.name}, controller {result.controller} ({spec.system.name}), "
           f"{result.seconds:.1f} s")
+    if step is not None:
+        whose = "the model's own" if step == spec.step else "--step"
+        print(f"steps: fixed {step:g} s ({whose}; no error control)")
     for line in format_fixed_point(result.full, title):
         print(line)
-    if result.vertical is not None:
-        for line in format_fixed_point(result.vertical,
-                                       "vertical subsystem (theta=phi=rates=0, 1-D)"):
-            print(line)
-    if not isinstance(spec, HopperSpec):
+    for _, sub_title, fp in result.subsystems:
+        if fp is not None:
+            for line in format_fixed_point(fp, sub_title):
+                print(line)
+    if spec.system.guards:
         for ev in cycle_events(spec, result.full, step=step):
             after = ", ".join(f"{k}={v:.10g}" for k, v in (ev["state_after"] or {}).items())
             print(f"  event at t = {ev['time']:.10g} s ({', '.join(ev['guards'])}); after: "
@@ -139,7 +148,13 @@ def _print_text(spec: Any, result: Any, title: str, step: float | None, roa: Any
         print(f"Lyapunov LMI P - A^T P A > 0: {result.certificate_word()} "
               f"({cert.message}; solver {cert.solver_status})")
         if cert.passed:
-            print(f"  float estimates: V(A dy) <= {cert.contraction:.6g} V(dy); "
+            res = result.full.resolution
+            # V(A dy) <= c V(dy) with c ~ rho^2: below the multipliers' resolution it is
+            # a bound too
+            small = res == res and cert.contraction ** 0.5 <= res
+            c = (f"< {res:.1e} (below what the run resolves)" if small
+                 else f"{cert.contraction:.6g}")
+            print(f"  float estimates: V(A dy) <= {c} V(dy); "
                   f"cond(P) = {cert.condition:.3g}; survives |dA|_2 < {cert.robust_to:.2e}")
     if roa is not None:
         print(f"sampled sublevel set (not certified): V(P(y)) < V(y) at all "

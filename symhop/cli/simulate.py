@@ -19,6 +19,8 @@ from .common import (
 HELP = "simulate a model (the hopper from a tilted drop)"
 #: The hopper's initial-state options (keys of its initial-state builder).
 HOPPER_START = ("height", "theta0", "phi0", "zdot0")
+#: apex heights printed in the text summary (the last ones; --json has every one)
+SHOWN = 12
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,13 +48,16 @@ def register(sub: argparse._SubParsersAction) -> None:
                         f"stays bounded for any value: at most {DEFAULT.max_samples} samples "
                         "are kept (every other one dropped when full), and a run stops after "
                         f"{DEFAULT.max_events} events or {DEFAULT.max_steps} steps")
-    p.add_argument("--rtol", type=positive, default=DEFAULT.rtol,
-                   help=f"relative error target of each step (default {DEFAULT.rtol:g})")
-    p.add_argument("--atol", type=positive, default=DEFAULT.atol,
-                   help=f"absolute error target of each step (default {DEFAULT.atol:g})")
+    p.add_argument("--rtol", type=positive, default=None,
+                   help=f"relative error target of each adaptive step (default "
+                        f"{DEFAULT.rtol:g}); an error with a fixed step")
+    p.add_argument("--atol", type=positive, default=None,
+                   help=f"absolute error target of each adaptive step (default "
+                        f"{DEFAULT.atol:g}); an error with a fixed step")
     p.add_argument("--step", type=positive, default=None,
                    help="a fixed step [s] with no error control, only if you want one "
-                        "(default: adaptive DOP853 at --rtol/--atol)")
+                        "(default: adaptive DOP853 at --rtol/--atol; a model that needs a "
+                        "fixed step says so in `symhop params` and in the output)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", metavar="FILE", help="save the trajectory (.npz or .csv)")
     p.add_argument("--plot", metavar="FILE.png", help="plot height, angles and mode")
@@ -71,6 +76,12 @@ def run(args: argparse.Namespace) -> int:
     spec = model_from_args(args)
     t_end = spec.t_end if args.t_end is None else args.t_end
     step = step_and_end(args.step, t_end, spec.step)
+    if step is not None and (args.rtol is not None or args.atol is not None):
+        which = "--rtol" if args.rtol is not None else "--atol"
+        why = ("--step gives a fixed step" if args.step is not None else
+               f"model {spec.name!r} runs with its own fixed step {spec.step:g} s")
+        raise ValueError(f"{which} sets the adaptive engine's error target, but {why} (no "
+                         "error control): drop one of them")
     values = param_overrides(args, "init")
     for name in HOPPER_START:
         if getattr(args, name) is not None:
@@ -83,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     # step would draw a flight as straight segments); the JSON summary is the same run
     config = GRID_1MS if (args.out or args.plot) else None
     traj = simulate(spec.system, x0, t_end, step=step, rtol=args.rtol, atol=args.atol,
-                    config=config)
+                    config=config, observers=spec.observers())
     summary = summarize(spec, traj)
     if args.out:
         with atomic_path(args.out) as tmp:  # the user's umask; errors name args.out
@@ -101,9 +112,15 @@ def run(args: argparse.Namespace) -> int:
         print(f"status: {summary['status']} ({summary['message']}){flag}")
         visited = ", ".join(summary["modes_visited"])
         print(f"events: {summary['n_events']}, modes visited: {visited}")
+        if step is not None:
+            whose = "--step" if args.step is not None else "the model's fixed step"
+            print(f"steps: fixed {step:g} s ({whose}; no error control)")
         if "apex_heights" in summary:
-            apexes = ", ".join(f"{a:.4f}" for a in summary["apex_heights"]) or "none"
-            print(f"apex heights [m]: {apexes}")
+            heights = summary["apex_heights"]
+            shown = ", ".join(f"{a:.4f}" for a in heights[-SHOWN:]) or "none"
+            more = (f"{len(heights)} apexes, the last {SHOWN}: " if len(heights) > SHOWN
+                    else "")
+            print(f"apex heights [m]: {more}{shown}" + (" (all in --json)" if more else ""))
         final = ", ".join(f"{k}={v:.6g}" for k, v in summary["final_state"].items())
         print(f"final state at t={summary['t_final']:.6g} s: {final}")
         last = summary.get("last_event")

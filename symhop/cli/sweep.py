@@ -10,22 +10,36 @@ from .common import add_model_options, at_least, model_from_args, params_record,
 
 
 def _values(text: str) -> list[float]:
-    """``a,b,c`` or ``LO:HI:N`` (N evenly spaced values)."""
+    """``a,b,c`` or ``LO:HI:N`` (N evenly spaced values), at most
+    :data:`certify.orbit.model.MAX_SWEEP_VALUES` of them."""
     import numpy as np
+
+    from certify.orbit.model import MAX_SWEEP_VALUES
 
     try:
         if ":" in text:
             lo, hi, n = text.split(":")
-            if int(n) < 1:
+            count = int(n)
+            if count < 1:
                 raise ValueError
-            return [float(v) for v in np.linspace(float(lo), float(hi), int(n))]
+        else:
+            count = text.count(",") + 1
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected a,b,c or LO:HI:N with N >= 1, got {text!r}") from None
+    if count > MAX_SWEEP_VALUES:
+        raise argparse.ArgumentTypeError(
+            f"at most {MAX_SWEEP_VALUES} values per sweep, got {count}")
+    try:
+        if ":" in text:
+            return [float(v) for v in np.linspace(float(lo), float(hi), count)]
         return [float(v) for v in text.split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(
             f"expected a,b,c or LO:HI:N with N >= 1, got {text!r}") from None
 
 
-HELP = "basin maps (hopper) and parameter sweeps of a cycle"
+HELP = "basin maps and parameter sweeps of a model's cycle"
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -33,22 +47,26 @@ def register(sub: argparse._SubParsersAction) -> None:
                        description="Many independent runs with a progress bar: all local "
                                    "cores by default, a Dask cluster with --scheduler.")
     kinds = p.add_subparsers(dest="kind", required=True)
-    b = kinds.add_parser("basin", help="basin of the gait over theta0 x phi0")
+    b = kinds.add_parser("basin", help="basin of the cycle over the model's family of "
+                                       "starts (the hopper: theta0 x phi0)")
     t = kinds.add_parser("param", help="spectral radius of a model's cycle against one "
                                        "parameter")
     for q in (b, t):
         add_model_options(q)
         q.add_argument("--height", type=positive, default=None,
-                       help="hopper: drop / apex height [m] (default 3.5)")
+                       help="a model whose initial state has a height (the hopper): drop / "
+                            "apex height [m] (default: the model's, 3.5 for the hopper)")
         q.add_argument("--scheduler", metavar="ADDRESS",
                        help="Dask scheduler address (default: local processes)")
         q.add_argument("--workers", type=at_least(1), help="local processes (default: all cores)")
         q.add_argument("--plot", metavar="FILE.png", help="save a figure")
         q.add_argument("--json", action="store_true", help="print one JSON object")
         q.add_argument("--no-progress", action="store_true", help="no progress bar")
-    b.add_argument("--n", type=at_least(1), default=41, help="grid points per axis (default 41)")
-    b.add_argument("--extent", type=positive, default=1.0,
-                   help="half-width of the square of tilts [rad] (default 1)")
+    b.add_argument("--n", type=at_least(1), default=41,
+                   help="grid points per axis (default 41; at most 500)")
+    b.add_argument("--extent", type=positive, default=None,
+                   help="half-width of the square of starts (default: the family's, 1 rad "
+                        "of tilt for the hopper)")
     b.add_argument("--t-end", type=positive, default=12.0, help="simulated time [s] (default 12)")
     b.add_argument("--rtol", type=positive, default=None,
                    help="the engine's relative tolerance for every drop (default: the "
@@ -66,61 +84,80 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.plot is not None and not args.plot.lower().endswith(".png"):
         raise ValueError(f"--plot must end in .png, got {args.plot!r}")
-    from certify.orbit.basin import basin_map
-    from certify.orbit.figures import plot_basin, plot_sweep
-    from certify.orbit.hopper import analyse_gait, param_sweep
+    from certify.orbit import ReturnMapError
+    from certify.orbit.basin import MAX_BASIN_CELLS
+    from certify.orbit.model import analyse_model, param_sweep
 
-    from ..models.hopper import HopperSpec
+    from .orbit import seed_of
 
+    if args.kind == "basin" and args.n * args.n > MAX_BASIN_CELLS:
+        raise ValueError(f"--n: at most {int(MAX_BASIN_CELLS ** 0.5)} per axis "
+                         f"({MAX_BASIN_CELLS} cells), got {args.n}")
     spec = model_from_args(args)
-    is_hopper = isinstance(spec, HopperSpec)
-    if args.height is not None and not is_hopper:
-        raise ValueError(f"--height is the hopper's; model {spec.name!r} starts from its "
-                         "section's guess")
+    seed = seed_of(args, spec)
+    spec.the_section()
     progress = not args.no_progress
     if args.kind == "param":  # every value checked before any worker starts
         for value in args.values:
             spec.with_params({args.name: value})
     if args.kind == "basin":
-        if not isinstance(spec, HopperSpec):
-            raise ValueError(f"sweep basin (a grid of initial tilts) is defined for the hopper "
-                             f"only, not --model {args.model}; use sweep param")
-        height = 3.5 if args.height is None else args.height
-        gait = analyse_gait(spec.the_hopper, height=height, check_fd=False, certify=False)
-        if not gait.full.converged:
-            raise ValueError(f"no fixed point to measure the basin against: {gait.full.message}")
-        basin = basin_map(spec, gait.full.x, n=args.n, extent=args.extent,
-                          height=height, t_end=args.t_end, tol=args.tol, rtol=args.rtol,
-                          atol=args.atol,
-                          scheduler=args.scheduler, workers=args.workers, progress=progress)
-        if args.plot:
-            plot_basin(basin, args.plot)
-        if args.json:
-            _dump_json({**basin.as_dict(), "params": params_record(spec)})
-            sys.stdout.write("\n")
-        else:
-            print(f"{args.n}x{args.n} basin of the {spec.controller} gait in "
-                  f"{basin.wall_time:.1f} s ({basin.engine})")
-            print(f"outcomes {basin.counts()}")
-            print(basin.summary())
-        return 0
-    sweep = param_sweep(spec, args.name, args.values, height=args.height,
-                        step=spec.step, scheduler=args.scheduler, workers=args.workers,
-                        progress=progress)
+        family = spec.start_family()  # a model without one: a usage error, before any work
+        try:
+            gait = analyse_model(spec, seed=seed, check_fd=False, check_step=False,
+                                 certify=False, subsystems=False)
+            answer = "" if gait.full.converged else gait.full.message
+        except ReturnMapError as exc:
+            answer = str(exc)
+        if answer:  # an answer, not a usage error: exit 1
+            print(f"NO CYCLE: model {spec.name} ({spec.controller}) has no cycle to measure "
+                  f"the basin against: {answer}; exit status 1")
+            return 1
+        return _basin(args, spec, family, gait.full.x, seed, progress)
+    sweep = param_sweep(spec, args.name, args.values, seed=seed, scheduler=args.scheduler,
+                        workers=args.workers, progress=progress)
     if args.plot:
+        from certify.orbit.figures import plot_sweep
+
         plot_sweep(sweep, args.plot)
     if args.json:
         fixed = {k: v for k, v in params_record(spec).items() if k != args.name}
         _dump_json({**sweep.as_dict(), "params": fixed})
         sys.stdout.write("\n")
+        return 0
+    found = sum(r.converged for r in sweep.results)
+    print(f"{args.name} sweep of the {spec.name} cycle ({spec.controller}, return map at the "
+          f"{sweep.section}) in {sweep.wall_time:.1f} s ({sweep.engine}): a cycle at {found} "
+          f"of {len(sweep.results)} values")
+    for v, r in zip(sweep.values, sweep.results):
+        if not r.converged:
+            print(f"  {args.name} = {v:.6g}: no cycle ({r.message or r.stability})")
+            continue
+        where = ", ".join(f"{k}={x:.6g}" for k, x in r.state)
+        rho = (f"{r.spectral_radius:.6g}" if r.resolved(r.spectral_radius)
+               else f"< {r.resolution:.1e}")
+        print(f"  {args.name} = {v:.6g}: spectral radius {rho}, {r.stability}, {where}")
+    return 0
+
+
+def _basin(args: argparse.Namespace, spec: object, family: object, target: object,
+           seed: dict | None, progress: bool) -> int:
+    from certify.orbit.basin import basin_map
+    from certify.orbit.figures import plot_basin
+
+    basin = basin_map(spec, target, family=family, n=args.n,  # type: ignore[arg-type]
+                      extent=args.extent, start=seed, t_end=args.t_end, tol=args.tol,
+                      rtol=args.rtol, atol=args.atol, scheduler=args.scheduler,
+                      workers=args.workers, progress=progress)
+    if args.plot:
+        plot_basin(basin, args.plot)
+    if args.json:
+        _dump_json({**basin.as_dict(), "params": params_record(spec)})
+        sys.stdout.write("\n")
     else:
-        print(f"{args.name} sweep of the {spec.name} cycle ({spec.controller}) in "
-              f"{sweep.wall_time:.1f} s ({sweep.engine})")
-        for v, r in zip(sweep.values, sweep.results):
-            where = (f"apex {r.apex:.6g} m" if is_hopper else
-                     ", ".join(f"{k}={x:.6g}" for k, x in r.state))
-            print(f"  {args.name} = {v:.6g}: spectral radius {r.spectral_radius:.6g}, "
-                  f"{r.stability}, {where}")
+        print(f"{args.n}x{args.n} basin of the {basin.model} cycle ({basin.controller}) over "
+              f"{' x '.join(basin.axes)} in {basin.wall_time:.1f} s ({basin.engine})")
+        print(f"outcomes {basin.counts()}")
+        print(basin.summary())
     return 0
 
 

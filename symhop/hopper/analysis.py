@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..engine import Observer, state_observer
-from ..simulate import Trajectory
+from ..simulate import Observation, Trajectory
 from .system import Hopper
 from .validity import validity_warnings
 
@@ -49,8 +49,22 @@ def apexes(hopper: Hopper, traj: Trajectory) -> list[tuple[float, float]]:
 
 
 def apex_heights(hopper: Hopper, traj: Trajectory) -> list[float]:
-    """The apex heights of :func:`apexes`."""
+    """The apex heights of the run: the crossings of the apex observer when the run
+    watched it (located on the dense output, every apex of any run however long);
+    otherwise those of :func:`apexes`, read from the samples (a run longer than the
+    sample budget keeps one sample in 2^k, and loses the apexes in between)."""
+    observed = observed_apexes(traj)
+    if observed is not None:
+        return [float(o.x[0]) for o in observed]
     return [height for _, height in apexes(hopper, traj)]
+
+
+def observed_apexes(traj: Trajectory) -> list[Observation] | None:
+    """The run's crossings of the observer named ``apex`` (:func:`apex_observer`, the
+    hopper's section), or ``None`` if the run did not watch it."""
+    if "apex" not in traj.watched:
+        return None
+    return [o for o in traj.observations if o.name == "apex"]
 
 
 def energy_drift(hopper: Hopper, traj: Trajectory) -> float:
@@ -81,5 +95,6 @@ def summarize(hopper: Hopper, traj: Trajectory) -> dict:
         "kinematics": hopper.model.kinematics,
         "step": traj.step,
         "params": {n: float(v) for n, v in zip(hopper.system.param_names, traj.params)},
-        "warnings": [w.as_dict() for w in validity_warnings(hopper, traj.t, traj.x)],
+        "warnings": [w.as_dict() for w in validity_warnings(
+            hopper, traj.t, traj.x, [(o.name, o.time) for o in traj.observations])],
     }

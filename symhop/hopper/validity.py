@@ -13,16 +13,22 @@ A run can complete (the simulator's status) and still be physically meaningless:
   which describes nothing once the body's up axis ``(pitch, then roll)`` points
   sideways or down, i.e. when ``cos(theta) cos(phi) <= 0``.
 
-:func:`validity_warnings` checks every sample of a trajectory and returns one
-:class:`ValidityWarning` per kind (the first time it happens and the extreme value).
+:func:`validity_observers` are the limits as engine observers: watched along a run
+like guards, their first crossing is located on the dense output like an event.
+:func:`validity_warnings` returns one :class:`ValidityWarning` per kind: the time of the
+first crossing (or ``t = 0`` when the start is already outside; the first sample past
+the limit for a run made without the observers) and the extreme value over the samples.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
+import casadi as ca
 import numpy as np
 
+from ..engine.observers import Observer
 from .system import Hopper
 
 #: Largest ``|theta|``, ``|phi|`` [rad] a small-angle run is taken to be valid for.
@@ -38,7 +44,7 @@ class ValidityWarning:
     kind : str
         ``"small_angle"`` or ``"turned_over"``.
     time : float
-        First sample time [s] at which it happens.
+        When it first happens [s]: the located crossing of the limit.
     value : float
         The extreme value reached: ``max(|theta|, |phi|)`` [rad] for ``small_angle``,
         ``min cos(theta) cos(phi)`` for ``turned_over``.
@@ -56,7 +62,27 @@ class ValidityWarning:
                 "message": self.message}
 
 
-def validity_warnings(hopper: Hopper, t: np.ndarray, x: np.ndarray
+def validity_observers(hopper: Hopper) -> tuple[Observer, ...]:
+    """The limits of the module docstring as observers (watched in every mode): for
+    small-angle kinematics ``theta`` and ``phi`` leaving ``[-limit, limit]`` (rows named
+    ``small_angle:...``), for exact kinematics ``cos(theta) cos(phi)`` falling through 0
+    (``turned_over``)."""
+    system = hopper.system
+    names = system.state_names
+    x = ca.SX.sym("x", system.nx)
+    p = ca.SX.sym("p", system.npar)
+    theta, phi = x[names.index("theta")], x[names.index("phi")]
+    if hopper.model.kinematics == "small":
+        rows = [(f"small_angle:{n}{sign}", SMALL_ANGLE_LIMIT - s * v)
+                for n, v in (("theta", theta), ("phi", phi))
+                for sign, s in (("+", 1.0), ("-", -1.0))]
+    else:
+        rows = [("turned_over", ca.cos(theta) * ca.cos(phi))]
+    return tuple(Observer(name, ca.Function("validity", [x, p], [w])) for name, w in rows)
+
+
+def validity_warnings(hopper: Hopper, t: np.ndarray, x: np.ndarray,
+                      crossings: Sequence[tuple[str, float]] = ()
                       ) -> tuple[ValidityWarning, ...]:
     """The warnings of a run of ``hopper`` with samples ``t`` [s] and states ``x``.
 
@@ -67,26 +93,39 @@ def validity_warnings(hopper: Hopper, t: np.ndarray, x: np.ndarray
     t : ndarray, shape (n,)
     x : ndarray, shape (n, 6)
         States ``(z, theta, phi, zdot, thetadot, phidot)``.
+    crossings : sequence of (name, time)
+        The run's crossings of :func:`validity_observers` (its observations): where a
+        limit is first crossed, located on the dense output.  Without them the time is
+        that of the first sample past the limit.
     """
     names = hopper.system.state_names
     theta, phi = x[:, names.index("theta")], x[:, names.index("phi")]
     out = []
+
+    def first(prefix: str, bad: np.ndarray) -> float:
+        located = [tc for name, tc in crossings if name.startswith(prefix)]
+        if bad.size and (bad[0] == 0 or not located):  # outside from the start
+            return float(t[bad[0]])
+        return min(located) if located else float("nan")
+
     if hopper.model.kinematics == "small":
         tilt = np.maximum(np.abs(theta), np.abs(phi))
         bad = np.flatnonzero(tilt > SMALL_ANGLE_LIMIT)
         if bad.size:
             worst = float(np.max(tilt))
+            when = first("small_angle", bad)
             out.append(ValidityWarning(
-                "small_angle", float(t[bad[0]]), worst,
-                f"outside the small-angle model from t = {t[bad[0]]:.4g} s: "
+                "small_angle", when, worst,
+                f"outside the small-angle model from t = {when:.6g} s: "
                 f"max(|theta|, |phi|) reaches {worst:.3g} rad > {SMALL_ANGLE_LIMIT} rad "
                 f"(use --kinematics exact)"))
     else:
         up = np.cos(theta) * np.cos(phi)
         bad = np.flatnonzero(up <= 0.0)
         if bad.size:
+            when = first("turned_over", bad)
             out.append(ValidityWarning(
-                "turned_over", float(t[bad[0]]), float(np.min(up)),
-                f"the body turned over at t = {t[bad[0]]:.4g} s (cos(theta) cos(phi) = "
-                f"{up[bad[0]]:.3g} <= 0: legs no longer under the body)"))
+                "turned_over", when, float(np.min(up)),
+                f"the body turned over at t = {when:.6g} s (cos(theta) cos(phi) reaches "
+                f"{float(np.min(up)):.3g} <= 0: legs no longer under the body)"))
     return tuple(out)

@@ -12,10 +12,13 @@ from .spec import (
     ModelSpec,
     Parameter,
     ReturnSection,
+    StartFamily,
     StateDefaults,
+    Subsystem,
 )
 
 __all__ = [
     "DEFAULT_MODEL", "REGISTRY", "InitialState", "ModelError", "ModelSource", "ModelSpec",
-    "Parameter", "ReturnSection", "StateDefaults", "load_model", "model_names",
+    "Parameter", "ReturnSection", "StartFamily", "StateDefaults", "Subsystem", "load_model",
+    "model_names",
 ]

@@ -47,6 +47,6 @@ def build(controller: str = "none") -> ModelSpec:
         "bouncing_ball", system(PARAMETERS[0].default, PARAMETERS[1].default), PARAMETERS,
         StateDefaults(("h", "v"), (1.0, 0.0)),
         ReturnSection("v", guess=(1.0, 0.0), direction="falling", eliminate="v"),
-        controller=controller, polynomial=True, step=1e-3, t_end=3.0,
+        controller=controller, polynomial=True, t_end=3.0,
         description="a ball bouncing with restitution e",
         references=("closed form: apex ratio e^2",))

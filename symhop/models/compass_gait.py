@@ -101,7 +101,7 @@ def build(controller: str = "none") -> ModelSpec:
         # a rough mid-stance guess (the cycle: theta_ns = 0.0923, rates 1.9745, -0.4234)
         ReturnSection("theta_s", guess=(0.1, 0.0, 2.0, -0.4), direction="falling",
                       modes=("swing_behind", "swing_ahead"), eliminate="theta_s"),
-        controller=controller, polynomial=False, step=5e-4, t_end=5.0,
+        controller=controller, polynomial=False, t_end=5.0,
         description="the passive compass-gait biped on a slope",
         references=("A. Goswami, B. Thuilot, B. Espiau, Compass-like biped robot part I: "
                     "stability and bifurcation of passive gaits, INRIA RR-2996, 1996",

@@ -14,11 +14,12 @@ from typing import Mapping
 
 import numpy as np
 
+from ..engine.observers import Observer
 from ..hopper import HopperParams, build_hopper, make_controller
 from ..hopper.controllers import CONTROLLERS, TAKES_PSI
 from ..hopper.params import SPECS, ParameterError
 from ..hopper.system import Hopper
-from .spec import ModelError, ModelSpec, Parameter, ReturnSection
+from .spec import ModelError, ModelSpec, Parameter, ReturnSection, StartFamily, Subsystem
 
 PARAMETERS: tuple[Parameter, ...] = tuple(
     Parameter(name, s.default, s.unit, s.low, s.high, s.note, low_open=s.low_open)
@@ -59,6 +60,13 @@ class HopperSpec(ModelSpec):
         assert self.hopper is not None  # checked at construction
         return self.hopper
 
+    def observers(self) -> tuple[Observer, ...]:
+        """The apex (the section) and the limits of the kinematics' validity
+        (:func:`symhop.hopper.validity.validity_observers`), located like events."""
+        from ..hopper.validity import validity_observers
+
+        return (self.section_observer(), *validity_observers(self.the_hopper))
+
     def with_params(self, overrides: Mapping[str, float]) -> "HopperSpec":
         """A copy with ``overrides`` applied, checked by :class:`HopperParams` (ranges and
         the relations between parameters)."""
@@ -84,11 +92,16 @@ def build(controller: str = "none", kinematics: str = "small", psi: str = "sign"
     hopper = build_hopper(HopperParams(), make_controller(controller, psi), kinematics)
     start = HopperStart()
     flight = tuple(m.name for m in hopper.system.modes if not m.contact)
+    level = tuple(m.name for m in hopper.system.modes if len(m.contact) in (0, 4))
     options = (("kinematics", kinematics), ("psi", psi))
     return HopperSpec(
         "hopper", hopper.system, PARAMETERS, start,
         ReturnSection("zdot", guess=tuple(start({})), modes=flight, eliminate="zdot",
-                      t_max=30.0),
+                      t_max=30.0, name="apex"),
+        subsystems=(Subsystem("vertical", ("z", "zdot"), level,
+                              "vertical subsystem (theta=phi=rates=0, 1-D)"),),
+        starts=(StartFamily("tilt", ("theta0", "phi0"), 1.0, lost=("z", 0.5),
+                            description="drops from rest with pitch theta0 and roll phi0"),),
         controllers=tuple(CONTROLLERS), controller=controller, options=options,
         polynomial=kinematics == "small" and psi == "sign", t_end=5.0,
         description="the four-spring hopper of Rajaoarisoa & M'Sirdi (ICINCO 2007)",

@@ -32,6 +32,11 @@ class ModelSource:
     options: tuple[tuple[str, Any], ...] = ()
     overrides: tuple[tuple[str, float], ...] = ()
 
+    def with_overrides(self, overrides: Mapping[str, float]) -> "ModelSource":
+        """This source with ``overrides`` added to its own."""
+        merged = {**dict(self.overrides), **{k: float(v) for k, v in overrides.items()}}
+        return replace(self, overrides=tuple(sorted(merged.items())))
+
     def rebuild(self) -> ModelSpec:
         """The spec this source describes, built once per process (workers reuse it); a
         spec with a source pickles as this call."""

@@ -74,7 +74,7 @@ def build(controller: str = "none") -> ModelSpec:
         "rimless_wheel", system, PARAMETERS, StateDefaults(("theta", "thetadot"), (0.0, 1.0)),
         # a rough guess (the closed form is 0.4986 rad/s): Newton has to find it
         ReturnSection("theta", guess=(0.0, 0.6), direction="rising", eliminate="theta"),
-        controller=controller, polynomial=False, step=5e-4, t_end=10.0,
+        controller=controller, polynomial=False, t_end=10.0,
         description="a rimless wheel rolling down a slope",
         references=("T. McGeer, Passive dynamic walking, IJRR 9(2), 1990",
                     "M. J. Coleman, A. Chatterjee, A. Ruina, Motions of a rimless spoked "

@@ -91,7 +91,7 @@ def build(controller: str = "raibert") -> ModelSpec:
         # mid-stance, the hip above the foot (s = 0 rising); a rough guess of the cycle
         ReturnSection("s", guess=(0.9, 3.0, 0.0, 0.0), direction="rising",
                       modes=("stance",), eliminate="s"),
-        controllers=CONTROLLERS, controller=controller, polynomial=False, step=2e-4, t_end=5.0,
+        controllers=CONTROLLERS, controller=controller, polynomial=False, t_end=5.0,
         description="planar SLIP runner with Raibert's touchdown-angle law",
         references=("M. H. Raibert, Legged Robots that Balance, MIT Press, 1986",
                     "R. Blickhan, The spring-mass model for running and hopping, "

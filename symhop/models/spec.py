@@ -20,18 +20,26 @@ from __future__ import annotations
 import math
 import pickle
 from dataclasses import dataclass, field, fields, replace
-from typing import TYPE_CHECKING, Any, Callable, Mapping, Protocol
+from typing import Any, Callable, Mapping, Protocol
 
 import numpy as np
 
+from ..engine.observers import Observer, state_observer
 from ..hybrid import HybridSystem
-
-if TYPE_CHECKING:  # the loader records it; the spec only hands it to pickle
-    from .registry import ModelSource
 
 
 class ModelError(ValueError):
     """A model cannot be loaded or its spec is inconsistent; the message names the culprit."""
+
+
+class Source(Protocol):
+    """Where a spec came from (the loader's :class:`~symhop.models.registry.ModelSource`):
+    it rebuilds the spec in a worker and records parameter overrides.  The spec needs
+    only these two methods, so this module does not import the loader."""
+
+    def rebuild(self) -> "ModelSpec": ...
+
+    def with_overrides(self, overrides: Mapping[str, float]) -> "Source": ...
 
 
 @dataclass(frozen=True)
@@ -113,6 +121,46 @@ class ReturnSection:
     modes: tuple[str, ...] | None = None
     eliminate: str | None = None
     t_max: float = 60.0
+    #: what the section is called in output (the hopper's is its apex); default
+    #: ``"<state> = <value> <direction>"``
+    name: str = ""
+
+    @property
+    def title(self) -> str:
+        return self.name or f"{self.state} = {self.value:g} {self.direction}"
+
+
+@dataclass(frozen=True)
+class Subsystem:
+    """An invariant subsystem of a model: the states ``states`` and the modes ``modes``
+    (``None``: all) are kept, every other state is held at 0 (its flow must vanish
+    there: :func:`certify.orbit.subsystem.restrict` checks it).  Its cycle is analysed
+    next to the full model's (the hopper's vertical hopping: ``z``, ``zdot``, in flight
+    and with four legs down)."""
+
+    name: str
+    states: tuple[str, ...]
+    modes: tuple[str, ...] | None = None
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class StartFamily:
+    """A family of starting states: the initial-state builder's keys ``axes`` varied
+    over ``[-extent, extent]`` each (the others at the builder's defaults, or at
+    ``base``), a grid of which ``symhop sweep basin`` simulates, and a region proof can
+    chain into its core (the hopper's tilted level drops: ``theta0``, ``phi0``).
+
+    ``lost``: ``(state, fraction)``: a run whose last section crossing has ``state``
+    below ``fraction`` of the fixed point's value lost the cycle (outcome ``low_hop``:
+    the hopper barely leaving the ground); ``None``: no such rule."""
+
+    name: str
+    axes: tuple[str, ...]
+    extent: float = 1.0
+    base: tuple[tuple[str, float], ...] = ()
+    lost: tuple[str, float] | None = None
+    description: str = ""
 
 
 @dataclass(frozen=True)
@@ -147,6 +195,10 @@ class ModelSpec:
     description : str
     references : tuple of str
         Where its known answers come from.
+    subsystems : tuple of Subsystem
+        Invariant subsystems whose cycles ``symhop orbit`` analyses too.
+    starts : tuple of StartFamily
+        Families of starting states (``symhop sweep basin``; a region proof's drops).
     source : ModelSource or None
         Set by the loader (see the module docstring); not part of equality.
     """
@@ -164,7 +216,9 @@ class ModelSpec:
     t_end: float = 5.0
     description: str = ""
     references: tuple[str, ...] = ()
-    source: ModelSource | None = field(default=None, compare=False)
+    subsystems: tuple[Subsystem, ...] = ()
+    starts: tuple[StartFamily, ...] = ()
+    source: Source | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         where = f"model {self.name!r}"
@@ -190,6 +244,19 @@ class ModelSpec:
         self._check_state(self.initial({}), "initial({})")
         if self.section is not None:
             self._check_section(self.section)
+        for sub in self.subsystems:
+            for st in sub.states:
+                if st not in self.system.state_names:
+                    raise ModelError(f"{where} subsystem {sub.name!r}: {st!r} is not a state")
+        for fam in self.starts:
+            keys = tuple(self.initial.keys)
+            for k in (*fam.axes, *(k for k, _ in fam.base)):
+                if k not in keys:
+                    raise ModelError(f"{where} start family {fam.name!r}: {k!r} is not a "
+                                     f"key of the initial-state builder ({', '.join(keys)})")
+            if fam.lost is not None and fam.lost[0] not in self.system.state_names:
+                raise ModelError(f"{where} start family {fam.name!r}: lost rule state "
+                                 f"{fam.lost[0]!r} is not a state")
 
     def _check_state(self, x: Any, what: str) -> None:
         arr = np.asarray(x, dtype=float).reshape(-1)
@@ -236,18 +303,57 @@ class ModelSpec:
         return replace(self, system=replace(self.system, params=p),
                        source=self.source_with(overrides))
 
-    def source_with(self, overrides: Mapping[str, float]) -> ModelSource | None:
+    def source_with(self, overrides: Mapping[str, float]) -> Source | None:
         """The source of this spec with ``overrides`` added (``None`` if it has none)."""
-        if self.source is None:
-            return None
-        merged = {**dict(self.source.overrides), **{k: float(v) for k, v in overrides.items()}}
-        return replace(self.source, overrides=tuple(sorted(merged.items())))
+        return None if self.source is None else self.source.with_overrides(overrides)
 
     def initial_state(self, values: Mapping[str, float] | None = None) -> np.ndarray:
         """``initial(values)``, checked."""
         x = np.asarray(self.initial(dict(values or {})), dtype=float).reshape(-1)
         self._check_state(x, "the initial state")
         return x
+
+    # -- what the analyses ask of a model ---------------------------------------------
+    def the_section(self) -> ReturnSection:
+        """The section, or :class:`ModelError` naming the model that has none."""
+        if self.section is None:
+            raise ModelError(f"model {self.name!r} defines no return-map section")
+        return self.section
+
+    def seed(self, values: Mapping[str, float] | None = None) -> np.ndarray:
+        """Newton's start for the cycle: the section's guess, or with ``values`` the
+        initial state they build (the hopper's ``{"height": 3.5}``: a level drop)."""
+        if values:
+            return self.initial_state(values)
+        return np.asarray(self.the_section().guess, dtype=float)
+
+    def section_observer(self, *, terminal: bool = False) -> Observer:
+        """The section as an engine observer (located on the dense output like an
+        event): its crossings in a simulation are the points of the return map (the
+        hopper's apexes)."""
+        s = self.the_section()
+        return state_observer(self.system.state_names, s.state, s.value,
+                              direction=s.direction, modes=s.modes, terminal=terminal,
+                              npar=self.system.npar, name=s.name or "section")
+
+    def observers(self) -> tuple[Observer, ...]:
+        """What ``symhop simulate`` watches along a run of this model: its section
+        (if any); a model adds the limits of its validity (the hopper's small-angle
+        range)."""
+        return () if self.section is None else (self.section_observer(),)
+
+    def start_family(self, name: str | None = None) -> StartFamily:
+        """The start family ``name`` (default: the first), or :class:`ModelError`."""
+        if not self.starts:
+            raise ModelError(f"model {self.name!r} defines no family of starting states "
+                             "(a basin needs one)")
+        if name is None:
+            return self.starts[0]
+        for fam in self.starts:
+            if fam.name == name:
+                return fam
+        raise ModelError(f"model {self.name!r} has no start family {name!r}; known: "
+                         f"{', '.join(f.name for f in self.starts)}")
 
     # -- pickling -------------------------------------------------------------------
     def __reduce__(self) -> tuple[Any, ...]:

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 
-from ..hopper import build_hopper, make_controller
 from ..hopper.controllers import CONTROLLERS
 from . import Finding, Progress, Section
 from .any_model import orbit_section as build_model  # noqa: F401 (runs on any --model)
@@ -24,7 +23,9 @@ def _fmt_multipliers(fp) -> str:
 
 def _gait_rows(ours: str, progress: Progress) -> tuple[list[str], dict]:
     """The fixed points of the uncontrolled and of our gait, one table row each."""
-    from certify.orbit.hopper import analyse_gait
+    from certify.orbit.model import analyse_model
+
+    from ..models import load_model
 
     rows = ["| controller | model | fixed point apex z* [m] | period [s] | nontrivial multipliers "
             "| spectral radius | verdict | FD check / step halving | Lyapunov LMI (exact) |",
@@ -32,8 +33,7 @@ def _gait_rows(ours: str, progress: Progress) -> tuple[list[str], dict]:
     gaits = {}
     for name in ("none", ours):
         progress(f"  orbit of controller {name}")
-        hopper = build_hopper(controller=make_controller(name))
-        g = analyse_gait(hopper)
+        g = analyse_model(load_model("hopper", {"controller": name}))
         gaits[name] = g
         for label, fp in (("full (5-D apex map)", g.full), ("vertical subsystem (1-D)",
                                                              g.vertical)):
@@ -59,7 +59,10 @@ def _basin(ours: str, g_ours, out: Path, progress: Progress, files: list[str]
     if not g_ours.full.converged:
         return "No fixed point of the controller: no basin map.", "no basin (no fixed point)"
     progress(f"  basin {BASIN_N}x{BASIN_N} of {ours} (all cores)")
-    basin = basin_map(ours, g_ours.full.x, n=BASIN_N, t_end=BASIN_T_END, progress=False)
+    from symhop.models import load_model
+
+    basin = basin_map(load_model("hopper", {"controller": ours}), g_ours.full.x, n=BASIN_N,
+                      t_end=BASIN_T_END, progress=False)
     png = "orbit_basin.png"
     plot_basin(basin, out / png)
     files.append(png)
@@ -108,7 +111,8 @@ def _sweeps(ours: str, g_ours, out: Path, progress: Progress, files: list[str]) 
     if not g_ours.full.converged:
         return ""
     from certify.orbit.figures import plot_sweep
-    from certify.orbit.hopper import param_sweep
+    from certify.orbit.model import param_sweep
+    from symhop.models import load_model
 
     from ..hopper.params import PARAM_NAMES, HopperParams
 
@@ -120,7 +124,8 @@ def _sweeps(ours: str, g_ours, out: Path, progress: Progress, files: list[str]) 
         base = getattr(defaults, pname)
         values = np.linspace(0.25 * base, 2.5 * base, 10)
         progress(f"  sweep {pname} of {ours}")
-        sw = param_sweep(ours, pname, values, progress=False)
+        sw = param_sweep(load_model("hopper", {"controller": ours}), pname, values,
+                         progress=False)
         png = f"orbit_sweep_{pname}.png"
         plot_sweep(sw, out / png, default=base)
         files.append(png)

@@ -33,7 +33,7 @@ def _plot(basin, hop, drops_r: float, drop_samples, path: Path) -> None:
 
     fig, (ax, az) = plt.subplots(1, 2, figsize=(11.5, 5.8))
     ok = basin.outcome == "converged"
-    tt, pp = np.meshgrid(basin.theta, basin.phi, indexing="xy")
+    tt, pp = np.meshgrid(basin.x, basin.y, indexing="xy")
     ax.scatter(tt[ok], pp[ok], s=30, c="tab:green", label="sampled: converges")
     ax.scatter(tt[~ok], pp[~ok], s=30, c="tab:gray", marker="x", label="sampled: does not")
     ax.add_patch(plt.Rectangle((-GOAL_R, -GOAL_R), 2 * GOAL_R, 2 * GOAL_R, fill=False,
@@ -149,7 +149,7 @@ def _hopper(out: Path, progress: Progress) -> tuple:
     """The core S, the drops chained into it, its verification, the plain-simulation
     checks and the sampled basin (for the figure)."""
     from certify.orbit.basin import basin_map
-    from certify.orbit.hopper import analyse_gait
+    from certify.orbit.model import analyse_model
     from certify.region import certify_region, verify_region
     from certify.region.certificate import norm_matrix
     from certify.region.chain import ChainPlan
@@ -161,7 +161,11 @@ def _hopper(out: Path, progress: Progress) -> tuple:
     progress("  hopper: core box and drop chains (ball arithmetic, ~10 minutes)")
     w = HOPPER_HALF
     hopper = build_hopper(controller=make_controller("symhop"))
-    gait = analyse_gait(hopper, check_fd=False, check_step=False, certify=False)
+    from ..models import load_model
+
+    spec = load_model("hopper", {"controller": "symhop"})
+    gait = analyse_model(spec, check_fd=False, check_step=False, certify=False,
+                         subsystems=False)
     y = np.asarray(gait.full.y, dtype=float)
     plan = ChainPlan((3.5, -DROPS_R, -DROPS_R, 0.0, 0.0), (3.5, DROPS_R, DROPS_R, 0.0, 0.0),
                      (1, 1, 1, 1, 1), min_side=0.5)
@@ -174,7 +178,7 @@ def _hopper(out: Path, progress: Progress) -> tuple:
     drop_samples = sample_hopper_region(hopper, y, np.array(plan.lower),
                                         np.array(plan.upper), n=1000)
     progress(f"  sampled basin {BASIN_N}x{BASIN_N} for the figure")
-    basin = basin_map("symhop", gait.full.x, n=BASIN_N, t_end=12.0, progress=False)
+    basin = basin_map(spec, gait.full.x, n=BASIN_N, t_end=12.0, progress=False)
     return hop, hop_ok, hop_why, samples, drop_samples, basin
 
 
