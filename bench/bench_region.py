@@ -80,16 +80,18 @@ def _cpu() -> float:
 
 
 def hopper_bench(w: float, r: float, split: int, tiles: int, shrink: float) -> None:
-    from certify.orbit.hopper import analyse_gait
+    from certify.orbit.model import analyse_model
     from certify.region import certify_region
     from certify.region.certificate import norm_matrix
     from certify.region.chain import ChainPlan
     from certify.region.hopper_map import HopperRegion
     from certify.region.sampling import sample_hopper_region
     from symhop.hopper import build_hopper, make_controller
+    from symhop.models import load_model
 
     hopper = build_hopper(controller=make_controller("symhop"))
-    gait = analyse_gait(hopper, check_fd=False, check_step=False, certify=False)
+    gait = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
+                      check_step=False, certify=False)
     y = np.asarray(gait.full.y, dtype=float)
     plan = ChainPlan((3.5, -r, -r, 0.0, 0.0), (3.5, r, r, 0.0, 0.0), (1, tiles, tiles, 1, 1),
                      min_side=1.0 / (tiles * 2 ** split), shrink=shrink)

@@ -22,23 +22,23 @@ def main(n: int = 15, controller: str | None = None, serial: bool = True) -> int
 
     from certify.orbit.basin import basin_map
     from certify.orbit.fixedpoint import find_fixed_point
-    from certify.orbit.hopper import apex_map
+    from certify.orbit.model import return_map
     from symhop.hopper.controllers import CONTROLLERS
     from symhop.models import load_model
 
     name = controller or ("symhop" if "symhop" in CONTROLLERS else "none")
-    hopper = load_model("hopper", {"controller": name}).the_hopper
-    target = find_fixed_point(apex_map(hopper), hopper.initial_state(3.5)).x
+    spec = load_model("hopper", {"controller": name})
+    target = find_fixed_point(return_map(spec), spec.seed()).x
     kw = dict(n=n, extent=1.0, t_end=12.0, progress=False)
     cores = os.cpu_count() or 1
     runs = {}
     start = time.perf_counter()
     if serial:
-        runs["1 process"] = basin_map(name, target, workers=1, **kw)
-    runs[f"{cores} local processes"] = basin_map(name, target, **kw)
+        runs["1 process"] = basin_map(spec, target, workers=1, **kw)
+    runs[f"{cores} local processes"] = basin_map(spec, target, **kw)
     with LocalCluster(n_workers=cores, threads_per_worker=1, dashboard_address=None) as cl:
         runs[f"dask LocalCluster ({cores} workers)"] = basin_map(
-            name, target, scheduler=cl.scheduler_address, **kw)
+            spec, target, scheduler=cl.scheduler_address, **kw)
     print(f"{n}x{n} basin of the {name} gait ({n * n} drops of 12 s), {cores} cores, load "
           f"average {os.getloadavg()[0]:.1f}:")
     for label, b in runs.items():

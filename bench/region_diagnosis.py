@@ -34,13 +34,16 @@ DIRECTIONS = {"theta": [0, 1, 0, 0, 0], "phi": [0, 0, 1, 0, 0], "tilt": [0, 1, 1
 
 
 def _setup():  # type: ignore[no-untyped-def]
-    from certify.orbit.hopper import analyse_gait, apex_map
+    from certify.orbit.model import analyse_model, return_map
     from symhop.engine import DEFAULT
     from symhop.hopper import build_hopper, make_controller
+    from symhop.models import load_model
 
     hopper = build_hopper(controller=make_controller("symhop"))
-    pm = apex_map(hopper, config=DEFAULT.with_(rtol=1e-14, atol=1e-16, event_tol=1e-14))
-    g = analyse_gait(hopper, check_fd=False, check_step=False, certify=False)
+    pm = return_map(load_model("hopper", {"controller": "symhop"}),
+                    config=DEFAULT.with_(rtol=1e-14, atol=1e-16, event_tol=1e-14))
+    g = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
+                      check_step=False, certify=False)
     pm.coords(hopper.initial_state(3.5))  # the chart: zdot eliminated
     return pm, np.asarray(g.full.y, dtype=float)
 

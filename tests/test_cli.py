@@ -248,15 +248,17 @@ def test_orbit_exits_1_when_newton_does_not_converge(capsys, monkeypatch):
     import importlib
     import types
 
-    cmd = importlib.import_module("certify.orbit.hopper")  # where the command imports from
+    cmd = importlib.import_module("certify.orbit.model")  # where the command imports from
 
     nan = float("nan")
     message = "no convergence in 30 Newton steps (|P(y) - y| = 1.0e-02)"
     full = types.SimpleNamespace(converged=False, message=message)
     fake = types.SimpleNamespace(
-        controller="none", seconds=0.1, full=full, vertical=None, fd_error=nan, step_error=nan,
-        certificate=None, as_dict=lambda: {"full": {"converged": False, "message": message}})
-    monkeypatch.setattr(cmd, "analyse_gait", lambda *a, **k: fake)
+        controller="none", seconds=0.1, full=full, subsystems=(), fd_error=nan,
+        step_error=nan, certificate=None,
+        as_dict=lambda: {"full": {"converged": False, "message": message}})
+    monkeypatch.setattr(cmd, "analyse_model", lambda *a, **k: fake)
+    monkeypatch.setattr(cmd, "cycle_events", lambda *a, **k: [])
     monkeypatch.setattr(cmd, "format_fixed_point", lambda fp, title: [f"{title}: {fp.message}"])
     code, out, _ = run(capsys, "orbit", "--no-fd")
     assert code == 1 and "NOT CONVERGED" in out.splitlines()[-1] and message in out
@@ -293,6 +295,9 @@ def test_validity_thresholds_are_the_documented_ones():
     x[:, 2] = [0.0, SMALL_ANGLE_LIMIT, -12.0]  # roll: on the limit at t = 1, far out at 2
     (w,) = validity_warnings(build_hopper(), t, x)
     assert (w.kind, w.time, w.value) == ("small_angle", 2.0, 12.0)
+    # with the run's located crossing of the limit, that is the time reported
+    (w,) = validity_warnings(build_hopper(), t, x, [("small_angle:phi-", 1.5)])
+    assert w.time == 1.5
     x[:, 2] = [0.0, 1.5, 1.6]  # exact: cos(phi) < 0 only past pi/2
     exact = build_hopper(kinematics="exact")
     assert validity_warnings(exact, t[:2], x[:2]) == ()
@@ -306,29 +311,33 @@ def test_validity_thresholds_are_the_documented_ones():
 def _fake_basin(monkeypatch, converged):
     """A 3x3 basin whose cells converge where ``converged(theta0, phi0)`` (no simulation)."""
     import certify.orbit.basin as basin
+    from symhop.models import load_model
 
     def tasks(fn, items, **kwargs):
-        return [{"outcome": "converged" if converged(t.theta0, t.phi0) else "low_hop",
+        return [{"outcome": "converged" if converged(dict(t.start)["theta0"],
+                                                      dict(t.start)["phi0"]) else "low_hop",
                  "hops": 1, "distance": 0.0, "seconds": 0.0} for t in items]
 
     monkeypatch.setattr(basin, "run_tasks", tasks)
-    return basin.basin_map("none", np.zeros(6), n=3, extent=1.0, progress=False)
+    return basin.basin_map(load_model("hopper"), np.zeros(6), n=3, extent=1.0,
+                           progress=False)
 
 
 def test_the_basin_summary_counts_what_converged(monkeypatch):
     only_upright = _fake_basin(monkeypatch, lambda th, ph: th == 0 and ph == 0)
     assert only_upright.radius_estimate() == 0.0
     assert only_upright.summary().startswith("1 of 9 cells converged (11.1%); every sampled "
-                                             "tilt with max(|theta0|, |phi0|) <= 0.000 rad")
+                                             "start with max(|theta0|, |phi0|) <= 0.000")
     none = _fake_basin(monkeypatch, lambda th, ph: False)
-    assert none.radius_estimate() is None and "nearest to upright did not" in none.summary()
+    assert none.radius_estimate() is None and "nearest to the centre did not" in none.summary()
     every = _fake_basin(monkeypatch, lambda th, ph: True)
     assert every.radius_estimate() == 1.0 and every.summary().startswith("9 of 9")
 
 
 def test_the_basin_json_outcome_is_indexed_phi_then_theta(monkeypatch):
     data = _fake_basin(monkeypatch, lambda th, ph: th > 0.5 and ph == 0).as_dict()
-    assert data["axes"] == ["phi", "theta"]
-    cells = [(data["phi"][i], data["theta"][j]) for i, row in enumerate(data["outcome"])
+    assert data["axes"] == ["phi0", "theta0"]
+    phi, theta = data["values"]["phi0"], data["values"]["theta0"]
+    cells = [(phi[i], theta[j]) for i, row in enumerate(data["outcome"])
              for j, o in enumerate(row) if o == "converged"]
     assert cells == [(0.0, 1.0)]

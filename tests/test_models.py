@@ -93,12 +93,16 @@ def test_orbit_cli_on_van_der_pol(capsys):
 
 
 def test_return_map_of_the_hopper_spec_is_its_apex_map():
-    from certify.orbit.hopper import apex_map
+    from certify.orbit import ReturnMap, state_section
 
     spec = load_model("hopper", {"controller": "symhop"})
-    a, b = return_map(spec), apex_map(spec.the_hopper)
+    system = spec.system
+    flight = [m.name for m in system.modes if not m.contact]
+    a = return_map(spec)
+    b = ReturnMap(system, state_section(system, "zdot", modes=flight), eliminate="zdot")
     x = spec.initial_state({"height": 3.0, "theta0": 0.1})
     np.testing.assert_array_equal(a(a.coords(x)), b(b.coords(x)))
+    assert spec.section is not None and spec.section.title == "apex"
 
 
 # -- the zoo against closed forms and the literature ----------------------------------------
@@ -164,12 +168,77 @@ def test_bouncing_ball_orbit_collapses_to_rest_not_a_user_error(capsys):
     data = json.loads(out, parse_constant=_no_nan)
     assert code == 1 and data["full"]["converged"] is False
     assert data["unmeasured"]["fd_relative_error"] == "no fixed point"
-    # a sweep's JSON is strict too: the hopper's apex height of another model is null
+    # a sweep's JSON is strict too; e = 1 is a continuum of cycles (neutral)
     code, out, _ = run(capsys, "sweep", "param", "--model", "bouncing_ball", "--name", "e",
                        "--values", "1", "--json", "--workers", "1", "--no-progress")
     data = json.loads(out, parse_constant=_no_nan)
-    assert code == 0 and data["results"][0]["apex"] is None
-    assert data["results"][0]["stability"] == "neutral" and "results[0].apex" in data["unmeasured"]
+    assert code == 0 and data["results"][0]["converged"]
+    assert data["results"][0]["stability"] == "neutral"
+
+
+def test_a_zeno_accumulation_is_no_cycle_in_the_sweep_as_in_orbit(capsys):
+    """e < 1: the apexes shrink by e^2 per bounce, so Newton near rest meets any absolute
+    tolerance; the residual stays e^2-1 of the orbit's size: a collapse, never a cycle."""
+    code, out, _ = run(capsys, "sweep", "param", "--model", "bouncing_ball", "--name", "e",
+                       "--values", "0.5,0.8,0.95", "--json", "--workers", "1", "--no-progress")
+    data = json.loads(out, parse_constant=_no_nan)
+    assert code == 0 and data["converged"] == 0
+    assert [r["converged"] for r in data["results"]] == [False] * 3
+    # the collapse test itself, at a tolerance Newton meets near rest
+    from certify.orbit import find_fixed_point
+
+    spec = load_model("bouncing_ball", overrides={"e": 0.95})
+    fp = find_fixed_point(return_map(spec), np.array([1.0, 0.0]), tol=1e-10)
+    assert not fp.converged and "collapses toward a point" in fp.message
+
+
+@pytest.mark.parametrize("model,params", [
+    ("rimless_wheel", {"gamma": 0.1}),
+    ("van_der_pol", {"mu": 2.0}),
+    ("hopper", {"K_E": 0.004}),
+])
+def test_sweep_and_orbit_give_the_same_fixed_point_and_verdict(model, params):
+    """One path: a sweep's cell is the orbit analysis without the FD check and the
+    certificate; same Newton, same resolution, same verdict."""
+    from certify.orbit.model import OrbitTask, analyse_model, orbit_cell
+
+    options = {"controller": "symhop"} if model == "hopper" else {}
+    spec = load_model(model, options, params)
+    gait = analyse_model(spec, check_fd=False, certify=False, subsystems=False)
+    (name, value), = params.items()
+    cell = orbit_cell(OrbitTask(spec.with_params({name: value}),
+                                tuple(spec.seed()), spec.step))
+    assert gait.full.converged and cell.converged
+    assert cell.verdict == gait.full.verdict
+    np.testing.assert_array_equal([v for _, v in cell.state], gait.full.x)
+    assert cell.spectral_radius == gait.full.spectral_radius
+    assert cell.resolution == gait.full.resolution
+
+
+@pytest.mark.parametrize("mu,exact", [(3.0, 6.99e-16), (10.0, 3.7e-136)])
+def test_van_der_pol_multiplier_far_below_the_maps_resolution_is_liouvilles(capsys, mu,
+                                                                            exact):
+    """A of the map resolves ~1e-12 only; the planar cycle's multiplier is
+    exp(int div f dt), integrated with the orbit (reference: 30-digit mpmath)."""
+    code, out, _ = run(capsys, "orbit", "--model", "van_der_pol", "--param", f"mu={mu}",
+                       "--no-fd", "--json")
+    full = json.loads(out)["full"]
+    assert code == 0 and full["multiplier_source"].startswith("exp of the integral")
+    assert full["multiplier_moduli"][0] == pytest.approx(exact, rel=5e-3)
+    assert full["multiplier_resolution"] < 1e-3 * exact
+
+
+def test_a_multiplier_below_the_runs_error_bound_is_reported_as_a_bound(capsys):
+    code, out, _ = run(capsys, "orbit", "--controller", "symhop", "--json")
+    assert code == 0
+    full = json.loads(out)["full"]
+    bound = full["multiplier_resolution"]
+    assert 0 < bound < 1e-9
+    for m, below in zip(full["multiplier_moduli"], full["multiplier_below"]):
+        assert (m is None) == (below is not None)
+        assert m is None or m > bound
+        assert below is None or below == bound
+    assert None in full["multiplier_moduli"]  # the 5th multiplier, ~1e-13, is a bound
 
 
 def test_slip_conserves_energy_and_runs_a_symmetric_gait():
@@ -193,3 +262,47 @@ def test_slip_conserves_energy_and_runs_a_symmetric_gait():
     traj = simulate(spec.system, spec.initial_state(), 3.0, step=spec.step)
     drift = energy_drift(spec, traj)
     assert drift is not None and drift < 1e-11
+
+
+def _rimless_impact_time_error(step):
+    """max_k |t_k - k T| over 1000 strides of the steady rolling gait, started at its
+    post-impact state: T = int dtheta / thetadot over a stride (energy), by quad."""
+    from scipy.integrate import quad
+
+    from symhop.models.rimless_wheel import closed_form
+    from symhop.simulate import simulate
+
+    spec = load_model("rimless_wheel")
+    alpha, gamma, g, l = (spec.param(n) for n in ("alpha", "gamma", "g", "l"))  # noqa: E741
+    w = closed_form(alpha, gamma, g, l)["post_impact_speed"]
+    th0 = gamma - alpha
+    period, _ = quad(lambda th: 1 / np.sqrt(w * w + 2 * g / l * (np.cos(th0) - np.cos(th))),
+                     th0, gamma + alpha, epsabs=0.0, epsrel=1e-13, limit=200)
+    n = 1000
+    traj = simulate(spec.system, [th0, w], (n + 0.5) * period, step=step)
+    times = np.array([e.time for e in traj.events if e.guards == ("impact",)])
+    assert times.size == n
+    return float(np.max(np.abs(times - period * np.arange(1, n + 1))))
+
+
+def test_the_adaptive_default_times_1000_rimless_wheel_impacts_at_least_as_well_as_a_fixed_step():
+    """The zoo runs adaptive by default (the model's spec has no step); the old fixed
+    step 5e-4 s is no more accurate on the impact times (closed form: the stride time)."""
+    assert load_model("rimless_wheel").step is None
+    adaptive, fixed = _rimless_impact_time_error(None), _rimless_impact_time_error(5e-4)
+    print(f"1000 rimless-wheel impacts: max |t_k - k T| adaptive {adaptive:.2e} s, "
+          f"fixed 5e-4 s {fixed:.2e} s")
+    assert adaptive <= fixed and adaptive < 1e-9
+
+
+def test_simulate_uses_the_tolerance_and_refuses_it_with_a_fixed_step(capsys):
+    finals = []
+    for rtol in ("1e-3", "1e-12"):
+        code, out, _ = run(capsys, "simulate", "--model", "compass_gait", "--rtol", rtol,
+                           "--json")
+        assert code == 0 and json.loads(out)["step"] is None
+        finals.append(json.loads(out)["final_state"])
+    assert finals[0] != finals[1]
+    code, _, err = run(capsys, "simulate", "--model", "compass_gait", "--step", "1e-3",
+                       "--rtol", "1e-6")
+    assert code == 2 and "--rtol sets the adaptive engine's error target" in err

@@ -16,7 +16,6 @@ from certify.orbit import (
     state_section,
 )
 from symhop.examples import bouncing_ball, switched_linear
-from symhop.hopper import build_hopper
 from symhop.hybrid import Guard, HybridSystem, Mode
 from symhop.verdict import Verdict
 
@@ -199,16 +198,18 @@ def test_lyapunov_certificate_validation():
 # -- the hopper gait, basins and sweeps -------------------------------------------------
 
 from certify.orbit.basin import basin_map  # noqa: E402
-from certify.orbit.hopper import analyse_gait, param_sweep  # noqa: E402
+from certify.orbit.model import analyse_model, param_sweep, return_map  # noqa: E402
 from certify.orbit.sweep import run_tasks  # noqa: E402
+from symhop.models import load_model  # noqa: E402
 from symhop.simulate import simulate  # noqa: E402
 
 OURS = "symhop"
 
 
 def test_gait_analysis_of_our_controller_reports_the_truth():
-    hopper = build_hopper(controller=make_controller_named(OURS))
-    gait = analyse_gait(hopper, check_step=False)
+    spec = load_model("hopper", {"controller": OURS})
+    hopper = spec.the_hopper
+    gait = analyse_model(spec, check_step=False)
     fp = gait.full
     assert fp.converged and fp.modes[0] == "flight"
     assert fp.x[0] == pytest.approx(3.5, abs=1e-2)
@@ -250,10 +251,11 @@ def test_basin_3x3_same_results_locally_and_on_dask(free_hopper):
     rmap = ReturnMap(s, state_section(s, "zdot", modes=flight_modes(s)))
     target = find_fixed_point(rmap, free_hopper.initial_state(3.5)).x
     kw = dict(n=3, extent=0.2, t_end=2.0, progress=False)
-    local = basin_map("none", target, workers=2, **kw)
+    spec = load_model("hopper")
+    local = basin_map(spec, target, workers=2, **kw)
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                       dashboard_address=None) as cluster:
-        remote = basin_map("none", target, scheduler=cluster.scheduler_address, **kw)
+        remote = basin_map(spec, target, scheduler=cluster.scheduler_address, **kw)
     assert local.outcome.tolist() == remote.outcome.tolist()
     np.testing.assert_array_equal(local.distance, remote.distance)
     # the level drop stays on the (neutral) vertical cycle; tilted drops do not converge
@@ -262,10 +264,11 @@ def test_basin_3x3_same_results_locally_and_on_dask(free_hopper):
 
 
 def test_param_sweep_validation():
+    spec = load_model("hopper")
     with pytest.raises(ValueError, match="parameter must be one of"):
-        param_sweep("none", "mass", [1.0])
+        param_sweep(spec, "mass", [1.0])
     with pytest.raises(ValueError, match="values must be a non-empty list"):
-        param_sweep("none", "k", [])
+        param_sweep(spec, "k", [])
 
 
 # -- command line -------------------------------------------------------------------------
@@ -280,9 +283,10 @@ def test_orbit_cli_json_reports_both_uncontrolled_answers(capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["full"]["verdict"] == "fails" and data["full"]["stability"] == "unstable"
     assert max(data["full"]["multiplier_moduli"]) > 10
-    assert data["vertical"]["verdict"] == "undecided"
-    assert data["vertical"]["stability"] == "neutral"
-    assert data["vertical"]["multiplier_moduli"][0] == pytest.approx(1.0, abs=1e-10)
+    vertical = data["subsystems"]["vertical"]
+    assert vertical["verdict"] == "undecided"
+    assert vertical["stability"] == "neutral"
+    assert vertical["multiplier_moduli"][0] == pytest.approx(1.0, abs=1e-10)
     assert data["lyapunov"] is None
 
 
@@ -303,10 +307,7 @@ def test_sweep_cli_plot_suffix_is_checked(capsys):
 
 def test_our_controller_tilted_map_has_nontrivial_saltations_matching_fd():
     """Sequential touchdowns and lift-offs with force steps at the events."""
-    hopper = build_hopper(controller=make_controller_named(OURS))
-    from certify.orbit.hopper import apex_map
-
-    rmap = apex_map(hopper)
+    rmap = return_map(load_model("hopper", {"controller": OURS}))
     y = rmap.coords(np.array([3.0, 0.1, -0.05, 0.0, 0.3, 0.2]))
     point = rmap.evaluate(y)
     assert len(point.passage.events) >= 4 and point.passage.differentiable
@@ -350,7 +351,7 @@ def test_sampled_sublevel_estimate_for_our_gait():
     from symhop.models import load_model
 
     spec = load_model("hopper", {"controller": OURS})
-    gait = analyse_gait(spec.the_hopper, check_fd=False, check_step=False)
+    gait = analyse_model(spec, check_fd=False, check_step=False)
     assert gait.certificate is not None and gait.certificate.passed
     est = sublevel_estimate(spec, gait.full.y, gait.certificate.P, radii=(1e-3, 1e-2),
                             directions=2, workers=1, progress=False)

@@ -10,12 +10,12 @@ flint = pytest.importorskip("flint")
 
 @pytest.mark.slow
 def test_tiny_box_encloses_the_float_fixed_point_and_period():
-    from certify.orbit.hopper import analyse_gait
+    from certify.orbit.model import analyse_model
     from certify.region.hopper_map import HopperRegion, enclose_hopper_box
     from certify.region.intervals import ball_of
-    from symhop.hopper import build_hopper, make_controller
+    from symhop.models import load_model
 
-    g = analyse_gait(build_hopper(controller=make_controller("symhop")), check_fd=False,
+    g = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
                      check_step=False, certify=False)
     y, w = np.asarray(g.full.y, dtype=float), 1e-7
     res = enclose_hopper_box(HopperRegion(), [ball_of(v - w, v + w) for v in y])
@@ -31,13 +31,13 @@ def test_tiny_box_encloses_the_float_fixed_point_and_period():
 
 @pytest.mark.slow
 def test_a_tiny_box_around_the_gait_is_certified_and_verifies():
-    from certify.orbit.hopper import analyse_gait
+    from certify.orbit.model import analyse_model
     from certify.region import certify_region, verify_region
     from certify.region.certificate import norm_matrix
     from certify.region.hopper_map import HopperRegion
-    from symhop.hopper import build_hopper, make_controller
+    from symhop.models import load_model
 
-    g = analyse_gait(build_hopper(controller=make_controller("symhop")), check_fd=False,
+    g = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
                      check_step=False, certify=False)
     y, w = np.asarray(g.full.y, dtype=float), 1e-8
     res = certify_region(HopperRegion(), list(y - w), list(y + w), [1] * 5,
@@ -86,15 +86,17 @@ def test_c0_image_of_a_5d_box_keeps_the_phase_correlation_at_lift_off():
     lift-off windows (the box forgets that the set's z and zdot move together along the
     hop); with the Lohner form kept there it is +-1.2e-8 (the true image: +-8.6e-12).
     Simulated first returns of random starts in the box lie in the enclosure."""
-    from certify.orbit.hopper import analyse_gait
+    from certify.orbit.model import analyse_model
     from certify.region.hopper_map import HopperRegion, enclose_hopper_box
     from certify.region.intervals import ball_of
     from symhop.hopper import build_hopper, make_controller
     from symhop.hopper.analysis import apex_observer
+    from symhop.models import load_model
     from symhop.simulate import simulate
 
     hopper = build_hopper(controller=make_controller("symhop"))
-    g = analyse_gait(hopper, check_fd=False, check_step=False, certify=False)
+    g = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
+                      check_step=False, certify=False)
     y, w = np.asarray(g.full.y, dtype=float), 1e-6
     res = enclose_hopper_box(HopperRegion(), [ball_of(v - w, v + w) for v in y],
                              derivative=False)
@@ -116,12 +118,12 @@ def test_a_spread_of_apex_heights_makes_no_attitude_width():
     +-3.6e-10 at most (docs/certified-gait.md, Diagnosis, session 4)."""
     from flint import arb
 
-    from certify.orbit.hopper import analyse_gait
+    from certify.orbit.model import analyse_model
     from certify.region.hopper_map import HopperRegion, enclose_hopper_box
     from certify.region.intervals import ball_of
-    from symhop.hopper import build_hopper, make_controller
+    from symhop.models import load_model
 
-    g = analyse_gait(build_hopper(controller=make_controller("symhop")), check_fd=False,
+    g = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
                      check_step=False, certify=False)
     y = np.asarray(g.full.y, dtype=float)
     box = [ball_of(y[0] - 3e-6, y[0] + 3e-6)] + [arb(float(v)) for v in y[1:]]

@@ -118,11 +118,12 @@ def test_sweep_axes_carry_the_parameters_unit(monkeypatch):
     import numpy as np
 
     import certify.orbit.figures as figures
-    from certify.orbit.hopper import ParamSweep
+    from certify.orbit.model import ParamSweep
 
     shown = _captured(monkeypatch, figures)
     cells = [types.SimpleNamespace(moduli=[0.5], spectral_radius=0.5)] * 2
-    figures.plot_sweep(ParamSweep("symhop", "K_E", np.array([0.004, 0.006]), cells, 0.0, "x"),
+    figures.plot_sweep(ParamSweep("symhop", "K_E", np.array([0.004, 0.006]), cells, 0.0, "x",
+                                  "hopper", "apex", "s"),
                        "unused.png", default=0.005)
     ax = shown[0].axes[0]
     assert ax.get_xlabel() == "K_E [s]" and "default 0.005" in ax.get_legend_handles_labels()[1]

@@ -34,8 +34,18 @@ class ModelError(ValueError):
 
 class Source(Protocol):
     """Where a spec came from (the loader's :class:`~symhop.models.registry.ModelSource`):
-    it rebuilds the spec in a worker and records parameter overrides.  The spec needs
-    only these two methods, so this module does not import the loader."""
+    it rebuilds the spec in a worker and records the builder, its options and the
+    parameter overrides.  The spec needs only these, so this module does not import
+    the loader (no import circle)."""
+
+    @property
+    def target(self) -> str: ...  # the builder: package.module:build or file.py:build
+
+    @property
+    def options(self) -> tuple[tuple[str, Any], ...]: ...
+
+    @property
+    def overrides(self) -> tuple[tuple[str, float], ...]: ...
 
     def rebuild(self) -> "ModelSpec": ...
 
