@@ -260,8 +260,32 @@ def events_of(system: HybridSystem, layout: Layout, raw: RawRun) -> list[Event]:
     return out
 
 
+def reset_outside(system: HybridSystem, raw: RawRun, events: list[Event],
+                  p: np.ndarray | None = None, tol: float = 0.0) -> str:
+    """Why an endless cascade is a reset that leaves the domain ("" if it is not): the
+    first bag of the cascade maps the state where a domain function of its target mode
+    is below ``-tol`` (the next bag starts from that state), so the run can never flow
+    on."""
+    t = raw.t
+    at = [i for i, e in enumerate(events) if e.time == t]
+    if len(at) < 2 or at[1] >= raw.events.x_before.shape[0]:
+        return ""
+    params = system.params if p is None else p
+    first, after = events[at[0]], np.asarray(raw.events.x_before[at[1]], dtype=float)
+    mode = system.modes[system.mode_index(first.target)]
+    names = system.state_names
+    for k, h in enumerate(mode.domain):
+        value = float(h(after, params))
+        if value < -tol:
+            state = ", ".join(f"{n}={v:.6g}" for n, v in zip(names, after))
+            return (f"the reset of {', '.join(first.guards)} at t = {t:.12g} s leaves the "
+                    f"domain of mode {mode.name!r} (its domain function {k} is {value:.3g} "
+                    f"< 0 at {state}): the model's reset is outside the state space")
+    return ""
+
+
 def message_of(system: HybridSystem, layout: Layout, raw: RawRun, cfg: EngineConfig,
-               events: list[Event], t_end: float) -> str:
+               events: list[Event], t_end: float, p: np.ndarray | None = None) -> str:
     """The human-readable reason a run stopped."""
     s, t = raw.status, raw.t
     if s is Status.COMPLETED:
@@ -277,6 +301,9 @@ def message_of(system: HybridSystem, layout: Layout, raw: RawRun, cfg: EngineCon
                         "that its reset does not leave")
             return (f"{cfg.zeno_count} consecutive dwell times under {cfg.zeno_dwell:g} s, "
                     f"the last ending at t = {t:.12g} s")
+        outside = reset_outside(system, raw, events, p, cfg.guard_tol)
+        if outside:
+            return outside
         recent = ", ".join(dict.fromkeys(lab for e in events[-8:] for lab in e.labels))
         return f"endless cascade of events at t = {t:.12g} s ({recent})"
     if s is Status.MAX_EVENTS:
@@ -302,7 +329,10 @@ def trajectory(system: HybridSystem, p: np.ndarray, raw: RawRun, layout: Layout,
                        x.copy()) for t, r, m, x in zip(raw.obs_t, raw.obs_row, raw.obs_mode,
                                                        raw.obs_x)]
     stats = RunStats(raw.n_steps, raw.n_rejected, raw.n_evals, raw.stride)
+    status = raw.status
+    if status is Status.ZENO and raw.detail != -1 and reset_outside(system, raw, events, p,
+                                                                      cfg.guard_tol):
+        status = Status.FAILED  # a model error, not a Zeno accumulation
     return Trajectory(system, p, raw.samples_t, raw.samples_x, raw.samples_mode, events,
-                      raw.status, message_of(system, layout, raw, cfg, events,
-                                                             t_end),
+                      status, message_of(system, layout, raw, cfg, events, t_end, p),
                       cfg, obs, stats)

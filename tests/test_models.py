@@ -306,3 +306,63 @@ def test_simulate_uses_the_tolerance_and_refuses_it_with_a_fixed_step(capsys):
     code, _, err = run(capsys, "simulate", "--model", "compass_gait", "--step", "1e-3",
                        "--rtol", "1e-6")
     assert code == 2 and "--rtol sets the adaptive engine's error target" in err
+
+
+BAD_RESET = '''
+import casadi as ca
+import numpy as np
+from symhop.hybrid import Guard, HybridSystem, Mode
+from symhop.models.spec import ModelSpec, Parameter, StateDefaults
+
+def build(controller="none"):
+    x, u, p = ca.SX.sym("x", 2), ca.SX.sym("u", 0), ca.SX.sym("p", 1)
+    fall = ca.Function("f", [x, u, p], [ca.vertcat(x[1], -9.81)], ["x", "u", "p"], ["xdot"])
+    ground = ca.Function("ground", [x, p], [x[0]])
+    below = ca.Function("below", [x, p], [ca.vertcat(x[0] - 8, -p[0] * x[1])])
+    system = HybridSystem("bad_reset", ("h", "v"), (), ("e",),
+                          modes=(Mode("air", fall, (ground,)),),
+                          guards=(Guard("impact", "air", "air", ground, "impact", below),),
+                          params=np.array([0.8]))
+    return ModelSpec("bad_reset", system, (Parameter("e", 0.8, "1", 0, 1),),
+                     StateDefaults(("h", "v"), (1.0, 0.0)))
+'''
+
+
+def test_a_reset_that_leaves_the_domain_is_a_model_error_not_zeno(capsys, tmp_path):
+    path = tmp_path / "bad_reset.py"
+    path.write_text(BAD_RESET)
+    code, out, _ = run(capsys, "simulate", "--model", f"{path}:build", "--json")
+    data = json.loads(out)
+    assert code == 0 and data["status"] == "failed"
+    assert "the reset of impact at t = 0.4515" in data["message"]
+    assert "leaves the domain of mode 'air'" in data["message"] and "h=-8" in data["message"]
+
+
+def test_zeno_messages_never_say_before_t_0(capsys):
+    code, out, _ = run(capsys, "orbit", "--model", "bouncing_ball", "--no-fd")
+    assert code == 1 and "before t = 0 s" not in out
+
+
+def test_apexes_come_from_the_observer_on_runs_longer_than_the_sample_budget(capsys):
+    code, out, _ = run(capsys, "simulate", "--t-end", "20000", "--json")
+    data = json.loads(out)
+    # every hop has its apex: one per touchdown bag (the last flight may be cut short)
+    assert code == 0 and len(data["apex_heights"]) > 10_000
+    hops = data["n_events"] // 2
+    assert abs(len(data["apex_heights"]) - hops) <= 1
+    assert data["apex_heights"][-1] == pytest.approx(3.5, abs=1e-6)
+
+
+def test_the_small_angle_warning_is_timed_at_the_located_crossing():
+    from symhop.hopper.analysis import summarize
+    from symhop.simulate import simulate
+
+    spec = load_model("hopper")
+    traj = simulate(spec.system, spec.initial_state({"theta0": 0.3}), 3.0,
+                    observers=spec.observers())
+    (warning,) = summarize(spec.the_hopper, traj)["warnings"]
+    theta = traj.state("theta")
+    late = traj.t[np.flatnonzero(np.abs(theta) > 0.5)[0]]
+    crossing = next(o for o in traj.observations if o.name.startswith("small_angle"))
+    assert warning["time"] == crossing.time < late
+    assert abs(crossing.x[1]) == pytest.approx(0.5, abs=1e-9)  # theta is at the limit there

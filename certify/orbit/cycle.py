@@ -51,7 +51,7 @@ class GaitAnalysis:
     multiplier_step_error: float  # max |lambda_i(h) - lambda_i(h/2)| (sorted by modulus)
     certificate: LyapunovCertificate | None  # None: not attempted (the cycle is not stable)
     seconds: float
-    model: str = "hopper"
+    model: str = ""
     #: ``(field, why)`` for each check that was not measured (its value is nan here, and
     #: ``null`` in :meth:`as_dict`): skipped (``--no-fd``) or its Newton did not converge
     unmeasured: tuple[tuple[str, str], ...] = ()

@@ -292,7 +292,7 @@ class ReturnMap:
                                  f"within t_max = {self.t_max} s")
         if raw.status is not Status.OBSERVER:
             why = message_of(system, model.layout, raw, self.config, events_of(
-                system, model.layout, raw), self.t_max)
+                system, model.layout, raw), self.t_max, p)
             raise ReturnMapError(f"the flow stopped before the section ({raw.status.value}): "
                                  f"{why}")
         n, nx = raw.n_events, system.nx
