@@ -263,7 +263,7 @@ def events_of(system: HybridSystem, layout: Layout, raw: RawRun) -> list[Event]:
 def reset_outside(system: HybridSystem, raw: RawRun, events: list[Event],
                   p: np.ndarray | None = None, tol: float = 0.0) -> str:
     """Why an endless cascade is a reset that leaves the domain ("" if it is not): the
-    first bag of the cascade maps the state where a domain function of its target mode
+    first bag of the cascade resets the state to where a domain function of its target mode
     is below ``-tol`` (the next bag starts from that state), so the run can never flow
     on."""
     t = raw.t
@@ -272,6 +272,8 @@ def reset_outside(system: HybridSystem, raw: RawRun, events: list[Event],
         return ""
     params = system.params if p is None else p
     first, after = events[at[0]], np.asarray(raw.events.x_before[at[1]], dtype=float)
+    if np.array_equal(after, np.asarray(raw.events.x_before[at[0]], dtype=float)):
+        return ""  # no reset moved the state: a cascade of modes, not a reset outside
     mode = system.modes[system.mode_index(first.target)]
     names = system.state_names
     for k, h in enumerate(mode.domain):

@@ -98,16 +98,21 @@ def plot_sweep(sweep: ParamSweep, path: str | os.PathLike[str], unit: str | None
     rho = np.array([shown(r, r.spectral_radius)[0] if ok[i] else np.nan
                     for i, r in enumerate(cells)])
     ax.semilogy(sweep.values, rho, "o-", lw=1.2, label="spectral radius (converged cycle)")
-    if np.any(~ok):
-        ax.semilogy(sweep.values[~ok], np.ones(int((~ok).sum())), "x", color="r", ms=8,
-                    mew=2, label=f"no cycle ({int((~ok).sum())} of {ok.size})")
+    if np.any(~ok):  # along the bottom of the axes: no cycle, no modulus
+        ax.plot(sweep.values[~ok], np.full(int((~ok).sum()), 0.04), "x", color="r", ms=8,
+                mew=2, transform=ax.get_xaxis_transform(), clip_on=False,
+                label=f"no cycle ({int((~ok).sum())} of {ok.size})")
     ax.axhline(1.0, color="r", ls="--", lw=0.8, label="|lambda| = 1")
+    finite = rho[np.isfinite(rho) & (rho > 0)]
+    low = min(float(finite.min()) if finite.size else 1.0, 1.0)
+    high = max(float(finite.max()) if finite.size else 1.0, 1.0)
+    ax.set_ylim(low / 10, high * 10)
     if default is not None:
         ax.axvline(default, color="0.4", ls=":", lw=0.8, label=f"default {default:g}")
     ax.set_xlabel(f"{sweep.name} [{unit}]" if unit else sweep.name)
-    where = sweep.section or "section"
-    ax.set_ylabel(f"multiplier moduli of the {where} map")
-    ax.set_title(f"{sweep.model or 'model'} ({sweep.controller}), return map at the "
+    where = sweep.section or "its section"
+    ax.set_ylabel(f"multiplier moduli of the return map ({where})")
+    ax.set_title(f"{sweep.model or 'model'} ({sweep.controller}), return map on the section "
                  f"{where}: multipliers against {sweep.name}", fontsize=9)
     ax.grid(alpha=0.3, which="both")
     legend_outside(ax)

@@ -125,8 +125,8 @@ def run(args: argparse.Namespace) -> int:
         sys.stdout.write("\n")
         return 0
     found = sum(r.converged for r in sweep.results)
-    print(f"{args.name} sweep of the {spec.name} cycle ({spec.controller}, return map at the "
-          f"{sweep.section}) in {sweep.wall_time:.1f} s ({sweep.engine}): a cycle at {found} "
+    print(f"{args.name} sweep of the {spec.name} cycle ({spec.controller}, return map on the "
+          f"section {sweep.section}) in {sweep.wall_time:.1f} s ({sweep.engine}): a cycle at {found} "
           f"of {len(sweep.results)} values")
     for v, r in zip(sweep.values, sweep.results):
         if not r.converged:
