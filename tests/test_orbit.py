@@ -390,3 +390,37 @@ def test_chunks_cover_every_task_once_in_order():
         assert [i for part in parts for i in part] == list(range(n_tasks))
         assert all(1 <= len(part) <= 64 for part in parts)
     assert len(chunks(10_000, 2)) >= 32  # enough chunks to balance two workers
+
+
+@pytest.mark.parametrize("argv", [
+    ["orbit", "--controller", "paper"],  # the paper's law has no gait
+    ["orbit", "--model", "rimless_wheel", "--param", "gamma=0.02"],  # no rolling gait
+    ["sweep", "basin", "--controller", "paper", "--n", "3"],  # found before any cell runs
+])
+def test_no_cycle_is_an_answer_exit_1_with_one_line(capsys, argv):
+    import time
+
+    start = time.perf_counter()
+    code = main(argv)
+    out, err = capsys.readouterr()
+    assert code == 1 and err == "" and out.count("\n") == 1 and out.startswith("NO CYCLE")
+    assert time.perf_counter() - start < 60
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["sweep", "param", "--name", "k", "--values", "0:1:100000000"],
+     "at most 10000 values per sweep, got 100000000"),
+    (["sweep", "basin", "--n", "100000"], "--n: at most 500 per axis"),
+    (["sweep", "basin", "--model", "van_der_pol"], "defines no family of starting states"),
+])
+def test_sweep_sizes_are_limited_before_any_work(capsys, argv, match):
+    import time
+
+    start = time.perf_counter()
+    try:
+        code = main(argv)
+    except SystemExit as exc:  # argparse's own refusal
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2 and match in err and err.count("\n") == 1
+    assert time.perf_counter() - start < 10

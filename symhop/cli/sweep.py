@@ -5,8 +5,14 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import TYPE_CHECKING
 
 from .common import add_model_options, at_least, model_from_args, params_record, positive
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from ..models.spec import ModelSpec, StartFamily
 
 
 def _values(text: str) -> list[float]:
@@ -126,8 +132,8 @@ def run(args: argparse.Namespace) -> int:
         return 0
     found = sum(r.converged for r in sweep.results)
     print(f"{args.name} sweep of the {spec.name} cycle ({spec.controller}, return map on the "
-          f"section {sweep.section}) in {sweep.wall_time:.1f} s ({sweep.engine}): a cycle at {found} "
-          f"of {len(sweep.results)} values")
+          f"section {sweep.section}) in {sweep.wall_time:.1f} s ({sweep.engine}): a cycle at "
+          f"{found} of {len(sweep.results)} values")
     for v, r in zip(sweep.values, sweep.results):
         if not r.converged:
             print(f"  {args.name} = {v:.6g}: no cycle ({r.message or r.stability})")
@@ -139,12 +145,13 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _basin(args: argparse.Namespace, spec: object, family: object, target: object,
-           seed: dict | None, progress: bool) -> int:
+def _basin(args: argparse.Namespace, spec: ModelSpec, family: StartFamily,
+           target: np.ndarray, seed: dict[str, float] | None, progress: bool) -> int:
+    """The basin map of ``spec``'s cycle (through ``target``) over ``family``."""
     from certify.orbit.basin import basin_map
     from certify.orbit.figures import plot_basin
 
-    basin = basin_map(spec, target, family=family, n=args.n,  # type: ignore[arg-type]
+    basin = basin_map(spec, target, family=family, n=args.n,
                       extent=args.extent, start=seed, t_end=args.t_end, tol=args.tol,
                       rtol=args.rtol, atol=args.atol, scheduler=args.scheduler,
                       workers=args.workers, progress=progress)

@@ -66,12 +66,15 @@ def orbit_section(out: Path, progress: Progress, spec: ModelSpec) -> Section:
              f"`{s.state} = {s.value:g}` ({s.direction}).", "",
              f"- verdict: **{fp.stability}** ({fp.message})"]
     if fp.converged:
-        moduli = ", ".join(f"{abs(z):.10g}" for z in fp.multipliers)
-        mults = ", ".join(f"{z.real:+.10g}{z.imag:+.10g}i" for z in fp.multipliers)
+        moduli = ", ".join(fp.modulus_text(abs(z), ".10g") for z in fp.multipliers)
+        mults = ", ".join(f"{z.real:+.10g}{z.imag:+.10g}i" if fp.resolved(abs(z)) else
+                          f"|lambda| {fp.modulus_text(abs(z))}" for z in fp.multipliers)
         lines += [f"- fixed point: {_state(names, fp.x)}",
                   f"- period {fp.period:.12g} s; modes {' -> '.join(fp.modes)}",
                   f"- nontrivial multipliers (chart {', '.join(fp.chart_names)}): {mults}; "
-                  f"moduli {moduli}; spectral radius {fp.spectral_radius:.10g}",
+                  f"moduli {moduli}; spectral radius "
+                  f"{fp.modulus_text(fp.spectral_radius, '.10g')} ({fp.multiplier_source}; "
+                  f"error bound {fp.resolution:.1e})",
                   f"- finite-difference check of the exact Jacobian: max relative error "
                   f"{g.fd_error:.1e}; accuracy check (rtol / 100): max |dA| = "
                   f"{g.step_error:.1e}, max |d lambda| = {g.multiplier_step_error:.1e}",

@@ -17,7 +17,9 @@ BASIN_T_END = 18.0
 
 
 def _fmt_multipliers(fp) -> str:
-    return ", ".join(f"{z.real:+.6g}" + (f"{z.imag:+.3g}i" if abs(z.imag) > 1e-12 else "")
+    """The multipliers, each below the run's error bound as ``|lambda| < bound``."""
+    return ", ".join((f"{z.real:+.6g}" + (f"{z.imag:+.3g}i" if abs(z.imag) > 1e-12 else ""))
+                     if fp.resolved(abs(z)) else f"|lambda| {fp.modulus_text(abs(z))}"
                      for z in fp.multipliers)
 
 
@@ -152,7 +154,8 @@ METHOD = (
     "FD error and the variational equations' error together), `step halving` is "
     "`max|A - A'|` against the map recomputed at `rtol / 100` (how far the computed "
     "linearisation is from that of the exact flow); the multipliers are accurate to "
-    "about that. Reproduce with "
+    "about that, and one below that error bound (`max(max |d lambda|, n max |dA|)`) is "
+    "given as `|lambda| < bound`. Reproduce with "
     "`symhop orbit --controller NAME` (`--json` for data).\n\n")
 
 
