@@ -424,3 +424,20 @@ def test_sweep_sizes_are_limited_before_any_work(capsys, argv, match):
     err = capsys.readouterr().err
     assert code == 2 and match in err and err.count("\n") == 1
     assert time.perf_counter() - start < 10
+
+
+def test_the_orbit_checks_import_no_hopper_module():
+    """What an orbit analysis needs of a model comes through the model protocol
+    (symhop.models.spec): no module of certify/orbit imports the hopper's code."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "certify" / "orbit"
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            found += [f"{path.name}: {n}" for n in names
+                      if n.startswith(("symhop.hopper", "symhop.models.hopper"))]
+    assert found == []

@@ -128,6 +128,11 @@ def run(args: argparse.Namespace) -> int:
             after = ", ".join(f"{k}={v:.10g}" for k, v in last["state_after"].items())
             print(f"after the last event (t={last['time']:.10g} s, "
                   f"{', '.join(last['guards'])}): {after}")
+        section = summary.get("section")
+        if section and section["last"]:
+            at = ", ".join(f"{k}={v:.6g}" for k, v in section["last"]["state"].items())
+            print(f"section {section['name']}: {section['crossings']} crossings, the last at "
+                  f"t={section['last']['time']:.10g} s: {at}")
         drift = summary["energy_drift"]
         what = "mechanical energy" if isinstance(spec, HopperSpec) else "the energy"
         print(f"relative drift of {what}: " + ("no energy defined" if drift is None

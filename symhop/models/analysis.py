@@ -37,6 +37,21 @@ def post_event_state(traj: Trajectory, index: int = -1) -> np.ndarray | None:
     return None if not at.size else traj.x[int(at[-1])].copy()
 
 
+def section_crossings(spec: ModelSpec, traj: Trajectory) -> dict[str, Any] | None:
+    """The run's crossings of the model's section (its observer, located like an event),
+    when the run watched it: their number and the time and state of the last; ``None``
+    otherwise."""
+    s = spec.section
+    name = None if s is None else (s.name or "section")
+    if name is None or name not in traj.watched:
+        return None
+    hits = [o for o in traj.observations if o.name == name]
+    names = spec.system.state_names
+    return {"name": s.title if s is not None else name, "crossings": len(hits),
+            "last": None if not hits else {
+                "time": hits[-1].time, "state": {n: float(v) for n, v in zip(names, hits[-1].x)}}}
+
+
 def summarize(spec: ModelSpec, traj: Trajectory) -> dict[str, Any]:
     """The JSON summary of ``symhop simulate`` (the hopper's adds apexes and labels)."""
     if isinstance(spec, HopperSpec):
@@ -54,6 +69,7 @@ def summarize(spec: ModelSpec, traj: Trajectory) -> dict[str, Any]:
         "modes_visited": traj.modes_visited,
         "final_state": {n: float(v) for n, v in zip(names, traj.final_state)},
         "energy_drift": energy_drift(spec, traj),
+        "section": section_crossings(spec, traj),
         "last_event": None if last is None else {
             "time": float(traj.events[-1].time), "guards": list(traj.events[-1].guards),
             "state_after": {n: float(v) for n, v in zip(names, last)}},
