@@ -56,8 +56,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                         f"{DEFAULT.atol:g}); an error with a fixed step")
     p.add_argument("--step", type=positive, default=None,
                    help="a fixed step [s] with no error control, only if you want one "
-                        "(default: adaptive DOP853 at --rtol/--atol; a model that needs a "
-                        "fixed step says so in `symhop params` and in the output)")
+                        "(default: adaptive DOP853 at --rtol/--atol; a model that sets its own "
+                        "fixed step says so in the output, and refuses --rtol/--atol)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", metavar="FILE", help="save the trajectory (.npz or .csv)")
     p.add_argument("--plot", metavar="FILE.png", help="plot height, angles and mode")
