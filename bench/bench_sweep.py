@@ -4,9 +4,12 @@ Prints the wall time of the same ``N x N`` basin map of the ``symhop`` gait (or 
 uncontrolled hopper if ``symhop`` is not registered) for each engine and checks the
 three give identical outcomes and distances equal to rounding.
 ``python bench/bench_sweep.py [N] [--controller NAME] [--skip-serial]`` (default 15, the
-symhop gait).  The issue's figure is ``N = 100 --controller none`` (``symhop sweep basin
---n 100``, whose default law is ``none``); the Dask row runs the sweep through a
-scheduler address, as ``symhop sweep basin --scheduler ADDRESS`` does.
+symhop gait).  ``--param`` instead times one process's ``sweep param`` cell (Newton, then
+the accuracy check that gives the multipliers their error bound) against Newton alone on
+the same values, in this process, with CPU and wall time and the load.  A large basin
+is ``N = 100 --controller none`` (``symhop sweep basin --n 100``, whose default law is
+``none``); the Dask row runs the sweep through a scheduler address, as ``symhop sweep
+basin --scheduler ADDRESS`` does.
 """
 
 from __future__ import annotations
@@ -52,6 +55,35 @@ def main(n: int = 15, controller: str | None = None, serial: bool = True) -> int
           f"total {time.perf_counter() - start:.1f} s")
     return 0 if same and diff < 1e-9 else 1
 
+def param_cells(n: int = 10, controller: str = "symhop") -> int:
+    """A sweep cell (:func:`certify.orbit.model.orbit_cell`) against its Newton alone."""
+    from certify.orbit.fixedpoint import find_fixed_point
+    from certify.orbit.model import OrbitTask, orbit_cell, return_map
+    from symhop.models import load_model
+
+    spec = load_model("hopper", {"controller": controller})
+    base = spec.param("K_E")
+    specs = [spec.with_params({"K_E": float(v)}) for v in np.linspace(0.25, 2.5, n) * base]
+    guess = tuple(spec.seed())
+    orbit_cell(OrbitTask(specs[0], guess, None))  # compiles outside the timing
+    rows: dict[str, tuple[float, float]] = {}
+    for _ in range(2):  # alternate, keep the faster round of each (load varies)
+        for label, fn in (("Newton alone", lambda q: find_fixed_point(return_map(q),
+                                                                      np.asarray(guess))),
+                          ("sweep cell (Newton + accuracy check)",
+                           lambda q: orbit_cell(OrbitTask(q, guess, None)))):
+            wall, cpu = time.perf_counter(), time.process_time()
+            for q in specs:
+                fn(q)
+            took = (time.perf_counter() - wall, time.process_time() - cpu)
+            rows[label] = min(rows.get(label, took), took)
+    print(f"{n} K_E values of the {controller} gait, one process, load average "
+          f"{os.getloadavg()[0]:.1f}:")
+    for label, (wall, cpu) in rows.items():
+        print(f"  {label:38s} wall {wall:6.2f} s  cpu {cpu:6.2f} s")
+    return 0
+
+
 if __name__ == "__main__":
     import argparse
 
@@ -59,5 +91,8 @@ if __name__ == "__main__":
     parser.add_argument("n", nargs="?", type=int, default=15)
     parser.add_argument("--controller", default=None)
     parser.add_argument("--skip-serial", action="store_true")
+    parser.add_argument("--param", action="store_true", help="time sweep param cells")
     a = parser.parse_args()
+    if a.param:
+        raise SystemExit(param_cells(a.n if a.n != 15 else 10, a.controller or "symhop"))
     raise SystemExit(main(a.n, a.controller, not a.skip_serial))

@@ -19,7 +19,7 @@ BASIN_T_END = 18.0
 def _fmt_multipliers(fp) -> str:
     """The multipliers, each below the run's error bound as ``|lambda| < bound``."""
     return ", ".join((f"{z.real:+.6g}" + (f"{z.imag:+.3g}i" if abs(z.imag) > 1e-12 else ""))
-                     if fp.resolved(abs(z)) else f"|lambda| {fp.modulus_text(abs(z))}"
+                     if fp.resolved(abs(z)) else f"modulus {fp.modulus_text(abs(z))}"
                      for z in fp.multipliers)
 
 
