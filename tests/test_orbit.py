@@ -356,3 +356,21 @@ def test_chunks_cover_every_task_once_in_order():
         assert [i for part in parts for i in part] == list(range(n_tasks))
         assert all(1 <= len(part) <= 64 for part in parts)
     assert len(chunks(10_000, 2)) >= 32  # enough chunks to balance two workers
+
+
+def test_the_basin_runs_on_any_model_with_a_start_family():
+    """The same basin code as the hopper's, on Van der Pol with starts over (x, y): every
+    start but the unstable equilibrium at the origin reaches the limit cycle."""
+    from dataclasses import replace
+
+    from certify.orbit.model import analyse_model
+    from symhop.models import StartFamily
+
+    spec = load_model("van_der_pol")
+    spec = replace(spec, starts=(StartFamily("plane", ("x", "y"), 2.0),), source=None)
+    cycle = analyse_model(spec, check_fd=False, check_step=False, certify=False).full
+    basin = basin_map(spec, cycle.x, n=3, t_end=40.0, workers=1, progress=False)
+    assert basin.axes == ("x", "y") and basin.model == "van_der_pol"
+    expected = np.full((3, 3), "converged", dtype=object)
+    expected[1, 1] = "not_converged"  # the origin: no section crossing at all
+    assert basin.outcome.tolist() == expected.tolist()

@@ -108,6 +108,10 @@ def run(args: argparse.Namespace) -> int:
             spec.with_params({args.name: value})
     if args.kind == "basin":
         family = spec.start_family()  # a model without one: a usage error, before any work
+        if spec.step is not None and (args.rtol is not None or args.atol is not None):
+            raise ValueError(f"--rtol/--atol set the adaptive engine's error target, but "
+                             f"model {spec.name!r} runs with its own fixed step "
+                             f"{spec.step:g} s (no error control)")
         try:
             gait = analyse_model(spec, seed=seed, check_fd=False, check_step=False,
                                  certify=False, subsystems=False)

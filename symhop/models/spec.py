@@ -6,6 +6,14 @@ contact sets and labels as typed fields), its parameters with units and accepted
 ranges, an initial-state builder, the named controllers the model offers, the
 Poincare section of its return map, and the engine settings workers need.
 
+What the analyses ask of a model, they ask here, the same for the hopper and a user's
+model: the section (:meth:`ModelSpec.the_section`, with the chart's eliminated state and
+its name, the hopper's ``apex``) and its observer (:meth:`ModelSpec.section_observer`),
+Newton's seed (:meth:`ModelSpec.seed`), the invariant subsystems whose cycles are
+analysed too (:class:`Subsystem`), the families of starting states a basin samples or a
+region proof chains into its core (:class:`StartFamily`), and what a simulation
+watches (:meth:`ModelSpec.observers`: the section, and the hopper's validity limits).
+
 Pickling.  A spec pickles *by value* (its CasADi functions serialise), unless it was
 loaded through :func:`symhop.models.load_model`, which records its
 :class:`ModelSource` (where the builder is, its options and parameter overrides): then
