@@ -1,8 +1,10 @@
 """Orbital stability of hybrid limit cycles: return maps, multipliers, certificates."""
 
 from .fixedpoint import (
+    NEWTON,
     STABILITY,
     FixedPoint,
+    NewtonSettings,
     classify,
     find_fixed_point,
 )
@@ -18,7 +20,7 @@ from .returnmap import (
 from .subsystem import SubspaceError, restrict
 
 __all__ = [
-    "STABILITY", "EventRecord", "FixedPoint",
+    "NEWTON", "STABILITY", "EventRecord", "FixedPoint", "NewtonSettings",
     "MapPoint", "Passage", "ReturnMap", "ReturnMapError", "Section", "SubspaceError",
     "classify", "find_fixed_point", "restrict", "state_section",
 ]

@@ -106,8 +106,7 @@ def run(args: argparse.Namespace) -> int:
         return code
     _print_text(spec, result, title, step, roa)
     if code:
-        print(f"NOT CONVERGED: Newton found no fixed point ({result.full.message}); "
-              "exit status 1")
+        print(f"NOT CONVERGED: no cycle ({result.full.message}); exit status 1")
     return code
 
 
@@ -124,15 +123,15 @@ def _print_text(spec: Any, result: Any, title: str, step: float | None, roa: Any
         print(f"steps: fixed {step:g} s ({whose}; no error control)")
     for line in format_fixed_point(result.full, title):
         print(line)
-    for _, sub_title, fp in result.subsystems:
-        if fp is not None:
-            for line in format_fixed_point(fp, sub_title):
-                print(line)
     if spec.system.guards:
         for ev in cycle_events(spec, result.full, step=step):
             after = ", ".join(f"{k}={v:.10g}" for k, v in (ev["state_after"] or {}).items())
             print(f"  event at t = {ev['time']:.10g} s ({', '.join(ev['guards'])}); after: "
                   f"{after}")
+    for _, sub_title, fp in result.subsystems:
+        if fp is not None:
+            for line in format_fixed_point(fp, sub_title):
+                print(line)
     if result.fd_error == result.fd_error:
         print(f"finite-difference cross-check of the Jacobian: max relative error "
               f"{result.fd_error:.1e}")
