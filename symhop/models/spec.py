@@ -206,8 +206,10 @@ class ModelSpec:
     polynomial : bool
         The closed loop, guards, resets and energies are polynomial (``symhop certify``).
     step : float or None
-        ``None`` (default): the engine's adaptive steps (:data:`symhop.engine.DEFAULT`);
-        a number: a fixed step [s] for simulations and return maps.
+        ``None`` (default, every model of the zoo): the engine's adaptive steps
+        (:data:`symhop.engine.DEFAULT`); a number: a fixed step [s] for simulations and
+        return maps, only for a model that needs one (the commands say so in their
+        output, and refuse ``--rtol``/``--atol``, which a fixed step cannot use).
     t_end : float
         Default simulated time [s].
     description : str
