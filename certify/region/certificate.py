@@ -22,6 +22,7 @@ into ``S`` (:mod:`.chain`); the file stores every tile of ``D`` with its chain, 
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -31,12 +32,14 @@ import numpy as np
 
 from .chain import ChainPlan, chain_links_inside, chains_tile
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
-from .problems import BoxImage, VanDerPol, enclose_box
+from .problems import BoxImage, enclose_box
+from .schema import plan_checked, spec_from_dict, too_large
+from .workers import die_with_parent
 
 __all__ = ["grid", "certify_region", "verify_region", "RegionResult", "norm_bound",
            "box_task", "norm_matrix"]
 
-FORMAT = "symhop.region/2"  # /2: chains of sets (drops) replace one-hop feeder boxes
+FORMAT = "symhop.region/3"  # /3: the problem names its origin and the digest of its loop
 
 
 def norm_matrix(a: np.ndarray) -> np.ndarray:
@@ -75,6 +78,7 @@ def norm_bound(dp: Any, t: np.ndarray) -> Any:
 
 def box_task(task: tuple[Any, list[tuple[float, float]]]) -> dict[str, Any]:
     """Worker: enclose one box (errors become data)."""
+    die_with_parent()
     spec, box = task
     try:
         res: BoxImage = enclose_box(spec, [ball_of(a, b) for a, b in box])
@@ -133,13 +137,6 @@ def _plan_json(p: ChainPlan) -> dict[str, Any]:
             "shrink": p.shrink}
 
 
-def _plan_of(d: dict[str, Any]) -> ChainPlan:
-    return ChainPlan(tuple(float.fromhex(v) for v in d["lower"]),
-                     tuple(float.fromhex(v) for v in d["upper"]),
-                     tuple(int(v) for v in d["counts"]), int(d["max_links"]),
-                     float(d["min_side"]), float(d["shrink"]))
-
-
 def _box_json(b: dict[str, Any]) -> dict[str, Any]:
     out = dict(b)
     out["box"] = [[a.hex(), c.hex()] for a, c in b["box"]]
@@ -164,6 +161,10 @@ def _judge(boxes: list[dict[str, Any]], region: Sequence[tuple[float, float]],
         for v, (lo, hi) in zip(b["image"], region):
             if not strictly_inside(load_ball(v), lo, hi):
                 return False, float("nan"), f"box {k}: its image is not inside the region"
+        t_lo, t_hi = (float.fromhex(v) for v in b.get("time", ("nan", "nan")))
+        if not (math.isfinite(t_lo) and math.isfinite(t_hi) and 0 <= t_lo <= t_hi):
+            return False, float("nan"), (f"box {k}: its return time must be a finite "
+                                         "interval of times >= 0")
         dp = arb_mat([[load_ball(e) for e in row] for row in b["dp"]])
         q = norm_bound(dp, t)
         worst = max(worst, float(q.upper()))
@@ -200,48 +201,45 @@ def certify_region(spec: Any, lower: Sequence[float], upper: Sequence[float],
                         time.perf_counter() - start - seconds)
 
 
-def spec_from_dict(d: dict[str, Any]) -> Any:
-    from .problems import Settings
-
-    kind = d.get("kind")
-    for key, types in (("order", (int,)), ("h0", (int, float)), ("tol", (int, float)),
-                       ("mu", (int, float)), ("t_min", (int, float))):
-        if key in d and (isinstance(d[key], bool) or not isinstance(d[key], types)):
-            raise ValueError(f"problem.{key} must be a number, got {d[key]!r}")
-    settings = Settings(int(d["order"]), float(d["h0"]), float(d["tol"]))
-    if kind == "van_der_pol":
-        return VanDerPol(float(d["mu"]), float(d["t_min"]), settings)
-    if kind == "hopper":
-        from .hopper_map import HopperRegion
-
-        return HopperRegion.from_dict(d, settings)
-    raise ValueError(f"unknown problem kind {kind!r}")
-
-
 def verify_region(doc: dict[str, Any], *, scheduler: Any = None, workers: int | None = None,
-                  progress: bool = True) -> tuple[bool, str]:
+                  progress: bool = True, trust_model: bool = False) -> tuple[bool, str]:
     """Re-check a certificate (module docstring): ``(verified, reason)``.  A malformed
-    file (shapes, non-finite or singular numbers) is not verified, with the reason."""
+    file (shapes, non-finite or singular numbers, values past :data:`LIMITS`) is not
+    verified, with the reason; nor is one whose digest is not its origin's model's
+    (``trust_model``: an origin outside the registry may be imported)."""
+    from .binding import BindingError
+
     try:
-        return _verify_region(doc, scheduler=scheduler, workers=workers, progress=progress)
+        return _verify_region(doc, scheduler=scheduler, workers=workers, progress=progress,
+                              trust_model=trust_model)
+    except BindingError as exc:
+        return False, f"not bound to its model: {exc}"
     except (KeyError, TypeError, ValueError, ZeroDivisionError, OverflowError,
             IndexError) as exc:
         return False, f"malformed certificate: {type(exc).__name__}: {exc}"
 
 
 def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
-                   progress: bool) -> tuple[bool, str]:
+                   progress: bool, trust_model: bool) -> tuple[bool, str]:
+    from .binding import BindingError
+
+    if doc.get("format") != FORMAT:
+        return False, (f"written in format {doc.get('format')!r}; this verifier reads {FORMAT} "
+                       "(certify the region again)")
+    why = too_large(doc)
+    if why is not None:
+        return False, f"malformed certificate: {why}"
     try:
-        if doc.get("format") != FORMAT:
-            return False, f"not a {FORMAT} certificate"
-        spec = spec_from_dict(doc["problem"])
+        spec = spec_from_dict(doc["problem"], trust_model)
         region = [(float.fromhex(a), float.fromhex(b)) for a, b in doc["region"]]
         t = np.array([[float.fromhex(v) for v in row] for row in doc["norm_T"]])
         boxes = [dict(b, box=[(float.fromhex(a), float.fromhex(c)) for a, c in b["box"]])
                  for b in doc["boxes"]]
-        drops = None if doc.get("drops") is None else _plan_of(doc["drops"])
+        drops = None if doc.get("drops") is None else plan_checked(doc["drops"], len(region))
         chains = [dict(c, box=[(float.fromhex(a), float.fromhex(b)) for a, b in c["box"]])
                   for c in doc.get("chains", [])]
+    except BindingError:
+        raise
     except (KeyError, TypeError, ValueError) as exc:
         return False, f"malformed certificate: {exc}"
     if not (np.all(np.isfinite(t)) and t.shape == (len(region), len(region))
@@ -278,18 +276,9 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
 
     from .chain import recheck_task
 
-    fresh = run_tasks(box_task, [(spec, b["box"]) for b in boxes], scheduler=scheduler,
-                      workers=workers, progress=progress, desc="verify boxes")
-    for k, (old, new) in enumerate(zip(boxes, fresh)):
-        if "error" in new:
-            return False, f"box {k}: recomputation failed: {new['error']}"
-        if len(new["image"]) != len(old["image"]):
-            return False, f"box {k}: the recomputed image has another dimension"
-        pairs = list(zip(old["image"], new["image"])) + [(old["time"], new["time"])]
-        pairs += [(o, nw) for ro, rn in zip(old["dp"], new["dp"]) for o, nw in zip(ro, rn)]
-        for o, nw in pairs:
-            if not within(nw, o):
-                return False, f"box {k}: a stored enclosure does not contain the recomputed one"
+    why = _recomputed(spec, boxes, scheduler=scheduler, workers=workers, progress=progress)
+    if why is not None:
+        return False, why
     again = run_tasks(recheck_task, [(spec, c) for c in proven], scheduler=scheduler,
                       workers=workers, progress=progress, desc="verify chains")
     for k, bad in enumerate(again):
@@ -300,8 +289,32 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
         extra = (f"; the set D: {len(proven)} of {len(chains)} tiles proven to enter S by "
                  f"chains of up to {max((len(c['links']) for c in proven), default=0)} "
                  "returns, every link recomputed")
+    origin = json.loads(spec.origin)
     return True, ("tiling exact, claim re-derived from the stored enclosures, every "
-                  "enclosure recomputed from the model and inside the stored one" + extra)
+                  "enclosure recomputed from the model and inside the stored one" + extra
+                  + f"; bound to model {origin['model']!r} ({origin['target']}, controller "
+                  f"{origin['controller']!r}), loop digest {spec.digest[:16]}")
+
+
+def _recomputed(spec: Any, boxes: list[dict[str, Any]], *, scheduler: Any,
+                workers: int | None, progress: bool) -> str | None:
+    """``None`` if every box's enclosures, recomputed from ``spec``, lie in the stored
+    ones; else the first box that fails."""
+    from certify.orbit.sweep import run_tasks
+
+    fresh = run_tasks(box_task, [(spec, b["box"]) for b in boxes], scheduler=scheduler,
+                      workers=workers, progress=progress, desc="verify boxes")
+    for k, (old, new) in enumerate(zip(boxes, fresh)):
+        if "error" in new:
+            return f"box {k}: recomputation failed: {new['error']}"
+        if len(new["image"]) != len(old["image"]):
+            return f"box {k}: the recomputed image has another dimension"
+        pairs = list(zip(old["image"], new["image"])) + [(old["time"], new["time"])]
+        pairs += [(o, nw) for ro, rn in zip(old["dp"], new["dp"]) for o, nw in zip(ro, rn)]
+        for o, nw in pairs:
+            if not within(nw, o):
+                return f"box {k}: a stored enclosure does not contain the recomputed one"
+    return None
 
 
 TOP_KEYS = frozenset({"format", "problem", "coordinates", "region", "norm_T", "boxes",
@@ -349,6 +362,15 @@ def _stored_chains(doc: dict[str, Any], drops: ChainPlan | None,
     why = chains_tile(chains, drops.lower, drops.upper)
     if why is not None:
         return [], f"the chains' tiles do not tile the set D: {why}"
+    full = [b - a for a, b in zip(drops.lower, drops.upper)]
+    for k, c in enumerate(chains):
+        if len(c["links"]) > drops.max_links:
+            return [], (f"chain {k} has {len(c['links'])} links, the plan's max_links is "
+                        f"{drops.max_links}")
+        # the search stops splitting a tile at min_side of D's side (chain.certify_chains)
+        if any(b - a < drops.min_side * f * (1 - 1e-9) for (a, b), f in zip(c["box"], full)
+               if f > 0):
+            return [], f"chain {k}: its tile is narrower than the plan's min_side"
     proven = [c for c in chains if "error" not in c]
     for k, c in enumerate(proven):
         bad = chain_links_inside(c, region, len(region))
