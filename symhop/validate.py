@@ -13,7 +13,20 @@ import math
 from numbers import Real
 from typing import Iterable
 
-__all__ = ["require_finite"]
+__all__ = ["ATOL_RANGE", "RTOL_RANGE", "require_finite", "step_range"]
+
+#: ``--rtol`` accepted: from what double precision resolves to a 10 % error per step
+RTOL_RANGE = (1e-15, 0.1)
+#: ``--atol`` accepted: up to 1 in the units of the state (a metre, a radian); above, a
+#: step's error is not controlled at all (``--atol 1e300`` drifted 6.7 % in energy)
+ATOL_RANGE = (1e-300, 1.0)
+
+
+def step_range(t_end: float, max_steps: int) -> tuple[float, float]:
+    """[s] The fixed steps accepted for a run to ``t_end`` with a budget of
+    ``max_steps`` steps: at most ``t_end``, and long enough to get there within the
+    budget (``--step 1e-300`` would otherwise run until ``max_steps``)."""
+    return t_end / max_steps, t_end
 
 
 def require_finite(values: Iterable[tuple[str, object]], *, low: float = 0.0,

@@ -88,7 +88,7 @@ def test_version_prints_the_package_version(capsys):
     (["--bogus"], "unrecognized arguments: --bogus"),
     ([], "a command is required: one of certify, codegen"),
     (["simulate", "--param", "M=3", "--param", "M=4"], "--param M given twice"),
-    (["simulate", "--t-end", "1", "--step", "2"], "--step must be in (0, --t-end = 1] s"),
+    (["simulate", "--t-end", "1", "--step", "2"], "--step must be in [1e-07, 1] s"),
 ])
 def test_usage_errors_say_what_is_wrong_on_one_line(capsys, argv, match):
     assert _exit(argv) == 2
@@ -120,7 +120,7 @@ def test_the_json_records_every_parameter_of_the_run(capsys):
 
 
 @pytest.mark.parametrize("where,match", [
-    ("proc", "cannot write /proc/x.npz"),
+    ("proc", "--out /proc/x.npz: cannot write in /proc"),
     ("file", "is a file, not a folder"),
 ])
 def test_unwritable_outputs_name_the_users_path(capsys, tmp_path, where, match):

@@ -23,13 +23,14 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import pkgutil
 import re
 import signal
 import sys
-import threading
-from typing import Callable, NoReturn, Sequence
+from typing import NoReturn, Sequence
+
+from .. import interrupt
+from ..interrupt import Terminated, sigterm_handler
 
 __all__ = ["EXIT_INTERRUPTED", "EXIT_TERMINATED", "UsageError", "build_parser",
            "command_modules", "main"]
@@ -40,24 +41,10 @@ EXIT_INTERRUPTED = 130
 EXIT_TERMINATED = 143
 
 
-class _Terminated(BaseException):
-    """SIGTERM, raised like Ctrl-C so that half-built outputs are cleaned up."""
-
-
-def _sigterm_handler(owner: int) -> Callable[[int, object], None]:
-    """The SIGTERM handler of the process ``owner`` (a pid): raise :class:`_Terminated`
-    there.  A process forked from it (a ``multiprocessing`` fork pool's worker) inherits
-    the handler, and a pool ends its workers with SIGTERM when it closes
-    (``Pool.__exit__`` terminates them): raising there printed the worker's traceback
-    (``symhop certify`` did), so a child dies of the signal quietly, as by default."""
-
-    def on_sigterm(signum: int, frame: object) -> None:
-        if os.getpid() == owner:
-            raise _Terminated
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        os.kill(os.getpid(), signal.SIGTERM)
-
-    return on_sigterm
+#: SIGTERM raised as an exception (:class:`symhop.interrupt.Terminated`)
+_Terminated = Terminated
+#: the handler main() installs, for a process's pid (forked workers die of SIGTERM quietly)
+_sigterm_handler = sigterm_handler
 
 
 def command_modules() -> list[str]:
@@ -144,39 +131,55 @@ def _command_of(argv: Sequence[str]) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``symhop`` with ``argv`` (default ``sys.argv[1:]``); returns the exit code
-    (see the module docstring: 2 and one line on stderr for bad input)."""
+    (see the module docstring: 2 and one line on stderr for bad input).
+
+    SIGINT and SIGTERM are recorded as well as raised (:mod:`symhop.interrupt`): a
+    command whose ``KeyboardInterrupt`` was swallowed on the way (by CasADi, say) is
+    stopped at its next output and still exits 130 (143), and outputs it had not yet
+    renamed into place are untouched."""
     words = list(sys.argv[1:] if argv is None else argv)
     # named before parsing: a Ctrl-C while the commands are imported says which one
     command = f"symhop {words[0]}" if words and not words[0].startswith("-") else "symhop"
-    previous = None
-    if threading.current_thread() is threading.main_thread():
-        # `kill`: clean up like Ctrl-C
-        previous = signal.signal(signal.SIGTERM, _sigterm_handler(os.getpid()))
-    try:
-        parser = build_parser(only=_command_of(words))
-        args = parser.parse_args(words)
-        if args.command is None:
-            parser.error("a command is required: one of " + ", ".join(command_modules())
-                         + " (symhop --help for more)")
-        command = f"symhop {args.command}"
-        return int(args.func(args) or 0)
-    except KeyboardInterrupt:
-        print(f"{command}: interrupted; files already in place are unchanged",
-              file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except _Terminated:
-        print(f"{command}: terminated; files already in place are unchanged",
-              file=sys.stderr)
-        return EXIT_TERMINATED
-    except BrokenPipeError:  # `symhop ... | head`: the reader left, nothing to report
+    with interrupt.handling():
+        try:
+            parser = build_parser(only=_command_of(words))
+            args = parser.parse_args(words)
+            if args.command is None:
+                parser.error("a command is required: one of " + ", ".join(command_modules())
+                             + " (symhop --help for more)")
+            command = f"symhop {args.command}"
+            code = int(args.func(args) or 0)
+            interrupt.check()  # a Ctrl-C swallowed on the way still ends as one
+            return code
+        except BaseException as exc:  # noqa: BLE001 - sorted below, others re-raised
+            interrupt.quiet()  # a second Ctrl-C must not turn the message into a traceback
+            return _ending(command, exc)
+
+
+def _ending(command: str, exc: BaseException) -> int:
+    """The exit code of ``command`` ended by ``exc`` (one line on stderr), or ``exc``
+    raised again when it is not symhop's to report."""
+    signum = interrupt.received()
+    if signum is None and isinstance(exc, KeyboardInterrupt):
+        signum = signal.SIGINT
+    if signum is None and isinstance(exc, Terminated):
+        signum = signal.SIGTERM
+    if signum is not None:  # whatever the exception: a swallowed interrupt may surface
+        word, code = (("terminated", EXIT_TERMINATED) if signum == signal.SIGTERM
+                      else ("interrupted", EXIT_INTERRUPTED))
+        done = interrupt.written()
+        tail = ("files already in place are unchanged" if not done else
+                f"it had written {', '.join(map(str, done))}; other files already in "
+                "place are unchanged")
+        print(f"{command}: {word}; {tail}", file=sys.stderr)
+        return code
+    if isinstance(exc, BrokenPipeError):  # `symhop ... | head`: the reader left
         sys.stderr.close()
         return 0
-    except (UsageError, ValueError, OSError) as exc:
+    if isinstance(exc, (UsageError, ValueError, OSError)):
         print(f"{command}: error: {exc}", file=sys.stderr)
         return 2
-    finally:
-        if previous is not None:  # main() called from Python (tests): leave it as it was
-            signal.signal(signal.SIGTERM, previous)
+    raise exc
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -7,7 +7,8 @@ import shlex
 import sys
 from pathlib import Path
 
-from .common import add_model_options, model_from_args
+from . import UsageError
+from .common import add_model_options, check_outputs, model_from_args
 
 HELP = "export the controller, supervisor and mode flows as C99"
 #: what --help says of the command (argparse refills the lines)
@@ -37,9 +38,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..codegen.export import check_prefix
     from ..codegen.folder import check_folder
 
-    check_folder(Path(args.out), args.force)  # refuse before the slow part
+    # refuse before the slow part: the folder, its parent, the prefix
+    check_outputs(folders={"--out": args.out})
+    check_folder(Path(args.out), args.force)
+    if args.prefix is not None:
+        try:
+            check_prefix(args.prefix)
+        except ValueError as exc:
+            raise UsageError(f"--prefix: {exc}") from None
     from ..codegen.model import export_model
 
     spec = model_from_args(args)

@@ -125,13 +125,80 @@ def step_and_end(step: float | None, t_end: float,
 
     Without ``--step`` a fixed-step model shorter than its step takes one step of
     ``t_end`` (so ``--t-end 1e-9`` is not blamed on an option the user never gave);
-    an explicit ``--step`` longer than ``--t-end`` is an error.
+    an explicit ``--step`` outside :func:`symhop.validate.step_range` (longer than
+    ``--t-end``, or so short that the run would spend its step budget first) is an
+    error.
     """
+    from ..engine import DEFAULT
+    from ..validate import step_range
+
     if step is None:
         return None if default is None else min(default, t_end)
-    if step > t_end:
-        raise UsageError(f"--step must be in (0, --t-end = {t_end:g}] s, got {step:g}")
+    low, high = step_range(t_end, DEFAULT.max_steps)
+    if not low <= step <= high:
+        raise UsageError(f"--step must be in [{low:.3g}, {high:g}] s for --t-end {t_end:g} "
+                         f"(at most {DEFAULT.max_steps:,} steps), got {step:g}")
     return step
+
+
+def within(low: float, high: float) -> Callable[[str], float]:
+    """An argparse ``type``: a number in ``[low, high]`` (the message names the range)."""
+    def parse(text: str) -> float:
+        value = finite(text)
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"must be in [{low:g}, {high:g}], got {text}")
+        return value
+
+    parse.__name__ = f"number in [{low:g}, {high:g}]"
+    return parse
+
+
+def rtol(text: str) -> float:
+    """``--rtol``: within :data:`symhop.validate.RTOL_RANGE`."""
+    from ..validate import RTOL_RANGE
+
+    return within(*RTOL_RANGE)(text)
+
+
+def atol(text: str) -> float:
+    """``--atol``: within :data:`symhop.validate.ATOL_RANGE` (above it no step's error
+    is controlled at all)."""
+    from ..validate import ATOL_RANGE
+
+    return within(*ATOL_RANGE)(text)
+
+
+def check_outputs(files: dict[str, str | None] | None = None,
+                  folders: dict[str, str | None] | None = None) -> None:
+    """Refuse, before any work, an output that cannot be written (:func:`symhop.io.
+    check_output`): ``files`` and ``folders`` map each option to its path (``None``:
+    not given).  Two options naming one file are refused too."""
+    from pathlib import Path
+
+    from ..io import check_output, check_output_folder
+
+    seen: dict[Path, str] = {}
+    for table, check in ((files or {}, check_output), (folders or {}, check_output_folder)):
+        for option, path in table.items():
+            if path is None:
+                continue
+            check(path, option)
+            key = Path(path).resolve()
+            if key in seen:
+                raise UsageError(f"{seen[key]} and {option} name the same path {path!r}")
+            seen[key] = option
+
+
+def listing(values: Sequence[float], fmt: str, head: int = 3, tail: int = 5) -> str:
+    """``values`` for one line of a summary: all of them when few, else the count, the
+    first ``head`` and the last ``tail`` (the whole list is in ``--json``)."""
+    if not values:
+        return "none"
+    if len(values) <= head + tail + 2:
+        return ", ".join(format(v, fmt) for v in values)
+    first = ", ".join(format(v, fmt) for v in values[:head])
+    last = ", ".join(format(v, fmt) for v in values[-tail:])
+    return f"{len(values):,} values: {first}, ..., {last} (every one in --json)"
 
 
 def positive_fraction(text: str) -> Fraction:

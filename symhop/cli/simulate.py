@@ -8,11 +8,15 @@ import sys
 
 from .common import (
     add_model_options,
+    atol,
+    check_outputs,
     check_suffix,
     finite,
+    listing,
     model_from_args,
     param_overrides,
     positive,
+    rtol,
     step_and_end,
 )
 
@@ -46,9 +50,9 @@ def register(sub: argparse._SubParsersAction) -> None:
                         f"stays bounded for any value: at most {DEFAULT.max_samples} samples "
                         "are kept (every other one dropped when full), and a run stops after "
                         f"{DEFAULT.max_events} events or {DEFAULT.max_steps} steps")
-    p.add_argument("--rtol", type=positive, default=DEFAULT.rtol,
+    p.add_argument("--rtol", type=rtol, default=DEFAULT.rtol,
                    help=f"relative error target of each step (default {DEFAULT.rtol:g})")
-    p.add_argument("--atol", type=positive, default=DEFAULT.atol,
+    p.add_argument("--atol", type=atol, default=DEFAULT.atol,
                    help=f"absolute error target of each step (default {DEFAULT.atol:g})")
     p.add_argument("--step", type=positive, default=None,
                    help="a fixed step [s] with no error control, only if you want one "
@@ -60,14 +64,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from .. import progress
     from ..engine import GRID_1MS
-    from ..io import atomic_path
+    from ..io import atomic_paths
     from ..models.analysis import summarize
     from ..models.hopper import HopperSpec
     from ..simulate import simulate
 
     check_suffix("--out", args.out, (".npz", ".csv"))
     check_suffix("--plot", args.plot, (".png",))
+    check_outputs(files={"--out": args.out, "--plot": args.plot})  # before any work
     spec = model_from_args(args)
     t_end = spec.t_end if args.t_end is None else args.t_end
     step = step_and_end(args.step, t_end, spec.step)
@@ -82,16 +88,20 @@ def run(args: argparse.Namespace) -> int:
     # saved or drawn runs get a 1 ms grid of the dense output (one sample per adaptive
     # step would draw a flight as straight segments); the JSON summary is the same run
     config = GRID_1MS if (args.out or args.plot) else None
-    traj = simulate(spec.system, x0, t_end, step=step, rtol=args.rtol, atol=args.atol,
-                    config=config)
+    with progress.engine_time(t_end, f"symhop simulate --t-end {t_end:g}"):
+        traj = simulate(spec.system, x0, t_end, step=step, rtol=args.rtol, atol=args.atol,
+                        config=config)
     summary = summarize(spec, traj)
-    if args.out:
-        with atomic_path(args.out) as tmp:  # the user's umask; errors name args.out
-            traj.save(tmp)
-    if args.plot and isinstance(spec, HopperSpec):
-        from ..plots import plot_trajectory
+    outputs = [(name, path) for name, path in (("out", args.out), ("plot", args.plot)) if path]
+    # every output written beside its place, then all renamed (errors name the user's path)
+    with atomic_paths([path for _, path in outputs]) as tmps:
+        for (name, _), tmp in zip(outputs, tmps):
+            if name == "out":
+                traj.save(tmp)
+            elif isinstance(spec, HopperSpec):
+                from ..plots import plot_trajectory
 
-        plot_trajectory(spec.the_hopper, traj, args.plot)
+                plot_trajectory(spec.the_hopper, traj, tmp)
     if args.json:
         json.dump(summary, sys.stdout)
         sys.stdout.write("\n")
@@ -102,8 +112,7 @@ def run(args: argparse.Namespace) -> int:
         visited = ", ".join(summary["modes_visited"])
         print(f"events: {summary['n_events']}, modes visited: {visited}")
         if "apex_heights" in summary:
-            apexes = ", ".join(f"{a:.4f}" for a in summary["apex_heights"]) or "none"
-            print(f"apex heights [m]: {apexes}")
+            print(f"apex heights [m]: {listing(summary['apex_heights'], '.4f')}")
         final = ", ".join(f"{k}={v:.6g}" for k, v in summary["final_state"].items())
         print(f"final state at t={summary['t_final']:.6g} s: {final}")
         last = summary.get("last_event")

@@ -14,7 +14,7 @@ command to compare.
 SHARED_C = r"""
 static const char *const status_names[] = {"completed", "zeno", "constraint", "max_events",
                                            "nonfinite", "step_size", "max_steps", "observer",
-                                           "failed", "buffer"};
+                                           "failed", "buffer", "interrupted"};
 
 static int number(const char *option, const char *text, double *out) {
   char *end;
@@ -41,18 +41,39 @@ static int has_value(int argc, char **argv, int i) {
   return 0;
 }
 
-/* --t-end, --step, --rtol, --atol: 1 (read), 0 (bad value, said), -1 (not one of them). */
+/* --t-end, --step, --rtol, --atol: 1 (read), 0 (bad value, said), -1 (not one of them).
+ * The accepted ranges are symhop's (symhop.validate): what `symhop simulate` accepts. */
+static int step_given = 0;
 static int engine_option(const char *option, const char *text, double *t_end, double *step,
                          double *rtol, double *atol) {
   double *value = strcmp(option, "--t-end") == 0 ? t_end
                   : strcmp(option, "--step") == 0 ? step
                   : strcmp(option, "--rtol") == 0 ? rtol
                   : strcmp(option, "--atol") == 0 ? atol : NULL;
-  return value == NULL ? -1 : number(option, text, value);
+  if (value == NULL) return -1;
+  if (!number(option, text, value)) return 0;
+  if (value == step) {
+    step_given = 1;
+    if (!(*step > 0)) {
+      fprintf(stderr, "$EXAMPLE: --step must be > 0 [s], got %s\n", text);
+      return 0;
+    }
+  }
+  if (value == rtol && !(*rtol >= $RTOLLOW && *rtol <= $RTOLHIGH)) {
+    fprintf(stderr, "$EXAMPLE: --rtol must be in [%g, %g], got %s\n", $RTOLLOW, $RTOLHIGH,
+            text);
+    return 0;
+  }
+  if (value == atol && !(*atol >= $ATOLLOW && *atol <= $ATOLHIGH)) {
+    fprintf(stderr, "$EXAMPLE: --atol must be in [%g, %g], got %s\n", $ATOLLOW, $ATOLHIGH,
+            text);
+    return 0;
+  }
+  return 1;
 }
 
-/* The run's engine settings: 0, or the exit status (2: bad --t-end, said; 1: the work
- * buffer is too small). */
+/* The run's engine settings: 0, or the exit status (2: bad --t-end or --step, said; 1:
+ * the work buffer is too small). */
 static int engine_config(sh_config *config, double t_end, double step, double rtol,
                          double atol) {
   if (!(t_end > 0)) {
@@ -65,6 +86,13 @@ static int engine_config(sh_config *config, double t_end, double step, double rt
     return 1;
   }
   $P_engine_defaults(config, t_end);
+  if (step_given && !(step >= t_end / (double) config->max_steps && step <= t_end)) {
+    fprintf(stderr, "$EXAMPLE: --step must be in [%.3g, %g] s for --t-end %g (at most %ld "
+            "steps), got %g\n", t_end / (double) config->max_steps, t_end, t_end,
+            config->max_steps, step);
+    return 2;
+  }
+  if (!step_given && step > t_end) step = t_end;  /* the model's step, on a short run */
   if (step > 0) config->fixed_step = step;
   if (rtol > 0) config->rtol = rtol;
   if (atol > 0) config->atol = atol;

@@ -80,12 +80,31 @@ class FunctionSet:
         return max([1] + [getattr(b, f"sz_{what}") for b in self.blocks])
 
 
+#: the C names and files of an export that are not the model's: the engine's ``sh_*``
+#: (``sh_engine.c``, ``sh_run``...) and CasADi's ``casadi_*`` helpers (a prefix in these
+#: namespaces, or equal to ``sh`` or ``casadi``, would overwrite or redefine them:
+#: ``--prefix sh`` wrote its ``sh_engine.c`` over the engine's), and the example's
+#: ``main.c`` (prefix ``main``).  Compared without case (a case-blind file system).
+RESERVED_NAMESPACES: tuple[str, ...] = ("sh", "casadi")
+RESERVED_NAMES: tuple[str, ...] = ("sh", "casadi", "main")
+
+
 def check_prefix(prefix: str) -> str:
-    """Validate a C identifier prefix (the ``<model>`` of every exported name)."""
+    """Validate a C identifier prefix (the ``<model>`` of every exported name): a C
+    identifier of at most 40 characters, not reserved (:data:`RESERVED_NAMES`,
+    :data:`RESERVED_NAMESPACES`)."""
     if not _IDENT.match(prefix) or len(prefix) > 40:
         raise ValueError(
             f"prefix must be a C identifier of at most 40 characters "
             f"([A-Za-z_][A-Za-z0-9_]*), got {prefix!r}")
+    low = prefix.lower()
+    if low in RESERVED_NAMES or low.startswith(tuple(w + "_" for w in RESERVED_NAMESPACES)):
+        raise ValueError(
+            f"prefix {prefix!r} collides with the export's own files and C names: "
+            f"{', '.join(RESERVED_NAMES)} and names starting "
+            f"{' or '.join(w + '_' for w in RESERVED_NAMESPACES)} are reserved (the engine's "
+            "sh_engine.c/.h and sh_* functions, CasADi's casadi_* helpers, the example's "
+            "main.c); choose another")
     return prefix
 
 

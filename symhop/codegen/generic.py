@@ -22,12 +22,14 @@ from ..engine import compiled
 from ..engine.observers import Observer
 from ..hybrid import HybridSystem
 from ..io import write_text
+from ..validate import ATOL_RANGE, RTOL_RANGE
 from . import c_example, c_supervisor
 from .export import (
     ExportResult,
     FunctionSet,
     build_functions,
     c_array,
+    c_real,
     check_precision,
     check_prefix,
     generate_casadi,
@@ -126,7 +128,10 @@ def _write(system: HybridSystem, out: Path, precision: str, prefix: str, command
         "SZW": fs.max_size("w"), "WORKBYTES": work_bytes, "BLOCKSIZES": block_sizes(fs),
         "MODELIST": mode_list(system),
         "TABLES": supervisor_tables(system, fs, system.contact_names, low, high),
-        "WORKSIZE": work, "EXAMPLE": EXAMPLE, **main_values,
+        "WORKSIZE": work, "EXAMPLE": EXAMPLE,
+        # the ranges symhop simulate accepts (symhop.validate), checked by the example
+        "RTOLLOW": c_real(RTOL_RANGE[0]), "RTOLHIGH": c_real(RTOL_RANGE[1]),
+        "ATOLLOW": c_real(ATOL_RANGE[0]), "ATOLHIGH": c_real(ATOL_RANGE[1]), **main_values,
     }
     values.update(select_code(system, prefix, selector))
     values.update({k: fill(v, values) for k, v in c_supervisor.dispatchers(prefix).items()})

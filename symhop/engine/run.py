@@ -10,6 +10,7 @@ from typing import Sequence
 
 import numpy as np
 
+from .. import interrupt, progress
 from ..hybrid import HybridSystem
 from . import build
 from .config import EngineConfig
@@ -33,9 +34,24 @@ class Status(enum.Enum):
     OBSERVER = "observer"  # a terminal observer (a section) was crossed
     FAILED = "failed"  # a model error: an evaluation failed or an event has no guard
     BUFFER = "buffer"  # internal: an output buffer was too small (run() retries)
+    INTERRUPTED = "interrupted"  # internal: Ctrl-C (run() raises KeyboardInterrupt)
 
 
 _STATUS = list(Status)
+
+
+
+def _poll(t: float) -> int:
+    """The engine's poll hook (``sh_poll_hook``): progress, and 1 to stop on Ctrl-C."""
+    try:
+        progress.engine_tick(t)
+    except Exception:  # noqa: BLE001 - an exception here would be printed and lost
+        pass
+    return interrupt.poll()
+
+
+_POLL = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_double)(_poll)
+_POLL_ADDRESS = ctypes.cast(_POLL, ctypes.c_void_p).value
 
 
 class _Config(ctypes.Structure):
@@ -131,6 +147,7 @@ class CompiledModel:
         self.work_size = int(lib.sh_work_size(self._model, int(variational)))
         self._work = np.zeros(self.work_size)
         self._lib = lib
+        self._hook = ctypes.c_void_p.in_dll(lib, "sh_poll_hook")
         self._buffers: dict[tuple[int, int, int], tuple[dict[str, np.ndarray],
                                                         dict[str, object]]] = {}
 
@@ -219,9 +236,15 @@ class CompiledModel:
         pv = np.ascontiguousarray(p, dtype=float)
         if pv.size == 0:
             pv = np.zeros(1)
-        self._run(self._model, ctypes.byref(cfg), _ptr(pv, ctypes.c_double),
-                  _ptr(z0, ctypes.c_double), int(mode), _ptr(self._work, ctypes.c_double),
-                  ctypes.byref(out), ctypes.byref(res), _ptr(zf, ctypes.c_double))
+        # the command line's Ctrl-C stops a long run within SH_POLL_STEPS steps
+        self._hook.value = _POLL_ADDRESS if interrupt.active() else None
+        with interrupt.compiled_call():
+            self._run(self._model, ctypes.byref(cfg), _ptr(pv, ctypes.c_double),
+                      _ptr(z0, ctypes.c_double), int(mode), _ptr(self._work, ctypes.c_double),
+                      ctypes.byref(out), ctypes.byref(res), _ptr(zf, ctypes.c_double))
+        interrupt.check()  # recorded during the call (raised only now)
+        if _STATUS[res.status] is Status.INTERRUPTED:
+            raise KeyboardInterrupt
         if _STATUS[res.status] is Status.BUFFER:
             return None
         ns, ne, no = out.n_samples, min(out.n_events, cap_e), min(out.n_obs, cap_s)

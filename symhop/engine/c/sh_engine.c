@@ -13,6 +13,8 @@
 #include "sh_engine.h"
 #include "sh_tableau.h"
 
+int (*sh_poll_hook)(sh_real t) = 0;
+
 #define SH_MAX_INTERP 16
 
 
@@ -568,6 +570,9 @@ sh_status sh_run(const sh_model *md, const sh_config *c, const sh_real *p, const
     int rejected = 0, dense = 0, best_row = -1;
     if (r->full) { st = SH_BUFFER; break; }
     if (res->n_steps >= c->max_steps) { st = SH_MAX_STEPS; break; }
+    if (sh_poll_hook && res->n_steps % SH_POLL_STEPS == 0 && sh_poll_hook(t)) {
+      st = SH_INTERRUPTED; break;
+    }
     st = sh_accept(r, m, t, &h, &tn, &err, &rejected, res);
     if (st != SH_COMPLETED) break;
     res->n_steps++;

@@ -24,8 +24,6 @@
 extern "C" {
 #endif
 
-typedef double sh_real;
-
 typedef enum {
   SH_COMPLETED = 0,   /* reached t_end */
   SH_ZENO = 1,        /* ever shorter dwell times, or an endless cascade at one instant */
@@ -36,9 +34,20 @@ typedef enum {
   SH_MAX_STEPS = 6,   /* the step budget is spent */
   SH_OBSERVER = 7,    /* a terminal observer (a section) was crossed */
   SH_FAILED = 8,      /* a model error: an evaluation failed, or an event has no guard */
-  SH_BUFFER = 9       /* an output buffer below its configured size is full: run again
+  SH_BUFFER = 9,      /* an output buffer below its configured size is full: run again
                          with larger buffers (the run is deterministic) */
+  SH_INTERRUPTED = 10 /* sh_poll_hook asked the run to stop */
 } sh_status;
+
+typedef double sh_real;
+
+/* A poll hook, null by default: when set, sh_run calls it with the current time before
+ * its first step and then every SH_POLL_STEPS steps, and stops with SH_INTERRUPTED when
+ * it returns nonzero.  symhop's Python points it at its progress bar and its check of
+ * Ctrl-C; an embedding program may point it at a function reading a flag that its own
+ * signal handler sets. */
+extern int (*sh_poll_hook)(sh_real t);
+#define SH_POLL_STEPS 256L
 
 enum { SH_ROW_NONE = 0, SH_ROW_GUARD = 1, SH_ROW_CONSTRAINT = 2, SH_ROW_OBSERVER = 3,
        SH_ROW_TERMINAL = 4 };
