@@ -65,7 +65,7 @@ def test_restricted_vertical_hopper_exports_its_energy(tmp_path):
 
 @pytest.mark.parametrize("ref,match", [
     ("no_such_model", "unknown model 'no_such_model'"),
-    ("missing/file.py:build", "file 'missing/file.py' not found"),
+    ("missing/file.py:build", "model file 'missing/file.py' does not exist"),
     ("symhop.models.van_der_pol:nothing", "has no callable 'nothing'"),
     ("symhop.no_module:build", "cannot import module 'symhop.no_module'"),
 ])

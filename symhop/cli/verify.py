@@ -33,6 +33,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..io import read_text_bounded
+
+    # read once, bounded, before anything else: a FIFO, a device or a huge file is one
+    # line (exit 2) at once, never a wait or a MemoryError (the readers below re-read a
+    # file that passed)
+    read_text_bounded(args.certificate, "certificate")
     from .region import region_file, run_verify
 
     region = region_file(args.certificate)

@@ -23,10 +23,12 @@ import shutil
 from pathlib import Path
 from typing import Iterable, Iterator
 
-from ..io import staged_directory, write_text
+from ..io import read_text_bounded, staged_directory, write_text
 
 #: The file in which an export lists the files it owns.
 MANIFEST = ".symhop-manifest"
+#: the largest manifest read (an export's lists ~40 names)
+MAX_MANIFEST_BYTES = 2**20
 _HEADER = ("# Written by `symhop codegen`: the files of this folder the next export "
            "removes or replaces.\n# Every other file here is kept.\n")
 
@@ -38,9 +40,10 @@ class FolderNotOwnedError(FileExistsError):
 def owned_files(folder: Path) -> set[str] | None:
     """The names ``folder``'s manifest lists, or ``None`` if it has none."""
     manifest = folder / MANIFEST
-    if not manifest.is_file():
+    if not os.path.lexists(manifest):
         return None
-    lines = manifest.read_text().splitlines()
+    # bounded and non-blocking: a FIFO or a device named like the manifest is refused
+    lines = read_text_bounded(manifest, "codegen manifest", MAX_MANIFEST_BYTES).splitlines()
     return {ln.strip() for ln in lines if ln.strip() and not ln.startswith("#")} | {MANIFEST}
 
 

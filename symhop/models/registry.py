@@ -20,6 +20,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any, Callable, Mapping
 
+from ..io import read_bounded
 from .spec import ModelError, ModelSpec
 
 
@@ -61,6 +62,18 @@ def model_names() -> tuple[str, ...]:
     return tuple(REGISTRY)
 
 
+#: the largest model file imported
+MAX_MODEL_BYTES = 16 * 2**20
+
+
+def _what_failed(exc: BaseException) -> str:
+    """One line for an exception of a user's code; ``sys.exit`` is an error too (it
+    made symhop exit 0 silently)."""
+    if isinstance(exc, SystemExit):
+        return f"it called sys.exit({exc.code!r}) (a model file must define, not exit)"
+    return f"{type(exc).__name__}: {exc}"
+
+
 def _import_file(path: Path) -> ModuleType:
     """Import ``path`` as a module named after its absolute path (so two files called
     ``model.py`` do not collide, and a worker importing it again gets the same name)."""
@@ -74,10 +87,10 @@ def _import_file(path: Path) -> ModuleType:
     sys.modules[key] = module
     try:
         spec.loader.exec_module(module)
-    except Exception as exc:  # a user's file may raise anything while it is imported
+    except (Exception, SystemExit) as exc:  # a user's file may raise anything, or exit
         del sys.modules[key]
         raise ModelError(f"--model: importing {str(path)!r} failed: "
-                         f"{type(exc).__name__}: {exc}") from None
+                         f"{_what_failed(exc)}") from None
     return module
 
 
@@ -92,8 +105,11 @@ def resolve(ref: str) -> tuple[str, Callable[..., Any]]:
                          "path/to/file.py:build")
     if where.endswith(".py") or "/" in where or "\\" in where:
         path = Path(where).expanduser().resolve()
-        if not path.is_file():
-            raise ModelError(f"--model: file {where!r} not found")
+        try:  # a regular file of a sane size: a folder or a FIFO says what it is
+            read_bounded(path, "model file", MAX_MODEL_BYTES)
+        except OSError as exc:
+            raise ModelError(f"--model: {str(exc).replace(str(path), repr(where), 1)}"
+                             ) from None
         module = _import_file(path)
         target = f"{path}:{attr}"
     else:
@@ -150,8 +166,8 @@ def load_model(ref: str = DEFAULT_MODEL, options: Mapping[str, Any] | None = Non
         raise
     except ValueError as exc:  # HybridSystemError and friends already name the culprit
         raise ModelError(f"model {ref!r}: {exc}") from None
-    except Exception as exc:  # a user's builder may raise anything; one line, no traceback
-        raise ModelError(f"model {ref!r}: build failed: {type(exc).__name__}: {exc}") from None
+    except (Exception, SystemExit) as exc:  # a user's builder may raise anything, or exit
+        raise ModelError(f"model {ref!r}: build failed: {_what_failed(exc)}") from None
     if not isinstance(spec, ModelSpec):
         raise ModelError(f"model {ref!r}: the builder returned a {type(spec).__name__}, not a "
                          "ModelSpec")
