@@ -59,7 +59,7 @@ def bar(total: float | None, desc: str, unit: str = "it") -> Iterator[Any]:
             return super().update(n)
 
     with _Bar(total=total, desc=desc, unit=unit, delay=DELAY, leave=False,
-              file=sys.stderr, dynamic_ncols=True) as b:
+              file=sys.stderr) as b:
         yield b
 
 

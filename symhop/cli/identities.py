@@ -47,7 +47,11 @@ def run(args: argparse.Namespace) -> int:
         if key not in known:
             raise ValueError(f"--claim must be one of {', '.join(known)}, got {key!r}")
     keys = tuple(args.claim) if args.claim else None
-    audit = run_audit(args.kinematics, args.psi, keys)
+    from .. import progress
+
+    with progress.working(f"symhop identities: deciding {len(keys or known)} claims in "
+                          f"every mode and branch (psi = {args.psi})"):
+        audit = run_audit(args.kinematics, args.psi, keys)
     if args.json:
         json.dump(audit.as_dict(), sys.stdout)
         sys.stdout.write("\n")

@@ -18,6 +18,7 @@ from typing import Sequence
 
 import casadi as ca
 
+from .. import progress
 from ..hybrid import HybridSystem
 from .build import BuildError, Layout, casadi_source, engine_sources, functions, model_source
 from .observers import Observer
@@ -84,8 +85,12 @@ def model_library(system: HybridSystem, lay: Layout, observers: Sequence[Observe
     lib = cache_dir() / f"engine_{recipe_digest(system, lay, observers, variational)}.so"
     if lib.exists():
         return lib
-    funcs = functions(system, lay, observers, variational)
-    return compile_library(casadi_source(funcs) + "\n" + model_source(system, lay, funcs), lib)
+    # minutes for a large law (symhop-sat): say so at a terminal (symhop.progress)
+    with progress.working(f"compiling the engine of {system.name} (once: cached in "
+                          f"{cache_dir()})"):
+        funcs = functions(system, lay, observers, variational)
+        return compile_library(casadi_source(funcs) + "\n" + model_source(system, lay, funcs),
+                               lib)
 
 
 def compile_library(model_c: str, lib: Path | None = None) -> Path:
