@@ -256,7 +256,8 @@ def check_output(path: str | os.PathLike[str], option: str) -> Path:
 
 def check_output_folder(path: str | os.PathLike[str], option: str) -> Path:
     """Like :func:`check_output` for an output folder (built beside it and renamed):
-    ``path`` is a folder, a link to one, or missing, and its parent can be written."""
+    ``path`` is a folder, a link to one, or missing, and its parent can be written;
+    errors name ``option``."""
     given = Path(path)
     what = f"{option} {given}"
     target = _followed(given)
@@ -338,8 +339,8 @@ def read_bounded(path: str | os.PathLike[str], what: str = "file",
 
 def read_text_bounded(path: str | os.PathLike[str], what: str = "file",
                       max_bytes: int = MAX_INPUT_BYTES) -> str:
-    """:func:`read_bounded` decoded as UTF-8 (an undecodable file is an
-    :class:`InputFileError` naming it)."""
+    """:func:`read_bounded` of ``path`` (``what``, ``max_bytes``: the same) decoded as
+    UTF-8; an undecodable file is an :class:`InputFileError` naming it."""
     data = read_bounded(path, what, max_bytes)
     try:
         return data.decode("utf-8")

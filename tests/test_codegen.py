@@ -141,6 +141,21 @@ def test_example_prints_the_python_command_and_rejects_bad_parameters(ours):
     assert proc.returncode == 2 and "unknown parameter 'mass'" in proc.stderr
 
 
+@pytest.mark.parametrize("argv,match", [
+    (["--rtol", "0"], "--rtol must be in [1e-15, 0.1], got 0"),
+    (["--atol", "1e300"], "--atol must be in [1e-300, 1], got 1e300"),
+    (["--step", "0"], "--step must be > 0 [s], got 0"),
+    (["--step", "1e-300"], "--step must be in [5e-07, 5] s for --t-end 5"),
+    (["--t-end", "1", "--step", "2"], "--step must be in [1e-07, 1] s for --t-end 1"),
+])
+def test_example_refuses_the_settings_symhop_simulate_refuses(ours, argv, match):
+    _, export = ours
+    proc = subprocess.run([str(export.out / export.example), *argv], capture_output=True,
+                          text=True)
+    assert proc.returncode == 2 and proc.stdout == "" and match in proc.stderr
+    assert proc.stderr.count("\n") == 1
+
+
 def test_silence_unused_casts_only_the_unused_parameters():
     source = ("static int f(const double** arg, double** res, int* iw, double* w, int mem) {\n"
               "  res[0][0] = arg[0][0];\n  return 0;\n}\n"
@@ -154,6 +169,10 @@ def test_silence_unused_casts_only_the_unused_parameters():
 @pytest.mark.parametrize("check,value,match", [
     (check_prefix, "1hopper", "prefix must be a C identifier"),
     (check_prefix, "hopper-x", "prefix must be a C identifier"),
+    (check_prefix, "sh", "collides with the export's own files"),
+    (check_prefix, "sh_engine", "collides with the export's own files"),
+    (check_prefix, "casadi_f0", "collides with the export's own files"),
+    (check_prefix, "main", "collides with the export's own files"),
     (check_precision, "half", "precision must be one of double, float"),
 ])
 def test_bad_names_are_rejected(check, value, match):
