@@ -54,15 +54,13 @@ def _handler(owner: int) -> Callable[[int, object], None]:
     """The handler of the process ``owner`` (a pid).  A process forked from it (a
     ``multiprocessing`` fork pool's worker) inherits it, and a pool ends its workers
     with SIGTERM when it closes: raising there printed the worker's traceback, so a
-    child dies of SIGTERM quietly, as by default, and takes SIGINT as Python would."""
+    child dies of SIGTERM quietly, as by default (and takes SIGINT as its parent does)."""
 
     def on_signal(signum: int, frame: object) -> None:
-        if os.getpid() != owner:
-            if signum == signal.SIGTERM:
-                signal.signal(signal.SIGTERM, signal.SIG_DFL)
-                os.kill(os.getpid(), signal.SIGTERM)
-                return
-            raise KeyboardInterrupt
+        if os.getpid() != owner and signum == signal.SIGTERM:
+            signal.signal(signal.SIGTERM, signal.SIG_DFL)
+            os.kill(os.getpid(), signal.SIGTERM)
+            return
         _received.append(signum)
         if not _quiet and not _calls:
             _raise_for(signum)

@@ -108,7 +108,16 @@ def atomic_paths(paths: Sequence[str | os.PathLike[str]]) -> Iterator[tuple[Path
                 raise _named(exc, f"cannot write {target}: {exc.strerror}") from None
             os.close(fd)
             tmps.append(Path(name))
-        yield tuple(tmps)
+        try:
+            yield tuple(tmps)
+        except OSError as exc:  # the writer's error names the temporary file: the user's
+            text = str(exc)
+            for tmp, given in zip(tmps, paths):
+                text = text.replace(str(tmp), os.fspath(given)).replace(tmp.name,
+                                                                        os.fspath(given))
+            if text == str(exc):
+                raise
+            raise _named(exc, text) from None
         for tmp in tmps:
             os.chmod(tmp, _default_mode())
         interrupt.check()

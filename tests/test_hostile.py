@@ -14,7 +14,6 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 from cli_run import run
@@ -178,6 +177,15 @@ def test_outputs_are_written_together_or_not_at_all(tmp_path):
             ta.write_text("new")
             raise RuntimeError("the second output failed")
     assert first.read_text() == "earlier" and sorted(os.listdir(tmp_path)) == ["a.txt"]
+
+
+def test_a_writers_error_names_the_users_path_not_the_temporary_file(tmp_path):
+    target = tmp_path / "x.npz"
+    with pytest.raises(OSError) as info:
+        with io.atomic_path(target) as tmp:
+            raise OSError(f"disk full while writing {tmp}")
+    assert str(info.value) == f"disk full while writing {target}"
+    assert os.listdir(tmp_path) == []
 
 
 def test_a_symlinked_output_file_is_followed(tmp_path):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from . import UsageError
-from .common import add_model_options, is_hopper, model_from_args
+from .common import add_model_options, check_outputs, is_hopper, model_from_args
 
 HELP = "regenerate the reports/ folder (figures and README)"
 
@@ -24,6 +24,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     from ..report import build_report
 
+    check_outputs(folders={"--out": args.out})  # before any work
     spec = None
     if not is_hopper(args.model):
         spec = model_from_args(args)  # orbit, certificates and codegen run on any model

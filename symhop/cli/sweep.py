@@ -66,6 +66,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.plot is not None and not args.plot.lower().endswith(".png"):
         raise ValueError(f"--plot must end in .png, got {args.plot!r}")
+    from .common import check_outputs
+
+    check_outputs(files={"--plot": args.plot})  # before any work
     from certify.orbit.basin import basin_map
     from certify.orbit.figures import plot_basin, plot_sweep
     from certify.orbit.hopper import analyse_gait, param_sweep
