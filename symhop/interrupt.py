@@ -101,6 +101,8 @@ def handling() -> Iterator[None]:
         for s, old in previous.items():
             signal.signal(s, old)
         sys.unraisablehook = unraisable
+        _received.clear()  # a library call after the block must not see them
+        _written.clear()
         _quiet, _active = False, False
 
 

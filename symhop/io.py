@@ -304,22 +304,29 @@ def _kind(mode: int) -> str:
 
 
 def read_bounded(path: str | os.PathLike[str], what: str = "file",
-                 max_bytes: int = MAX_INPUT_BYTES) -> bytes:
-    """The bytes of ``path``, if it is a regular file (or a link to one) of at most
-    ``max_bytes``; otherwise :class:`InputFileError` with one line naming ``what`` and
-    ``path`` and saying what it is.
+                 max_bytes: int = MAX_INPUT_BYTES, follow: bool = True) -> bytes:
+    """The bytes of ``path``, if it is a regular file (or, with ``follow``, a link to
+    one) of at most ``max_bytes``; otherwise :class:`InputFileError` with one line
+    naming ``what`` and ``path`` and saying what it is.
 
     The file is opened without blocking (a FIFO would wait for a writer forever) and
     checked on the open descriptor (nothing can be swapped in between); a device such
     as ``/dev/zero`` is refused, not read until memory runs out.  The rule of the SOS
-    cache's entries (:func:`certify.sos.cache.read_entry`), which also refuses links.
+    cache's entries (:func:`certify.sos.cache.read_entry`, which reads with
+    ``follow=False``).
     """
     name = f"{what} {os.fspath(path)}"
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)
+    if not follow:
+        flags |= getattr(os, "O_NOFOLLOW", 0)
     try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        fd = os.open(path, flags)
     except FileNotFoundError:
         raise InputFileError(errno.ENOENT, f"{name} does not exist") from None
     except OSError as exc:
+        if exc.errno == errno.ELOOP and not follow:
+            raise InputFileError(exc.errno, f"{name} is a symbolic link, not followed"
+                                 ) from None
         raise InputFileError(exc.errno, f"cannot read {name}: {exc.strerror or exc}") from None
     try:
         info = os.fstat(fd)

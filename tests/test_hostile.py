@@ -69,7 +69,7 @@ def test_a_recorded_interrupt_stops_the_engine_and_raises():
         interrupt._received.append(signal.SIGINT)  # as the handler records a Ctrl-C
         with pytest.raises(KeyboardInterrupt):
             simulate(spec.system, np.asarray(spec.initial_state()), 100.0)
-    assert interrupt.received() is None or not interrupt.active()
+    assert interrupt.received() is None and not interrupt.active()  # forgotten after
 
 
 def test_a_swallowed_interrupt_still_exits_130_and_writes_nothing(capsys, tmp_path,
@@ -260,6 +260,20 @@ def test_the_shared_reader_refuses_what_is_not_a_small_regular_file(hostile_file
         with pytest.raises(io.InputFileError, match=re.escape(f"certificate {path} is {what}")):
             io.read_bounded(path, "certificate")
         assert time.monotonic() - start < 1.0
+
+
+def test_the_shared_reader_can_refuse_links_as_the_sos_cache_does(tmp_path):
+    (tmp_path / "real.json").write_text("{}")
+    (tmp_path / "link.json").symlink_to(tmp_path / "real.json")
+    assert io.read_bounded(tmp_path / "link.json") == b"{}"
+    with pytest.raises(io.InputFileError, match="is a symbolic link, not followed"):
+        io.read_bounded(tmp_path / "link.json", follow=False)
+
+
+def test_checking_an_output_leaves_nothing_behind(tmp_path):
+    io.check_output(tmp_path / "new" / "deeper" / "x.npz", "--out")
+    io.check_output_folder(tmp_path / "c", "--out")
+    assert os.listdir(tmp_path) == []
 
 
 def test_the_shared_reader_reads_a_file_and_says_when_it_is_missing(tmp_path):

@@ -16,7 +16,13 @@ Exit codes (one convention for every command):
   stderr naming it and what is accepted, nothing written;
 * ``130``: interrupted (Ctrl-C; ``143`` for SIGTERM): one line on stderr; files
   already in place are intact, since every output is written to a temporary sibling
-  and renamed, and the half-built sibling is removed.
+  and renamed only if no signal was recorded (:mod:`symhop.interrupt`), and the
+  half-built sibling is removed.  (A signal that comes after an output was renamed
+  says so: "it had written FILE".)
+
+Every output path is checked before any work (:func:`.common.check_outputs`), and
+the outputs of one command are renamed together at its end (:func:`symhop.io.
+atomic_paths`), so a refused one leaves nothing written.
 """
 
 from __future__ import annotations

@@ -67,7 +67,11 @@ def model_from_args(args: argparse.Namespace) -> ModelSpec:
         value = getattr(args, name, None)
         if value is not None:
             options[name] = value
-    return load_model(ref, options, param_overrides(args))
+    spec = load_model(ref, options, param_overrides(args))
+    from .. import interrupt
+
+    interrupt.check()  # a Ctrl-C that the model's CasADi code swallowed ends here
+    return spec
 
 
 def param_overrides(args: argparse.Namespace, option: str = "param") -> dict[str, float]:

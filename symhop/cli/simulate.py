@@ -27,6 +27,7 @@ HOPPER_START = ("height", "theta0", "phi0", "zdot0")
 
 def register(sub: argparse._SubParsersAction) -> None:
     from ..engine import DEFAULT
+    from ..validate import ATOL_RANGE, RTOL_RANGE
 
     p = sub.add_parser("simulate", help=HELP,
                        description="Simulate a model from its initial state: the hopper "
@@ -51,11 +52,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                         "are kept (every other one dropped when full), and a run stops after "
                         f"{DEFAULT.max_events} events or {DEFAULT.max_steps} steps")
     p.add_argument("--rtol", type=rtol, default=DEFAULT.rtol,
-                   help=f"relative error target of each step (default {DEFAULT.rtol:g})")
+                   help=f"relative error target of each step, in [{RTOL_RANGE[0]:g}, "
+                        f"{RTOL_RANGE[1]:g}] (default {DEFAULT.rtol:g})")
     p.add_argument("--atol", type=atol, default=DEFAULT.atol,
-                   help=f"absolute error target of each step (default {DEFAULT.atol:g})")
+                   help=f"absolute error target of each step, in [{ATOL_RANGE[0]:g}, "
+                        f"{ATOL_RANGE[1]:g}] (default {DEFAULT.atol:g})")
     p.add_argument("--step", type=positive, default=None,
-                   help="a fixed step [s] with no error control, only if you want one "
+                   help="a fixed step [s] with no error control, only if you want one, "
+                        f"in [--t-end / {DEFAULT.max_steps:,}, --t-end] "
                         "(default: adaptive DOP853 at --rtol/--atol)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", metavar="FILE", help="save the trajectory (.npz or .csv)")
