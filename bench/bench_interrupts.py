@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from signal_tries import SYMHOP, tries  # noqa: E402
+from signal_tries import SYMHOP, foreground, tries  # noqa: E402
 
 CASES = (
     ("codegen --out cg", ["codegen", "--out", "cg"], "cg"),
@@ -38,7 +38,8 @@ CASES = (
 def reaction(seconds_in: float = 2.0) -> tuple[float, int, str]:
     """Seconds from a SIGINT to the exit of a long engine run, its exit code and stderr."""
     proc = subprocess.Popen([SYMHOP, "simulate", "--controller", "symhop", "--t-end", "1e5"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=foreground)
     time.sleep(seconds_in)
     sent = time.monotonic()
     proc.send_signal(signal.SIGINT)

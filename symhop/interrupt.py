@@ -76,13 +76,16 @@ def sigterm_handler(owner: int) -> Callable[[int, object], None]:
 @contextlib.contextmanager
 def handling() -> Iterator[None]:
     """Record and raise SIGINT and SIGTERM in this block (main thread only; elsewhere a
-    no-op); the previous handlers are put back after it."""
+    no-op; an ignored signal stays ignored); the previous handlers are put back after."""
     global _quiet, _active
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     handler = _handler(os.getpid())
-    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    # a signal ignored from the start stays ignored (a background job of a script,
+    # nohup): Python's own rule for SIGINT
+    previous = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)
+                if signal.getsignal(s) != signal.SIG_IGN}
     unraisable = sys.unraisablehook
     _received.clear()
     _written.clear()

@@ -30,6 +30,12 @@ from typing import Sequence
 SYMHOP = str(Path(sys.executable).with_name("symhop"))
 
 
+def foreground() -> None:
+    """In the child: SIGINT as in a terminal's foreground job (a background job of a
+    script, as under CI or ``&``, inherits it ignored, and Python keeps it ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def digest(path: Path) -> str:
     """SHA-256 of a file, or of a folder's names, link targets and file bytes."""
     h = hashlib.sha256()
@@ -95,7 +101,8 @@ def one_try(argv: Sequence[str], output: Path, cwd: Path, delay: float) -> Try:
     before = _identity(output)
     neighbours = sorted(os.listdir(output.parent))
     proc = subprocess.Popen([SYMHOP, *argv], cwd=cwd, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=foreground)
     time.sleep(delay)
     sent = time.time()
     try:
