@@ -90,6 +90,9 @@ def register(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.plot is not None and not args.plot.lower().endswith(".png"):
         raise ValueError(f"--plot must end in .png, got {args.plot!r}")
+    from .common import check_outputs
+
+    check_outputs(files={"--plot": args.plot})  # before any work
     from certify.orbit import ReturnMapError
     from certify.orbit.basin import MAX_BASIN_CELLS
     from certify.orbit.model import analyse_model, param_sweep
