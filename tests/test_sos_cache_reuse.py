@@ -95,7 +95,7 @@ def test_an_undecided_or_vacuous_entry_cannot_hide_a_refutation(tmp_path):
     _forge(cache, CONDS[3], "undecided", reason="forged: looks fine")
     res = run(cache)
     assert res[3].status == "refuted"
-    assert "counterexample search finds a point" in res[3].cache
+    assert "hides a refutation: the counterexample search finds the point" in res[3].cache
     _forge(cache, CONDS[3], "vacuous", reason="forged")
     res = run(cache)
     assert res[3].status == "refuted" and "vacuous record has no proof" in res[3].cache

@@ -296,23 +296,38 @@ def test_harmless_reorderings_still_verify(capsys, tmp_path, cert):
     assert code == 0, out
 
 
-def test_a_weakened_verdict_is_not_a_forgery(capsys, tmp_path, cert):
-    """Saying 'undecided' where a refutation was found claims less, which is allowed."""
+@pytest.mark.parametrize("kind", ["decrease", "bound", "leave"])
+@pytest.mark.parametrize("label", ["undecided", "vacuous"])
+def test_a_refutation_relabelled_weaker_is_rejected(capsys, tmp_path, cert, kind, label):
+    """'undecided' and 'vacuous' are derived again: the counterexample search that a cold
+    run makes is repeated, and a vacuous claim needs a proof and a derived vacuity."""
     data = json.loads(json.dumps(cert))
-    rec = records(data, kind="decrease", status="refuted")[0]
-    rec.update(status="undecided", reason="not looked at")
+    rec = records(data, kind=kind, status="refuted")[0]
+    rec.update(status=label, reason="not looked at")
     del rec["counterexample"]
     code, out, _ = verify(capsys, tmp_path, data)
-    assert code == 0 and "undecided" in out
+    assert code == 1, out
+    why = ("hides a refutation: the counterexample search finds the point" if label ==
+           "undecided" else "its vacuous record has no proof")
+    assert f"NOT VERIFIED {rec['id']} (claimed {label}): its" in out and why in out
+    assert out.splitlines()[-1].startswith("rejected:")
+
+
+def test_a_certified_claim_relabelled_vacuous_is_rejected(capsys, tmp_path, cert):
+    """Its proof holds and its set has a point: certified, not vacuous."""
+    data = json.loads(json.dumps(cert))
+    rec = records(data, kind="decrease", status="certified")[0]
+    rec.update(status="vacuous", reason="vacuous: nothing to see")
+    code, out, _ = verify(capsys, tmp_path, data)
+    assert code == 1 and "certified, not vacuous" in out, out
 
 
 def test_the_reason_of_an_undecided_claim_is_not_repeated(capsys, tmp_path, cert):
     """An undecided claim's reason cannot be regenerated: a forged text is not shown."""
     data = json.loads(json.dumps(cert))
     forged = "PROVEN BY HAND, holds for every state"
-    for rec in records(data, status="undecided")[:1] + records(data, status="refuted")[:1]:
+    for rec in records(data, status="undecided")[:1]:
         rec.update(status="undecided", reason=forged)
-        rec.pop("counterexample", None)
     code, out, _ = verify(capsys, tmp_path, data, "--json")
     assert code == 0 and forged not in out
     checks = verify_data(data).checks

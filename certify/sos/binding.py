@@ -40,6 +40,16 @@ def _zoo(origin: Mapping[str, Any], trust_model: bool = False) -> Regenerated:
 MODELS: dict[str, Callable[..., Regenerated]] = {"hopper": _hopper}
 
 
+def search_box(origin: Mapping[str, Any]) -> Any:
+    """Where the certifier of the model ``origin`` names searched counterexamples and
+    witnesses (an ``(nx, 2)`` array), ``None`` for the default boxes."""
+    if origin.get("model") == "hopper":
+        from .hopper import BOX
+
+        return BOX
+    return None
+
+
 def regenerate(origin: Mapping[str, Any], trust_model: bool = False) -> Regenerated:
     """The system, functions and claims that ``origin`` names (cached: models are pure)."""
     model = origin["model"]

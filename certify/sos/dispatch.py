@@ -99,6 +99,9 @@ _WORK: dict[str, Any] = {}
 def _init_worker(system: PolySystem, given: Functions, st: Settings) -> None:
     from threadpoolctl import threadpool_limits
 
+    from .workers import die_with_parent
+
+    die_with_parent()
     threadpool_limits(1, user_api="blas")  # a forkserver worker does not inherit the limit
     _WORK.update(system=system, given=given, st=st, cache={})
 
@@ -112,7 +115,7 @@ def _pool_map(system: PolySystem, conds: Sequence[Condition], lookups: Sequence[
               given: Functions, st: Settings, jobs: int) -> Iterator[ConditionResult]:
     from concurrent.futures import ProcessPoolExecutor
 
-    from .workers import pool_context
+    from .workers import end_workers, pool_context
 
     # fork: the workers inherit the imported modules (scipy, clarabel) instead of
     # re-importing them for ~1 s each, but only from a single-threaded process (workers.py)
@@ -121,7 +124,11 @@ def _pool_map(system: PolySystem, conds: Sequence[Condition], lookups: Sequence[
     chunk = max(1, len(conds) // (8 * workers))
     with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
                              initargs=(system, given, st)) as pool:
-        yield from pool.map(_work, list(zip(conds, lookups)), chunksize=chunk)
+        try:
+            yield from pool.map(_work, list(zip(conds, lookups)), chunksize=chunk)
+        except BaseException:  # Ctrl-C, SIGTERM, an error, or the consumer left early
+            end_workers(pool)
+            raise
 
 
 # -- Dask ----------------------------------------------------------------------------------------

@@ -6,14 +6,11 @@ be derived again from the claim as it is now, more cheaply than solving:
 * ``certified`` / ``refuted``: its proof (Gram matrices, multipliers, witness) or its
   counterexample passes the exact check of ``symhop verify``
   (:func:`certify.sos.proofs.recheck_record`);
-* ``vacuous``: its proof passes the same exact identity check (so the claim holds), and
-  its vacuity is derived again: a constant function (exact), or a claim set in which the
-  witness search (:func:`certify.sos.witnesses.witness`) finds no point; an entry whose
-  set has a point is certified, not vacuous, and is solved again;
-* ``undecided``: nothing to check, but a refutation could hide behind it: the
-  counterexample search a cold run makes before it ends undecided
-  (:func:`certify.sos.single.cold_search`, seeded and deterministic) is made again, and a
-  point found rejects the entry (the claim is solved again, and refuted).  An entry that
+* ``vacuous`` / ``undecided``: derived again by the rule ``symhop verify`` applies too
+  (:mod:`.rederive`): a vacuous entry's proof checked exactly and its vacuity derived
+  again (an entry whose set has a point is certified, not vacuous, and is solved
+  again); an undecided entry's counterexample search repeated (a point found rejects
+  it: the claim is solved again, and refuted).  An undecided entry that
   records a solve which did not end cleanly (an exception, a limit) is rejected too: such
   verdicts are never stored (:attr:`ConditionResult.transient`), so it is forged or old.
 
@@ -94,48 +91,27 @@ def _exact(rec: dict[str, Any], cond: Condition, system: PolySystem, given: Func
 def _vacuous(rec: dict[str, Any], cond: Condition, system: PolySystem, given: Functions,
              st: Settings, solver_status: str) -> Checked:
     """The proof holds exactly, and the claim says nothing: derived again, not read."""
-    from .kinds import BadRecord
-    from .proofs import check_proof, functions_of
-    from .vacuity import constant_reason, witness_reason
-    from .witnesses import witness
+    from .rederive import vacuity_problem
 
-    if not isinstance(rec.get("proof"), dict):
-        return "its vacuous record has no proof (a vacuous claim is a proven one)", rec, ""
-    try:
-        check_proof(rec, cond, system, given)
-        fn = functions_of(rec, cond, given, system.nx)
-    except (BadRecord, ValueError, KeyError, TypeError, AttributeError,
-            ZeroDivisionError) as exc:
-        return f"its vacuous record failed the exact re-check ({exc})", rec, ""
-    why, word = constant_reason(cond, system, given), "hit"
-    if not why:
-        point = witness(cond, system, fn, st.box, {})
-        why, word = witness_reason(cond, system, fn, point), RESEARCHED
-        if not why:
-            return ("its proof holds and its claim's set has a point: certified, not "
-                    "vacuous", rec, "")
-    if rec["reason"] != why:
-        return f"its vacuous reason is not what the data shows ({why[:60]!r})", rec, ""
-    return "", rec, word
+    why, searched = vacuity_problem(rec, cond, system, given, st.box)
+    return why, rec, "" if why else (RESEARCHED if searched else "hit")
 
 
 def _undecided(rec: dict[str, Any], cond: Condition, system: PolySystem, given: Functions,
                st: Settings, solver_status: str) -> Checked:
     """Nothing claimed; the search that would refute it is made again."""
-    from .single import claim_base, cold_search, counterexample, record
+    from .rederive import undecided_problem
+    from .single import record
 
     if solver_status not in CLEAN | STORABLE_WORDS:
         return (f"its undecided verdict records a solve that did not end cleanly "
                 f"({solver_status!r}): never stored, so forged or stale", rec, "")
-    polish = cold_search(cond, st)
-    if polish:
-        _, _, fn, base = claim_base(system, cond, given, st)
-        if counterexample(system, cond, base, fn, st.box, polish) is not None:
-            return ("its undecided verdict is refuted: the counterexample search finds a "
-                    "point", rec, "")
+    why, searched = undecided_problem(cond, system, given, st)
+    if why:
+        return why, rec, ""
     solver = rec.get("solver")  # keep only its words: nothing else is claimed
     return "", record(cond, "undecided", rec["reason"], st.cone, solver=solver), (
-        RESEARCHED if polish else "hit")
+        RESEARCHED if searched else "hit")
 
 
 def storable(res: ConditionResult) -> bool:

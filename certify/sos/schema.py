@@ -18,6 +18,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
@@ -139,6 +140,32 @@ def decimal(value: object, path: str, ctx: Context) -> None:
                 f"{_describe(value)}")
 
 
+# -- limits: the work of a verification is bounded by the file's size and these --------------
+#: the largest exponent of one variable in a monomial (the hopper's certificate: 4)
+MAX_EXPONENT = 64
+#: the largest total degree of a monomial (the hopper's: 4)
+MAX_DEGREE = 64
+#: the most state variables (the hopper: 6)
+MAX_VARIABLES = 64
+#: the most terms of one polynomial (the hopper's largest: 27)
+MAX_TERMS = 20_000
+#: the most claims of one certificate (the hopper's: 672)
+MAX_CLAIMS = 100_000
+#: the most modes, and the most guards, of one system (the hopper's: 32 and 160)
+MAX_PARTS = 10_000
+#: the largest Gram basis, so the largest Gram matrix side (the hopper's: 11)
+MAX_GRAM = 400
+#: the most multipliers of one proof (the hopper's: 19)
+MAX_MULTIPLIERS = 1_000
+
+
+def _too_many(value: list[Any], limit: int, path: str, what: str, ctx: Context) -> bool:
+    if len(value) <= limit:
+        return False
+    ctx.bad(path, f"{len(value)} {what} is out of range (accepted: at most {limit})")
+    return True
+
+
 def exponents(value: object, path: str, ctx: Context) -> None:
     if not isinstance(value, list) or len(value) != ctx.nvars:
         ctx.bad(path, f"expected a list of {ctx.nvars} exponents, got {_describe(value)}"
@@ -148,6 +175,14 @@ def exponents(value: object, path: str, ctx: Context) -> None:
         if isinstance(e, bool) or not isinstance(e, int) or e < 0:
             ctx.bad(f"{path}[{i}]", f"an exponent is a non-negative integer, got "
                     f"{_describe(e)}")
+        elif e > MAX_EXPONENT:
+            ctx.bad(f"{path}[{i}]", f"exponent {e} is out of range (accepted: 0 to "
+                    f"{MAX_EXPONENT})")
+            return
+    total = sum(e for e in value if type(e) is int)
+    if total > MAX_DEGREE:
+        ctx.bad(path, f"monomial degree {total} is out of range (accepted: 0 to "
+                f"{MAX_DEGREE})")
 
 
 def poly(value: object, path: str, ctx: Context) -> None:
@@ -155,6 +190,8 @@ def poly(value: object, path: str, ctx: Context) -> None:
     if not isinstance(value, list):
         ctx.bad(path, f"a polynomial is a list of [exponents, 'p/q'] terms, got "
                 f"{_describe(value)}")
+        return
+    if _too_many(value, MAX_TERMS, path, "terms", ctx):
         return
     seen: set[tuple[object, ...]] = set()
     for k, term in enumerate(value):
@@ -187,12 +224,15 @@ def nullable(inner: Check) -> Check:
 
 
 def list_of(inner: Check, *, unique: bool = False, length: Callable[[Context], int] | None
-            = None, nonempty: bool = False, key: str = "") -> Check:
+            = None, nonempty: bool = False, key: str = "",
+            most: tuple[int, str] | None = None) -> Check:
     """A list of ``inner``; ``unique``: no value twice; ``key``: no two objects with the
-    same value of ``key`` (a name)."""
+    same value of ``key`` (a name); ``most``: at most ``(limit, what)`` entries."""
     def check(value: object, path: str, ctx: Context) -> None:
         if not isinstance(value, list):
             ctx.bad(path, f"expected a list, got {_describe(value)}")
+            return
+        if most is not None and _too_many(value, most[0], path, most[1], ctx):
             return
         if length is not None and len(value) != length(ctx):
             ctx.bad(path, f"expected {length(ctx)} entries, got {len(value)}")
@@ -201,11 +241,11 @@ def list_of(inner: Check, *, unique: bool = False, length: Callable[[Context], i
         for i, item in enumerate(value):
             inner(item, f"{path}[{i}]", ctx)
         if unique or key:
-            names = [json.dumps(v.get(key) if key and isinstance(v, dict) else v,
-                                sort_keys=True) for v in value]
+            names = Counter(json.dumps(v.get(key) if key and isinstance(v, dict) else v,
+                                       sort_keys=True) for v in value)
             what = f"{key} " if key else ""
-            for v in sorted({n for n in names if names.count(n) > 1}):
-                ctx.bad(path, f"{what}{v} listed {names.count(v)} times (must be unique)")
+            for v in sorted(n for n, k in names.items() if k > 1):
+                ctx.bad(path, f"{what}{v} listed {names[v]} times (must be unique)")
     return check
 
 
@@ -254,9 +294,10 @@ MODE = obj({"name": string, "flow": list_of(poly, length=lambda ctx: ctx.nvars),
             "constraints": list_of(poly), "constraint_names": _names})
 GUARD = obj({"name": string, "source": string, "target": string, "function": poly,
              "reset": nullable(list_of(poly, length=lambda ctx: ctx.nvars))})
-SYSTEM = obj({"name": string, "state_names": list_of(string, unique=True, nonempty=True),
-              "modes": list_of(MODE, nonempty=True, key="name"),
-              "guards": list_of(GUARD, key="name")})
+SYSTEM = obj({"name": string, "state_names": list_of(string, unique=True, nonempty=True,
+                                                     most=(MAX_VARIABLES, "state names")),
+              "modes": list_of(MODE, nonempty=True, key="name", most=(MAX_PARTS, "modes")),
+              "guards": list_of(GUARD, key="name", most=(MAX_PARTS, "guards"))})
 BALL = obj({"center": _vector, "scale": _vector})
 CONDITION = obj({
     "kind": one_of(*KINDS), "function": string,
@@ -264,13 +305,15 @@ CONDITION = obj({
     "valid": boolean, "ball": nullable(BALL), "level": nullable(rational),
     "constraint": nullable(poly), "constraint_name": string})
 CONES = one_of("sos", "sdsos", "dsos")
-GRAM = list_of(list_of(rational))
+_GRAM_SIDE = (MAX_GRAM, "Gram rows or columns")
+GRAM = list_of(list_of(rational, most=_GRAM_SIDE), most=_GRAM_SIDE)
+BASIS = list_of(exponents, most=(MAX_GRAM, "basis monomials"))
+SCALING = list_of(rational, most=(MAX_GRAM, "scalings"))
 MULTIPLIER = obj({"name": string, "kind": one_of("sos", "free")},
-                 {"basis": list_of(exponents), "gram": GRAM, "scaling": list_of(rational),
-                  "poly": poly})
-PROOF = obj({"multipliers": list_of(MULTIPLIER, key="name"),
-             "sos": obj({"basis": list_of(exponents), "gram": GRAM},
-                        {"scaling": list_of(rational)})},
+                 {"basis": BASIS, "gram": GRAM, "scaling": SCALING, "poly": poly})
+PROOF = obj({"multipliers": list_of(MULTIPLIER, key="name",
+                                    most=(MAX_MULTIPLIERS, "multipliers")),
+             "sos": obj({"basis": BASIS, "gram": GRAM}, {"scaling": SCALING})},
             {"local_functions": mapping(poly)})
 COUNTEREXAMPLE = obj({"kind": one_of("point", "equilibrium"), "point": _vector},
                      {"value": rational})
@@ -300,9 +343,11 @@ def any_origin(value: object, path: str, ctx: Context) -> None:
 def _records_unique(value: object, path: str, ctx: Context) -> None:
     if not isinstance(value, list):
         return
-    ids = [r.get("id") for r in value if isinstance(r, dict)]
-    for cid in sorted({i for i in ids if isinstance(i, str) and ids.count(i) > 1}):
-        ctx.bad(path, f"claim id {cid!r} appears {ids.count(cid)} times (ids are unique)")
+    if len(value) > MAX_CLAIMS:
+        return  # refused for its length already
+    ids = Counter(r["id"] for r in value if isinstance(r, dict) and isinstance(r.get("id"), str))
+    for cid in sorted(i for i, k in ids.items() if k > 1):
+        ctx.bad(path, f"claim id {cid!r} appears {ids[cid]} times (ids are unique)")
 
 
 def violations(data: object) -> list[str]:
@@ -315,7 +360,8 @@ def violations(data: object) -> list[str]:
     ctx.nvars = len(names) if isinstance(names, list) else 0
     top = obj({"format": one_of(FORMAT), "origin": nullable(any_origin), "system": SYSTEM,
                "functions": mapping(mapping(poly)),
-               "conditions": list_of(RECORD, nonempty=True)})
+               "conditions": list_of(RECORD, nonempty=True,
+                                     most=(MAX_CLAIMS, "claims"))})
     top(data, "certificate", ctx)
     _records_unique(data.get("conditions"), "certificate.conditions", ctx)
     return ctx.errors

@@ -226,7 +226,7 @@ def from_hybrid(system: object, params: Sequence[float] | None = None,
 
     from symhop.hybrid import HybridSystem
 
-    from .workers import fork_is_safe
+    from .workers import die_with_parent, fork_is_safe
 
     if not isinstance(system, HybridSystem):
         raise ValueError(f"system must be a HybridSystem, got {type(system).__name__}")
@@ -238,7 +238,8 @@ def from_hybrid(system: object, params: Sequence[float] | None = None,
         # (which inherit ``system``; its CasADi functions need not be pickled) share it
         _EXTRACT.update(system=system, values=values, keep=set(keep))
         try:
-            with mp.get_context("fork").Pool(len(parts)) as pool:
+            # leaving the block terminates the workers; each dies with this process too
+            with mp.get_context("fork").Pool(len(parts), initializer=die_with_parent) as pool:
                 pieces = pool.map(_extract_part, parts)
         finally:
             _EXTRACT.clear()

@@ -19,7 +19,12 @@ No solver and no floating point.  Four layers, each reporting one message per pr
      ``base - sum_k m_k t_k == z^T Q z`` holds coefficient by coefficient; and the claim
      is not vacuous (:mod:`.vacuity`: a non-constant function, a witness point of its set);
    * ``refuted``: the stored rational point satisfies the defining inequalities exactly;
-   * ``undecided`` / ``vacuous``: nothing is claimed; reported, never counted as proven.
+   * ``vacuous``: the proof holds as for a certified claim, and its vacuity is derived
+     again (:mod:`.rederive`: a constant function, or no witness point found by the
+     certifier's search); a set with a point is certified, not vacuous: rejected;
+   * ``undecided``: nothing is claimed, but a refutation could hide behind it: the seeded
+     counterexample search that a cold run makes before it ends undecided is made again
+     (:mod:`.rederive`, with the model's search box), and a point found rejects the file.
 
    The ``claim`` and ``reason`` texts of certified and refuted claims are regenerated
    from the data and must match; an undecided claim's reason cannot be, and is not shown.
@@ -29,13 +34,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import TYPE_CHECKING, Any, Mapping
 
 from .conditions import Condition
 from .polynomial import Poly
 from .proofs import BadRecord, Check, check_references, judge
 from .schema import CertificateInputError, check_format, load_strict, violations
 from .system import PolySystem
+
+if TYPE_CHECKING:
+    from .single import Settings
 
 STANDALONE_WARNING = ("STANDALONE: only the file's internal consistency was checked; nothing "
                       "ties its system, functions or claims to any model")
@@ -85,6 +93,7 @@ def verify_data(data: object, standalone: bool = False, where: str = "certificat
     functions = {f: {m: Poly.from_json(system.nx, p) for m, p in per.items()}
                  for f, per in data["functions"].items()}
     conds: dict[str, Condition] = {}
+    st = search_settings(None if standalone else data.get("origin"))
     for rec in data["conditions"]:
         cid = rec["id"]
         try:
@@ -99,10 +108,44 @@ def verify_data(data: object, standalone: bool = False, where: str = "certificat
         except (BadRecord, ValueError) as exc:
             out.checks.append(Check(cid, rec["status"], False, str(exc)))
             continue
-        out.checks.append(judge(rec, cond, system, functions))
+        out.checks.append(rederived(judge(rec, cond, system, functions), rec, cond, system,
+                                    functions, st))
     if not standalone:
         out.errors += bind(data, system, functions, conds, out.notes, trust_model)
     return out
+
+
+def search_settings(origin: object) -> Settings:
+    """How the certifier searched the claims of the model ``origin`` names (its box), or
+    the default search (boxes from the sets, :func:`certify.sos.falsify.search_boxes`)."""
+    from .binding import search_box
+    from .single import Settings
+
+    box = search_box(origin) if isinstance(origin, Mapping) else None
+    return Settings(box=box)
+
+
+def rederived(check: Check, rec: Mapping[str, Any], cond: Condition, system: PolySystem,
+              functions: Mapping[str, Mapping[str, Poly]], st: Settings) -> Check:
+    """``check`` of a ``vacuous`` or ``undecided`` record, once its verdict is derived
+    again (:mod:`.rederive`): failed if a proof, a point or a refutation says otherwise."""
+    from dataclasses import replace
+
+    from .rederive import undecided_problem, vacuity_problem
+
+    if not check.ok or check.status not in ("vacuous", "undecided"):
+        return check
+    if check.status == "vacuous":
+        why, _ = vacuity_problem(rec, cond, system, functions, st.box)
+        done = "proof checked, vacuity derived again"
+    else:
+        why, searched = undecided_problem(cond, system, functions,
+                                          replace(st, cone=str(rec["cone"])))
+        done = ("nothing claimed; the counterexample search found no point again" if searched
+                else check.reason)
+    if why:
+        return Check(check.id, check.status, False, why)
+    return Check(check.id, check.status, True, done, check.status)
 
 
 def bind(data: Mapping[str, Any], system: PolySystem, functions: Mapping[str, Mapping[str, Poly]],

@@ -1,4 +1,11 @@
-"""When a worker process may be forked: only from a process with a single thread.
+"""Worker processes: when one may be forked, and that none outlives the run.
+
+A pool's workers end with their parent, however it ends: a worker asks the kernel for
+SIGKILL when its parent dies (:func:`die_with_parent`, Linux), and a pool left by an
+exception (Ctrl-C, SIGTERM, an error) kills its workers instead of waiting for the
+claims they are solving (:func:`end_workers`).  No orphan keeps a core busy.
+
+When a worker process may be forked: only from a process with a single thread.
 
 ``fork`` copies the calling thread only.  A lock or a thread pool that another thread
 held or ran in the parent is then inherited in a state no thread of the child will ever
@@ -14,10 +21,48 @@ functions cannot be pickled, runs in this process.
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING
+import signal
+import sys
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from multiprocessing.context import BaseContext
+
+#: ``prctl`` option: the signal this process gets when its parent ends (linux/prctl.h)
+PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent() -> None:
+    """Ask the kernel to SIGKILL this process when its parent ends (Linux; elsewhere
+    nothing).  A worker's initializer: a parent killed by any signal, even SIGKILL, leaves
+    no worker behind.  A parent already gone (before the request) ends this one now."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    parent = os.getppid()
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+    except (OSError, AttributeError):
+        return
+    if parent == 1 or os.getppid() != parent:
+        os._exit(1)
+
+
+def end_workers(pool: Any) -> None:
+    """Kill the workers of a ``concurrent.futures.ProcessPoolExecutor`` now (on an
+    exception: its ``shutdown`` would wait for the claims they are solving)."""
+    pool.shutdown(wait=False, cancel_futures=True)
+    stop = getattr(pool, "kill_workers", None)  # Python >= 3.14
+    if stop is not None:
+        stop()
+        return
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        if proc.is_alive():
+            proc.kill()
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        proc.join(5)
 
 
 def threads() -> int:
