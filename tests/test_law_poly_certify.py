@@ -86,5 +86,5 @@ def test_four_leg_stance_has_the_analytic_rest_equilibrium(hopper):
     cex = leave.rule.refute(leave, ps, None, None, BOX, 0)  # type: ignore[arg-type]
     assert cex is not None and cex["kind"] == "equilibrium"
     p = HopperParams()
-    z_star = F("0.5") - F("2.6") * F("9.81") / (4 * F("1100"))
+    z_star = F(p.z0) - F(p.M) * F(p.g) / (4 * F(p.k))  # the doubles, exactly
     assert p.z0 == 0.5 and [F(v) for v in cex["point"]] == [z_star, 0, 0, 0, 0, 0]

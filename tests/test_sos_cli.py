@@ -45,12 +45,13 @@ def test_certify_json_reports_the_paper_claims_truthfully(capsys):
 def test_stance_equilibrium_is_the_analytic_one(cert_file):
     """With four legs eq 12 gives sum u_i = 2 u_LC, so the literal law doubles and
     reverses the springs: zddot = (4k (z - z0) - 2 k Gamma2 psi zdot)/M - g, at rest
-    z* = z0 + M g / (4 k); the domain (all compressions = z* - z0 > 0, V < V*) holds."""
+    z* = z0 + M g / (4 k); the domain (all compressions = z* - z0 > 0, V < V*) holds.
+    The parameters are the doubles the model computes with, each an exact rational."""
     data = json.loads(cert_file.read_text())
     rec = next(r for r in data["conditions"] if r["id"] == "leave:W:l1+l2+r1+r2|energy-")
     point = [F(v) for v in rec["counterexample"]["point"]]
     p = HopperParams()
-    z_star = F("0.5") + F(str(p.M)) * F(str(p.g)) / (4 * F(str(p.k)))
+    z_star = F(p.z0) + F(p.M) * F(p.g) / (4 * F(p.k))
     assert point == [z_star, 0, 0, 0, 0, 0]
 
 

@@ -127,7 +127,7 @@ def test_a_leave_condition_needs_a_bounded_set():
 
 
 def test_verifier_reports_malformed_entries_instead_of_raising():
-    ver = verify_data({"format": "symhop-sos-certificate/2", "system": {}, "conditions": []})
+    ver = verify_data({"format": "symhop-sos-certificate/3", "system": {}, "conditions": []})
     assert not ver.ok
     assert "certificate.conditions: must not be empty" in ver.errors
     assert "certificate: missing key 'functions'" in ver.errors

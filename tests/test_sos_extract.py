@@ -42,14 +42,15 @@ def test_non_polynomial_operations_are_left_to_the_sympy_route(make: object) -> 
     x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 0)
     with pytest.raises(NotPolynomial):
         casadi_to_polys(make(x), x, p, [])  # type: ignore[operator]
-    with pytest.raises(ValueError, match="not a polynomial"):
+    with pytest.raises(ValueError, match="not polynomial in the state"):
         poly_of_casadi(make(x), x, p, [])  # type: ignore[operator]
 
 
-def test_a_cancelling_division_still_extracts_through_sympy() -> None:
+def test_a_cancelling_division_is_refused_not_simplified() -> None:
+    """x^2 / x is x in algebra, NaN at x = 0 in CasADi: not the same function."""
     x, p = ca.SX.sym("x", 1), ca.SX.sym("p", 0)
-    a = Poly.variables(1)[0]
-    assert poly_of_casadi(x[0] * x[0] / x[0], x, p, []) == a
+    with pytest.raises(ValueError, match="OP_DIV of a state-dependent value"):
+        poly_of_casadi(x[0] * x[0] / x[0], x, p, [])
 
 
 def test_hopper_modes_equal_the_sympy_route(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -64,3 +65,27 @@ def test_hopper_modes_equal_the_sympy_route(monkeypatch: pytest.MonkeyPatch) -> 
     monkeypatch.setattr(system_module, "casadi_to_polys", off)
     slow, funcs_slow = hopper_polysystem(hopper_paper)
     assert fast.to_json() == slow.to_json() and funcs == funcs_slow
+
+
+@pytest.mark.parametrize("make,op", [
+    (lambda x: ca.exp(ca.log(x)), "OP_LOG"),
+    (lambda x: ca.sqrt(x) * ca.sqrt(x + 1), "OP_SQRT"),
+    (lambda x: ca.fabs(x), "OP_FABS"),
+    (lambda x: x * ca.if_else(x > 0, 1, 2), "OP_LT"),
+])
+def test_an_operation_undefined_or_not_polynomial_on_the_state_is_refused(make, op) -> None:
+    """sympy's algebra turns exp(log(x0)) into x0, where CasADi gives NaN for x0 < 0: a
+    non-polynomial operation on the state is refused, never simplified away."""
+    x, p = ca.SX.sym("x", 1), ca.SX.sym("p", 0)
+    with pytest.raises(ValueError, match=f"not polynomial in the state: {op} of a state"):
+        poly_of_casadi(make(x[0]), x, p, [])
+
+
+def test_a_non_polynomial_operation_on_parameters_is_a_double_constant() -> None:
+    """sqrt(p) is a constant: CasADi's double of it would be the reading, and the sympy
+    route, which cannot give that, names the irrational instead of certifying it."""
+    x, p = ca.SX.sym("x", 1), ca.SX.sym("p", 1)
+    assert poly_of_casadi(ca.sqrt(2.0) * x[0], x, p, [1.0]) == Poly(
+        1, {(1,): Fraction(2 ** 0.5)})
+    with pytest.raises(ValueError):
+        poly_of_casadi(ca.sqrt(p[0]) * x[0], x, p, [2.0])

@@ -9,7 +9,6 @@ four-legged stance with psi = -1 (refuted decreases, bounds and lift-off).
 
 import json
 import re
-from fractions import Fraction as F
 
 import pytest
 from cli_run import run
@@ -17,7 +16,7 @@ from cli_run import run
 from certify.sos.conditions import Condition
 from certify.sos.hopper import hopper_polysystem
 from certify.sos.polynomial import Poly
-from certify.sos.run import Template, decide_conditions
+from certify.sos.run import decide_conditions
 from certify.sos.system import PolyMode, PolySystem
 from certify.sos.verify import verify_data
 from symhop.cli import main
@@ -344,7 +343,7 @@ def test_the_reason_of_an_undecided_claim_is_not_repeated(capsys, tmp_path, cert
     ("DIR", "is a directory"),
     ("[1, 2]", "is not a symhop certificate"),
     (b"\xff\xfe\x00garbage", "cannot read"),
-    ('{"format": "symhop-sos-certificate/2", "x": NaN}', "not a number a certificate may hold"),
+    ('{"format": "symhop-sos-certificate/3", "x": NaN}', "not a number a certificate may hold"),
 ])
 def test_unreadable_input_gets_one_line_and_exit_2(capsys, tmp_path, cert, content, match):
     path = tmp_path / "input.json"
@@ -360,44 +359,3 @@ def test_unreadable_input_gets_one_line_and_exit_2(capsys, tmp_path, cert, conte
     code, out, err = run(capsys, "verify", str(path))
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and match in err, err
-
-
-# -- vacuity -------------------------------------------------------------------------------------
-def test_a_zero_lyapunov_function_is_vacuous_not_certified():
-    """V = 0 with eps = 0: positivity and decrease hold and say nothing."""
-    x, y = Poly.variables(2)
-    system = PolySystem("osc", ("x", "y"), (PolyMode("m", (y, -x - y)),))
-    conds = [Condition("positivity", "V", "m", on_domain=False),
-             Condition("decrease", "V", "m", on_domain=False)]
-    run_ = decide_conditions(system, conds, {"V": {"m": Poly.zero(2)}})
-    assert [r.status for r in run_.results] == ["vacuous", "vacuous"]
-    assert all("V_m = 0 is constant" in r.reason for r in run_.results)
-    data = json.loads(json.dumps(run_.certificate()))
-    assert verify_data(data, standalone=True).counts() == {"vacuous": 2}
-    data["conditions"][0]["status"] = "certified"
-    ver = verify_data(data, standalone=True)
-    assert not ver.ok and "claimed certified, but vacuous" in ver.checks[0].reason
-
-
-def test_a_searched_lyapunov_function_is_never_certified_when_constant():
-    """With eps = 0 the joint program admits V = 0; whatever the solver returns, a
-    constant V must not come back certified."""
-    x, y = Poly.variables(2)
-    system = PolySystem("osc", ("x", "y"), (PolyMode("m", (y, -x - y)),))
-    conds = [Condition("positivity", "V", "m", on_domain=False),
-             Condition("decrease", "V", "m", on_domain=False)]
-    run_ = decide_conditions(system, conds, templates={"V": Template(2, 0)})
-    v = run_.functions["V"]["m"]
-    for r in run_.results:
-        assert (r.status == "certified") == (v.constant_value() is None)
-
-
-def test_an_empty_sublevel_set_makes_a_bound_vacuous():
-    """``x <= 1/2`` on ``{V <= -1}`` holds because the set is empty (V = x^2 >= 0)."""
-    (x,) = Poly.variables(1)
-    system = PolySystem("line", ("x",), (PolyMode("m", (-x,), (), (), (F(1, 2) - x,),
-                                                  ("upper",)),))
-    cond = Condition("bound", "V", "m", level=F(-1), constraint=F(1, 2) - x,
-                     constraint_name="upper")
-    res = decide_conditions(system, [cond], {"V": {"m": x * x}}).results[0]
-    assert res.status == "vacuous" and "no point of the set was found" in res.reason

@@ -56,3 +56,32 @@ def test_a_huge_rational_is_a_reason_not_a_crash(tmp_path, capsys):
     code = main(["verify", str(bad)])
     out = capsys.readouterr().out
     assert code == 1 and "more than 4000 digits" in out
+
+
+def test_a_user_model_gets_the_verify_command_that_works(tmp_path, capsys):
+    """certify on a model file prints `symhop verify --trust-model ...`; without the
+    option, verify says the model was not rebuilt (never "re-extracted")."""
+    from test_sos_numbers import MODEL
+
+    model = tmp_path / "cancel.py"
+    model.write_text(MODEL)
+    cert = tmp_path / "c.json"
+    assert main(["certify", "--model", f"{model}:build", "--no-cache",
+                 "--out", str(cert)]) == 0
+    out = capsys.readouterr().out
+    assert f"check it with `symhop verify --trust-model {cert}`" in out
+    assert main(["verify", str(cert)]) == 1
+    out = capsys.readouterr().out
+    assert "re-extracted" not in out and "[not bound: the model it names was not rebuilt]" in out
+    assert main(["verify", "--trust-model", str(cert)]) == 0
+
+
+def test_a_byte_order_mark_is_accepted(tmp_path, capsys):
+    cert = tmp_path / "bb.json"
+    assert main(["certify", "--model", "bouncing_ball", "--no-cache", "--out", str(cert)]) == 0
+    out = capsys.readouterr().out
+    assert f"check it with `symhop verify {cert}`" in out
+    marked = tmp_path / "bom.json"
+    marked.write_bytes(b"\xef\xbb\xbf" + cert.read_bytes())
+    assert main(["verify", str(marked)]) == 0
+    assert "verified:" in capsys.readouterr().out

@@ -3,11 +3,11 @@
 The extraction of a mode's closed loop used to translate each expression into sympy,
 substitute the parameters and ``expand`` (0.1 s a mode, most of ``symhop certify``'s
 extraction).  Here the same instruction tape (:class:`certify.symbolic.Tape`) is
-replayed with :class:`Poly` values: inputs ``x_i`` are the variables, parameters their
-exact decimal values, CasADi doubles the exact binary fractions they are (the readings
-of :func:`certify.symbolic.exact_rational`, ``"exact"`` for constants, ``"decimal"``
-for parameters).  Exact rational arithmetic in a polynomial ring has one normal form, so
-the result is the polynomial the sympy route gives (tested on every hopper mode).
+replayed with :class:`Poly` values: inputs ``x_i`` are the variables, parameters and
+CasADi constants the exact binary fractions their doubles are (:data:`NUMBERS`, the one
+reading of every certificate: :func:`parameter_values`).  Exact rational arithmetic in
+a polynomial ring has one normal form, so the result is the polynomial the sympy route
+gives (tested on every hopper mode).
 
 Only polynomial operations are in the table (``+ - *``, negation, squares, division by
 a constant, integer powers).  Anything else, a division by a non-constant or ``sin``,
@@ -107,11 +107,60 @@ def casadi_to_polys(expr: Any, x: Any, p: Any, param_values: Sequence[Fraction]
             for r in range(expr.size1()) for c in range(expr.size2())]
 
 
-def decimal_values(values: Sequence[float]) -> list[Fraction] | None:
-    """Parameters read as the decimals they were written as (``repr``), or ``None`` if
-    one is not finite (the sympy route then raises its named error)."""
+def check_state_ops(expr: Any, x: Any, p: Any, what: str) -> None:
+    """Raise ``ValueError`` naming ``what`` if an operation outside the polynomial table
+    (``log``, ``sqrt``, a comparison, a division by or a power of a state-dependent
+    value) is applied to a value that depends on the state ``x``.
+
+    The sympy route, run when this module's table does not evaluate an expression,
+    simplifies as algebra does: ``exp(log(x0))`` becomes ``x0`` and ``x0 / x0`` becomes
+    ``1``, where CasADi computes NaN (``x0 < 0``, ``x0 = 0``).  A certificate about such a
+    polynomial would be about another function; so such an expression is refused, and
+    non-polynomial operations are allowed on parameters and constants only.
+    """
+    import casadi as ca
+
+    from ..symbolic.tape import OpTable, Tape, op_name
+    from ..symbolic.translate import SYMPY_OPS
+
+    poly_unary = {ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE, ca.OP_ASSIGN}
+    poly_binary = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL}
+
+    def refuse(op: int) -> Any:
+        def apply(*args: bool) -> bool:
+            if op == ca.OP_CONSTPOW and not args[1]:  # x**k with a constant k
+                return args[0]
+            if op == ca.OP_DIV and not args[1]:  # a division by a constant
+                return args[0]
+            if any(args):
+                raise ValueError(f"{what} is not polynomial in the state: {op_name(op)} of "
+                                 "a state-dependent value (refused: CasADi's value may be "
+                                 "undefined where a simplified polynomial is not)")
+            return False
+        return apply
+
+    unary = {op: (lambda a: a) if op in poly_unary else refuse(op) for op in SYMPY_OPS.unary}
+    binary = {op: (lambda a, b: a or b) if op in poly_binary else refuse(op)
+              for op in SYMPY_OPS.binary}
+    expr = ca.SX(expr) if not isinstance(expr, ca.SX) else expr
+    tape = Tape.of(ca.Function("state_ops", [x, p], [expr]),
+                   OpTable("state dependence", unary, binary))
+    tape.run(lambda c: False, lambda i, j: i == 0, lambda i, j, v: None)
+
+
+#: How a certificate reads the numbers of a model (its ``"numbers"`` field): every
+#: parameter and every constant of the CasADi graph is the IEEE 754 binary64 double that
+#: CasADi and the exported C compute with, converted exactly to a rational (``0.1`` is
+#: ``3602879701896397/36028797018963968``, not ``1/10``); the arithmetic on them is then
+#: exact.  A claim's own numbers (margins, levels, balls) are the rationals it states.
+NUMBERS = "binary64 exact"
+
+
+def parameter_values(values: Sequence[float]) -> list[Fraction] | None:
+    """The parameters as :data:`NUMBERS` reads them (the exact rational of each double),
+    or ``None`` if one is not finite (the sympy route then raises its named error)."""
     import math
 
     if not all(math.isfinite(float(v)) for v in values):
         return None
-    return [Fraction(repr(float(v))) for v in values]
+    return [Fraction(float(v)) for v in values]

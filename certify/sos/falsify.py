@@ -289,8 +289,6 @@ def _newton_polish(fs: Sequence[FastPoly], x: np.ndarray, steps: int = 8) -> np.
 def find_equilibrium(field_: Sequence[Poly], constraints: Sequence[Poly], box: np.ndarray | None,
                      samples: int = 2000, seed: int = 0) -> list[Fraction] | None:
     """A rational equilibrium ``F(x) = 0`` with every constraint ``>= 0`` (exact)."""
-    from .rounding import _solve_exact
-
     box = search_boxes(constraints, len(field_), box)[0] if box is None else box
     rng = np.random.default_rng(seed)
     lo, hi = box[:, 0], box[:, 1]
@@ -326,21 +324,54 @@ def find_equilibrium(field_: Sequence[Poly], constraints: Sequence[Poly], box: n
         cand = _newton_polish(fs, lo + span * np.clip(res.x, 0, 1))
         for den in (10**3, 10**6, 10**9):
             pt = rationalize(cand, den)
-            if parts is not None:
-                jac, f0 = parts
-                r = [f0[i] + sum(jac[i][j] * pt[j] for j in range(len(pt)))
-                     for i in range(len(jac))]
-                jjt = [[sum((a * b for a, b in zip(ri, rj)), Fraction(0)) for rj in jac]
-                       for ri in jac]
-                y = _solve_exact(jjt, [-v for v in r])
-                if y is None:
-                    continue
-                pt = [pt[j] + sum(jac[i][j] * y[i] for i in range(len(jac)))
-                      for j in range(len(pt))]
-            if all(f.evaluate(pt) == 0 for f in field_) and all(c.evaluate(pt) >= 0
-                                                                 for c in constraints):
+            for exact in ((parts, {}), _affine_slice(field_, cand)):
+                if exact[0] is not None:
+                    start = [exact[1].get(j, v) for j, v in enumerate(pt)]
+                    got = _projected(start, *exact[0])
+                    if got is not None and _is_equilibrium(got, field_, constraints):
+                        return got
+            if _is_equilibrium(pt, field_, constraints):
                 return pt
     return None
+
+
+def _is_equilibrium(pt: Sequence[Fraction], field_: Sequence[Poly],
+                    constraints: Sequence[Poly]) -> bool:
+    return (all(f.evaluate(pt) == 0 for f in field_)
+            and all(c.evaluate(pt) >= 0 for c in constraints))
+
+
+def _projected(pt: list[Fraction], jac: list[list[Fraction]], f0: list[Fraction]
+               ) -> list[Fraction] | None:
+    """``pt`` moved by the least-norm step onto ``J x + f0 = 0``, exactly (``None``: no
+    such step: the rows are dependent and inconsistent)."""
+    from .rounding import _solve_exact
+
+    r = [f0[i] + sum(jac[i][j] * pt[j] for j in range(len(pt))) for i in range(len(jac))]
+    jjt = [[sum((a * b for a, b in zip(ri, rj)), Fraction(0)) for rj in jac] for ri in jac]
+    y = _solve_exact(jjt, [-v for v in r])
+    if y is None:
+        return None
+    return [pt[j] + sum(jac[i][j] * y[i] for i in range(len(jac))) for j in range(len(pt))]
+
+
+Affine = tuple[list[list[Fraction]], list[Fraction]]
+
+
+def _affine_slice(field_: Sequence[Poly], cand: np.ndarray
+                  ) -> tuple[Affine | None, dict[int, Fraction]]:
+    """``(J, f0)`` of ``F`` with the coordinates that are plain numbers at ``cand`` (0,
+    or a decimal of three digits: a rest state's rates and angles) held there, when ``F``
+    is affine in the others (the four-leg rest height ``z0 - M g / (4 k)`` of a law
+    that is cubic in the rates: its exact parameters give no small denominator), and the
+    held values; ``(None, {})`` when there is no such slice."""
+    n = len(cand)
+    held = {j: Fraction(float(v)).limit_denominator(1000) for j, v in enumerate(cand)}
+    held = {j: q for j, q in held.items() if abs(float(q) - float(cand[j])) <= 1e-12}
+    if not held or len(held) == n:
+        return None, {}
+    subs = [Poly.const(n, held[j]) if j in held else Poly.var(n, j) for j in range(n)]
+    return affine_parts([f.compose(subs) for f in field_]), held
 
 
 __all__: Sequence[str] = ("affine_in", "exact_holds", "find_equilibrium", "find_violation",

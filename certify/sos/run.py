@@ -21,6 +21,7 @@ import numpy as np
 
 from .affine import Affine
 from .cache import ClaimCache
+from .casadi_poly import NUMBERS
 from .conditions import Condition
 from .dispatch import rechecked as _recheck
 from .gram import check_cone_name
@@ -60,6 +61,7 @@ class Run:
     def certificate(self) -> dict[str, object]:
         return {
             "format": FORMAT,
+            "numbers": NUMBERS,  # how every number of the model was read
             "origin": None if self.origin is None else dict(self.origin),
             "system": self.system.to_json(),
             "functions": {f: {m: p.to_json() for m, p in per.items()}

@@ -22,9 +22,10 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
+from .casadi_poly import NUMBERS
 from .kinds import KINDS
 
-FORMAT = "symhop-sos-certificate/2"
+FORMAT = "symhop-sos-certificate/3"
 STATUSES: tuple[str, ...] = ("certified", "refuted", "undecided", "vacuous")
 _RATIONAL = re.compile(r"-?[0-9]+(/[0-9]+)?")
 
@@ -358,7 +359,8 @@ def violations(data: object) -> list[str]:
     system = data.get("system")
     names = system.get("state_names") if isinstance(system, dict) else None
     ctx.nvars = len(names) if isinstance(names, list) else 0
-    top = obj({"format": one_of(FORMAT), "origin": nullable(any_origin), "system": SYSTEM,
+    top = obj({"format": one_of(FORMAT), "numbers": one_of(NUMBERS),
+               "origin": nullable(any_origin), "system": SYSTEM,
                "functions": mapping(mapping(poly)),
                "conditions": list_of(RECORD, nonempty=True,
                                      most=(MAX_CLAIMS, "claims"))})

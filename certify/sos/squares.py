@@ -1,5 +1,7 @@
 """Exact squares: an identity whose polynomial is exactly ``c q(x)^2`` gets its rank-one
-Gram matrix ``c v v^T`` computed in rationals, not rounded from the solver's point.
+Gram matrix ``c v v^T`` computed in rationals, not rounded from the solver's point; one
+that is a sum of such squares of parts in disjoint variables (:func:`squares_of_parts`)
+gets the sum of their rank-one matrices.
 
 A Gram matrix of one square is rank one, and rank one is on the boundary of the PSD cone
 in every direction but one: the rounding of :mod:`.rounding` moves it off by the rounding
@@ -59,6 +61,49 @@ def square_root(p: Poly) -> tuple[Fraction, Poly] | None:
     return None
 
 
+def _components(p: Poly) -> list[set[int]]:
+    """The variables of ``p`` grouped by the monomials they share (connected parts)."""
+    parts: list[set[int]] = []
+    for m in p.terms:
+        used = {i for i, e in enumerate(m) if e}
+        if not used:
+            continue
+        touching = [c for c in parts if c & used]
+        for c in touching:
+            parts.remove(c)
+            used |= c
+        parts.append(used)
+    return parts
+
+
+def squares_of_parts(p: Poly) -> list[tuple[Fraction, Poly]] | None:
+    """``[(c_k, q_k)]`` with ``p == sum_k c_k q_k^2`` exactly, or ``None``: one square
+    (:func:`square_root`), or one per part of ``p`` in its own variables (``V2 = V_T^2/2 +
+    (V_LC - V_LC*)^2/2``: angular rates, and height with its rate), the constant term in
+    the one part whose square it completes."""
+    one = square_root(p)
+    if one is not None:
+        return [one]
+    parts = _components(p)
+    if len(parts) < 2:
+        return None
+    zero: Monomial = (0,) * p.nvars
+    const = p.terms.get(zero, Fraction(0))
+    pieces = [Poly(p.nvars, {m: c for m, c in p.terms.items()
+                             if any(m[i] for i in part)}) for part in parts]
+    for with_const in range(len(pieces)) if const else [-1]:
+        out = []
+        for k, piece in enumerate(pieces):
+            found = square_root(piece + Poly.const(p.nvars, const) if k == with_const
+                                else piece)
+            if found is None:
+                break
+            out.append(found)
+        else:
+            return out
+    return None
+
+
 def square_solution(prog: SOSProgram) -> ExactSolution:
     """Every unknown 0 and each main Gram matrix ``c v v^T`` of its identity's exact
     square root (module docstring), proven in its cone; else why not."""
@@ -73,18 +118,21 @@ def square_solution(prog: SOSProgram) -> ExactSolution:
         if p.is_zero():
             grams[b.name] = [[Fraction(0)] * b.size for _ in range(b.size)]
             continue
-        found = square_root(p)
+        found = squares_of_parts(p)
         if found is None:
-            return ExactSolution(False, f"{ident.name}: not a constant times a square")
-        c, q = found
-        if c <= 0:
-            return ExactSolution(False, f"{ident.name}: {c} times a square, not >= 0")
+            return ExactSolution(False, f"{ident.name}: not a sum of constants times "
+                                 "squares of its parts")
+        gram = [[Fraction(0)] * b.size for _ in range(b.size)]
         where = {m: i for i, m in enumerate(b.basis)}
-        if any(m not in where for m in q.terms):
-            return ExactSolution(False, f"{ident.name}: its square root has monomials "
-                                 "outside the Gram basis")
-        v = [q.terms.get(m, Fraction(0)) for m in b.basis]
-        grams[b.name] = [[c * vi * vj for vj in v] for vi in v]
+        for c, q in found:
+            if c <= 0:
+                return ExactSolution(False, f"{ident.name}: {c} times a square, not >= 0")
+            if any(m not in where for m in q.terms):
+                return ExactSolution(False, f"{ident.name}: its square root has monomials "
+                                     "outside the Gram basis")
+            v = [q.terms.get(m, Fraction(0)) for m in b.basis]
+            gram = [[g + c * vi * vj for g, vj in zip(row, v)] for row, vi in zip(gram, v)]
+        grams[b.name] = gram
     for b in prog.blocks:
         if not b.main:
             grams[b.name] = [[Fraction(0)] * b.size for _ in range(b.size)]
@@ -95,4 +143,4 @@ def square_solution(prog: SOSProgram) -> ExactSolution:
     return ExactSolution(True, "", values, grams, {}, 0, bases)
 
 
-__all__ = ["square_root", "square_solution"]
+__all__ = ["square_root", "square_solution", "squares_of_parts"]

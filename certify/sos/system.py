@@ -6,9 +6,9 @@ function ``g`` (the guard set is ``g = 0`` in the source domain) and the reset. 
 coefficients are exact rationals, and the whole object round-trips through JSON.
 
 :func:`from_hybrid` builds one from a :class:`symhop.hybrid.HybridSystem` with
-:mod:`certify.symbolic`: the CasADi graph is replayed in sympy with structural
-constants exact (binary doubles such as ``0.5``) and each numeric parameter read as
-the decimal a human wrote (``9.81 -> 981/100``).
+:mod:`certify.symbolic`: the CasADi graph is replayed with every constant and every
+parameter the exact rational of its double (:data:`certify.sos.casadi_poly.NUMBERS`,
+``9.81 -> 5522665578596843/562949953421312``): the numbers the deployed code runs.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any, Mapping, Sequence
 if TYPE_CHECKING:
     import sympy
 
-from .casadi_poly import NotPolynomial, casadi_to_polys, decimal_values
+from .casadi_poly import NotPolynomial, casadi_to_polys, check_state_ops, parameter_values
 from .polynomial import Poly
 
 
@@ -156,9 +156,14 @@ class PolySystem:
 # -- from sympy / CasADi -------------------------------------------------------------------
 def poly_from_sympy(expr: "sympy.Expr", gens: "Sequence[sympy.Symbol]") -> Poly:
     """An exact :class:`Poly` from a sympy expression polynomial in ``gens`` over QQ."""
+    from sympy.polys.polyerrors import CoercionFailed, PolynomialError
+
     from ..symbolic import ConversionError, as_poly
 
-    p = as_poly(expr, gens, domain="QQ")
+    try:
+        p = as_poly(expr, gens, domain="QQ")
+    except (CoercionFailed, PolynomialError) as exc:  # irrational (sqrt(2)): not over QQ
+        raise ConversionError(f"not a polynomial with rational coefficients: {exc}") from None
     terms = {}
     for mono, c in p.rep.terms():
         q = p.domain.to_sympy(c)
@@ -177,7 +182,7 @@ class _Converter:
         self.x = ca.SX.sym("x", nx)
         self.p = ca.SX.sym("p", len(param_values))
         self.param_values = list(param_values)
-        self.values = decimal_values(param_values)
+        self.values = parameter_values(param_values)
 
     def __call__(self, expr: object, what: str) -> list[Poly]:
         if self.values is not None:
@@ -190,12 +195,13 @@ class _Converter:
     def _sympy_route(self, expr: object, what: str) -> list[Poly]:
         import sympy
 
-        from ..symbolic import ConversionError, exact_rational, to_sympy
+        from ..symbolic import ConversionError, to_sympy
 
         xs = sympy.symbols(f"x0:{int(self.x.numel())}")
         ps = sympy.symbols(f"p0:{len(self.param_values)}") if self.param_values else ()
-        subs = {s: exact_rational(v, "decimal") for s, v in zip(ps, self.param_values)}
+        subs = _sympy_values(ps, self.param_values)
         try:
+            check_state_ops(expr, self.x, self.p, what)
             mat = to_sympy(expr, [self.x, self.p], [xs, ps])  # type: ignore[arg-type]
             return [poly_from_sympy(sympy.expand(e.xreplace(subs)), xs) for e in mat]
         except ConversionError as exc:
@@ -210,7 +216,8 @@ def from_hybrid(system: object, params: Sequence[float] | None = None,
     ----------
     system : symhop.hybrid.HybridSystem
     params : sequence of float, optional
-        Parameter values (default ``system.params``), read as decimals.
+        Parameter values (default ``system.params``), read as
+        :func:`certify.sos.casadi_poly.parameter_values` reads them.
     modes : sequence of str, optional
         Restrict to these modes (and the guards between them).
     jobs : int
@@ -290,13 +297,26 @@ def _extract(system: Any, values: Sequence[float], keep: set[str], part: Sequenc
     return out_modes, guards
 
 
+def _sympy_values(symbols: Sequence[Any], values: Sequence[float]) -> dict[Any, Any]:
+    """``symbol -> value`` for the sympy route, read as :func:`parameter_values` reads
+    them (the one reading; a non-finite value raises the sympy route's named error)."""
+    import sympy
+
+    from ..symbolic import exact_rational
+
+    exact = parameter_values(values)
+    if exact is None:
+        return {s: exact_rational(v, "exact") for s, v in zip(symbols, values)}
+    return {s: sympy.Rational(q.numerator, q.denominator) for s, q in zip(symbols, exact)}
+
+
 def poly_of_casadi(expr: Any, x: Any, p: Any, param_values: Sequence[float]) -> Poly:
     """An ``(x, p)`` CasADi scalar expression as an exact polynomial in ``x``."""
     import casadi as ca
 
-    from ..symbolic import exact_rational, to_sympy
+    from ..symbolic import to_sympy
 
-    values = decimal_values(param_values)
+    values = parameter_values(param_values)
     if values is not None:
         try:
             polys = casadi_to_polys(expr, x, p, values)
@@ -308,6 +328,7 @@ def poly_of_casadi(expr: Any, x: Any, p: Any, param_values: Sequence[float]) -> 
 
     xs = sympy.symbols(f"x0:{int(ca.SX(x).numel())}")
     ps = sympy.symbols(f"p0:{len(param_values)}")
-    subs = {s: exact_rational(v, "decimal") for s, v in zip(ps, param_values)}
+    subs = _sympy_values(ps, param_values)
+    check_state_ops(expr, x, p, "the expression")
     e = to_sympy(expr, [x, p], [xs, ps])[0]
     return poly_from_sympy(sympy.expand(e.xreplace(subs)), xs)

@@ -58,6 +58,9 @@ class Verification:
     errors: list[str] = field(default_factory=list)
     standalone: bool = False
     notes: list[str] = field(default_factory=list)
+    #: the model the file names was rebuilt and compared (``False``: standalone, or the
+    #: rebuild failed, so nothing ties the file to a model)
+    rebuilt: bool = False
 
     @property
     def error(self) -> str:
@@ -111,7 +114,8 @@ def verify_data(data: object, standalone: bool = False, where: str = "certificat
         out.checks.append(rederived(judge(rec, cond, system, functions), rec, cond, system,
                                     functions, st))
     if not standalone:
-        out.errors += bind(data, system, functions, conds, out.notes, trust_model)
+        errors, out.rebuilt = bind(data, system, functions, conds, out.notes, trust_model)
+        out.errors += errors
     return out
 
 
@@ -150,26 +154,28 @@ def rederived(check: Check, rec: Mapping[str, Any], cond: Condition, system: Pol
 
 def bind(data: Mapping[str, Any], system: PolySystem, functions: Mapping[str, Mapping[str, Poly]],
          conds: Mapping[str, Condition], notes: list[str], trust_model: bool = False
-         ) -> list[str]:
-    """Differences between the file and its model, re-extracted (one message each)."""
+         ) -> tuple[list[str], bool]:
+    """Differences between the file and its model, re-extracted (one message each), and
+    whether the model was rebuilt."""
     from .binding import compare, regenerate
     from .certificate import source_digest
 
     origin = data.get("origin")
     if origin is None:
         return ["the certificate names no model (no origin), so nothing ties it to a system; "
-                "`symhop verify --standalone` checks its internal consistency only"]
+                "`symhop verify --standalone` checks its internal consistency only"], False
     try:
         ref_system, ref_functions, ref_conds = regenerate(origin, trust_model)
     except ValueError as exc:
-        return [f"origin: cannot rebuild the model it names: {exc}"]
+        return [f"origin: cannot rebuild the model it names: {exc}"], False
     if origin["code"]["source"] != source_digest():
         notes.append("written by other certifier code (source digest differs); the claims "
                      "were re-derived from the model, so this does not matter to the verdict")
     cones = {rec["cone"] for rec in data["conditions"]}
     errors = [f"claims use the cone {c!r}, the origin says {origin['cone']!r}"
               for c in sorted(cones - {origin["cone"]})]
-    return errors + compare(system, functions, conds, ref_system, ref_functions, ref_conds)
+    return errors + compare(system, functions, conds, ref_system, ref_functions,
+                            ref_conds), True
 
 
 def verify_file(path: str | Path, standalone: bool = False,
@@ -179,7 +185,7 @@ def verify_file(path: str | Path, standalone: bool = False,
     if p.is_dir():
         raise CertificateInputError(f"{path} is a directory, not a certificate file")
     try:
-        text = p.read_text(encoding="utf-8")
+        text = p.read_text(encoding="utf-8-sig")  # a byte-order mark is no content
     except FileNotFoundError:
         raise CertificateInputError(f"{path} does not exist") from None
     except (OSError, UnicodeDecodeError) as exc:

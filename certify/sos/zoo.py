@@ -89,6 +89,14 @@ def origin(spec: ModelSpec, cone: str) -> dict[str, object]:
     }
 
 
+def outside_registry(org: Mapping[str, Any]) -> bool:
+    """Whether the model ``org`` names is code outside the model registry (a module or a
+    file), which verification imports only with ``--trust-model``."""
+    from symhop.models.registry import REGISTRY
+
+    return "target" in org and org["target"] not in set(REGISTRY) | set(REGISTRY.values())
+
+
 def regenerate(org: Mapping[str, Any], trust_model: bool = False
                ) -> tuple[PolySystem, dict[str, dict[str, Poly]], list[Condition]]:
     """The system, energies and claims of the model ``org`` names, re-extracted.
@@ -99,8 +107,7 @@ def regenerate(org: Mapping[str, Any], trust_model: bool = False
     from symhop.models import load_model
     from symhop.models.registry import REGISTRY
 
-    known = set(REGISTRY) | set(REGISTRY.values())
-    if org["target"] not in known and not trust_model:
+    if outside_registry(org) and not trust_model:
         raise ValueError(f"its target {org['target']!r} is code outside the model registry "
                          f"({', '.join(sorted(REGISTRY))}); verification does not import code "
                          "a file names unless asked: `symhop verify --trust-model` if you "

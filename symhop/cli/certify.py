@@ -175,7 +175,11 @@ def closing_lines(args: argparse.Namespace, run: "Run", cache: "ClaimCache | Non
     for line in cache_line(run.results, cache):
         print(line)
     if args.out:
-        print(f"\ncertificate written to {args.out} (check it with `symhop verify {args.out}`)")
+        from certify.sos.zoo import outside_registry
+
+        trust = " --trust-model" if run.origin and outside_registry(run.origin) else ""
+        print(f"\ncertificate written to {args.out} (check it with `symhop verify{trust} "
+              f"{args.out}`)")
     return 0
 
 

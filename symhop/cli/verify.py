@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"symhop verify: {STANDALONE_WARNING}", file=sys.stderr)
     if args.json:
         json.dump({"ok": result.ok, "standalone": result.standalone,
-                   "bound_to_model": not result.standalone, "errors": result.errors,
+                   "bound_to_model": result.rebuilt, "errors": result.errors,
                    "notes": result.notes, "counts": result.counts(),
                    "failed": [{"id": c.id, "status": c.status, "reason": c.reason}
                               for c in failed]}, sys.stdout)
@@ -62,7 +62,8 @@ def run(args: argparse.Namespace) -> int:
     for note in result.notes:
         print(f"note: {note}")
     counts = ", ".join(f"{k} {v}" for k, v in sorted(result.counts().items()))
-    scope = STANDALONE_WARNING if args.standalone else "bound to its model (re-extracted)"
+    scope = (STANDALONE_WARNING if args.standalone else "bound to its model (re-extracted)"
+             if result.rebuilt else "not bound: the model it names was not rebuilt")
     print(("verified: " if result.ok else "rejected: ") + (counts or "no conditions")
           + f" [{scope}]")
     return 0 if result.ok else 1
