@@ -44,10 +44,11 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import sympy  # noqa: E402
 
-from certify.sos.affine import Affine, lie  # noqa: E402
-from certify.sos.basis import monomials  # noqa: E402
-from certify.sos.polynomial import Poly  # noqa: E402
-from certify.sos.program import SOSProgram  # noqa: E402
+from certify.sos.poly.affine import Affine, lie  # noqa: E402
+from certify.sos.poly.basis import monomials  # noqa: E402
+from certify.sos.poly.polynomial import Poly  # noqa: E402
+from certify.sos.solve.program import SOSProgram  # noqa: E402
+from certify.sos.solve.solvers import solve as solve_program  # noqa: E402
 
 
 def random_sos(n: int, d: int, seed: int = 0) -> Poly:
@@ -77,7 +78,7 @@ def ours_sos(p: Poly, solver: str) -> tuple[float, str, int]:
     t0 = time.perf_counter()
     prog = SOSProgram(p.nvars, margin=0.0)
     prog.add_sos(Affine.from_poly(p), "p")
-    sol = prog.solve(solver, fallback=False)
+    sol = solve_program(prog, solver, fallback=False)
     return time.perf_counter() - t0, sol.status, prog.n_gram_variables
 
 
@@ -88,7 +89,7 @@ def ours_lyap(deg: int, solver: str) -> tuple[float, str, int]:
     norm = sum((x * x for x in Poly.variables(3)), Poly.zero(3))
     prog.add_sos(v - norm.scale(Fraction(1, 100)), "pos")
     prog.add_sos(-lie(v, demo2_field()), "dec")
-    sol = prog.solve(solver, fallback=False)
+    sol = solve_program(prog, solver, fallback=False)
     return time.perf_counter() - t0, sol.status, prog.n_gram_variables
 
 
@@ -123,8 +124,8 @@ def hopper_run(jobs: int) -> None:
     """The hopper's full certification in this process, and the claim-time distribution."""
     import os
 
-    from certify.sos.hopper import certify_hopper
-    from certify.sos.verify import verify_data
+    from certify.sos.files.verify import verify_data
+    from certify.sos.models.hopper import certify_hopper
     from symhop.hopper import HopperParams, build_hopper, make_controller
 
     t0, c0 = time.perf_counter(), time.process_time()

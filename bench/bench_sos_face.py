@@ -26,13 +26,14 @@ from fractions import Fraction
 
 import numpy as np
 
-from certify.sos.conditions import Condition
-from certify.sos.face_rounding import face_solution
-from certify.sos.polynomial import Poly
-from certify.sos.program import SOSProgram
-from certify.sos.rounding import exact_solution
-from certify.sos.single import Builder, lookup
-from certify.sos.system import PolyGuard, PolyMode, PolySystem
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.single import Builder, lookup
+from certify.sos.exact.face_rounding import face_solution
+from certify.sos.exact.rounding import exact_solution
+from certify.sos.hybrid.system import PolyGuard, PolyMode, PolySystem
+from certify.sos.poly.polynomial import Poly
+from certify.sos.solve.program import SOSProgram
+from certify.sos.solve.solvers import solve as solve_program
 
 A1 = [[-0.1, 1], [-10, -0.1]]
 A2 = [[-0.1, 10], [-1, -0.1]]
@@ -110,10 +111,10 @@ def _sdpa(prog: SOSProgram) -> np.ndarray | None:
 
 
 def row(degree: int, cone: str) -> str:
-    from certify.sos import clarabel_direct
+    from certify.sos.solve import clarabel_direct
 
     prog = sector_program(degree, cone)
-    sol, t_solve = _timed(prog.solve, "CLARABEL", False)
+    sol, t_solve = _timed(solve_program, prog, "CLARABEL", False)
     cells = [f"solve {t_solve:5.2f}"]
     ordinary, t = _timed(exact_solution, prog, sol.values)
     cells.append(f"ordinary {'ok' if ordinary.ok else 'fail'} {t:5.2f}")
@@ -133,7 +134,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0] if __doc__ else None)
     parser.add_argument("--degrees", type=int, nargs="+", default=[4, 6, 8])
     args = parser.parse_args()
-    from certify.sos.run import single_threaded_blas
+    from certify.sos.decide.run import single_threaded_blas
 
     with single_threaded_blas():
         for d in args.degrees:

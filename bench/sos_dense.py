@@ -40,14 +40,14 @@ from fractions import Fraction
 
 import numpy as np
 
-from certify.sos import clarabel_direct
-from certify.sos.affine import lie
-from certify.sos.basis import monomials
-from certify.sos.polynomial import Poly
-from certify.sos.program import SOSProgram
-from certify.sos.rounding import exact_solution
-from certify.sos.single import solve as single_solve
-from certify.sos.symmetry import reduce
+from certify.sos.decide.single import solve as single_solve
+from certify.sos.exact.rounding import exact_solution
+from certify.sos.poly.affine import lie
+from certify.sos.poly.basis import monomials
+from certify.sos.poly.polynomial import Poly
+from certify.sos.solve import clarabel_direct
+from certify.sos.solve.program import SOSProgram
+from certify.sos.solve.symmetry import reduce
 
 MARGIN = Fraction(1, 100)
 

@@ -8,9 +8,9 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from certify.sos.conditions import Condition
-from certify.sos.hopper import BOX, hopper_polysystem, mode_functions
-from certify.sos.run import decide_conditions
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import decide_conditions
+from certify.sos.models.hopper import BOX, hopper_polysystem, mode_functions
 from symhop.cli import main
 from symhop.hopper import HopperParams, build_hopper, make_controller
 
@@ -76,7 +76,7 @@ def test_four_leg_stance_has_the_analytic_rest_equilibrium(hopper):
     """The law is zero at rest (a_z ~ zdot, attitude terms ~ angles and rates), so the body
     can rest on its four springs at z* = z0 - M g / (4 k): the four-leg mode is not left
     from there, the refutation of its "mode left" claim, found exactly."""
-    from certify.sos.hopper import default_level, hopper_conditions
+    from certify.sos.models.hopper import default_level, hopper_conditions
 
     ps, funcs = hopper_polysystem(hopper, [FOUR])
     functions, sublevel = mode_functions(hopper, ps, funcs)

@@ -50,7 +50,7 @@ def test_every_mode_is_polynomial_and_bounded_by_construction(sat_hopper):
     c0_i <= -ramp u_max / 2, a leg far above the ground, where rho_i < 0):
     |u_i| <= rho_i u_max <= u_max and c_i > 0 for a pressed leg; a saturated leg's input is
     the ramp times a constant."""
-    from certify.sos.hopper import hopper_polysystem
+    from certify.sos.models.hopper import hopper_polysystem
 
     system, model = sat_hopper.system, sat_hopper.model
     ctrl = sat_hopper.controller
@@ -159,7 +159,7 @@ def test_clarabel_refuses_a_block_it_cannot_allocate():
     924; Clarabel's dense factor for it, 8 (n(n+1)/2)^2 bytes, is the 1461024180000 bytes
     whose failed allocation aborted `symhop certify`. It is now refused (the claim is then
     undecided with that reason); the hopper's largest block so far (210) is not."""
-    from certify.sos.clarabel_direct import MAX_DENSE_BYTES, dense_bytes
+    from certify.sos.solve.clarabel_direct import MAX_DENSE_BYTES, dense_bytes
 
     assert dense_bytes([("zero", 5), ("psd", 924), ("psd", 3)]) == 1461024180000
     assert dense_bytes([("psd", 924)]) > MAX_DENSE_BYTES >= dense_bytes([("psd", 210)])

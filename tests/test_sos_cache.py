@@ -1,4 +1,4 @@
-"""The claim cache (certify/sos/cache.py): hits are re-checked, edits miss, bad files are
+"""The claim cache (certify/sos/cache/store.py): hits are re-checked, edits miss, bad files are
 misses, and `symhop certify` reports what the cache did."""
 
 from __future__ import annotations
@@ -7,12 +7,12 @@ import json
 from fractions import Fraction as F
 
 import pytest
+from certify.sos.cache.store.store import ClaimCache
 
-from certify.sos.cache import ClaimCache
-from certify.sos.conditions import Condition
-from certify.sos.polynomial import Poly
-from certify.sos.run import decide_conditions
-from certify.sos.system import PolyMode, PolySystem
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import decide_conditions
+from certify.sos.hybrid.system import PolyMode, PolySystem
+from certify.sos.poly.polynomial import Poly
 from symhop.cli import main
 
 X, Y = Poly.variables(2)

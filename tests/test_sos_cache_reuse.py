@@ -1,5 +1,5 @@
-"""What the claim cache may reuse (certify/sos/reuse.py) and what it reads and keeps
-(certify/sos/cache.py): a failed solve is not kept, a kill ends the run, an edited
+"""What the claim cache may reuse (certify/sos/cache/reuse.py) and what it reads and keeps
+(certify/sos/cache/store.py): a failed solve is not kept, a kill ends the run, an edited
 undecided or vacuous entry cannot hide a refutation, odd files are misses."""
 
 from __future__ import annotations
@@ -11,13 +11,13 @@ import threading
 from fractions import Fraction as F
 
 import pytest
+from certify.sos.cache.store.store import ClaimCache
 from test_sos_cache import CONDS, STATUSES, V, entries, run, system
 
-from certify.sos import cache as cache_mod
-from certify.sos.cache import ClaimCache
-from certify.sos.conditions import Condition
-from certify.sos.polynomial import Poly
-from certify.sos.run import decide_conditions
+from certify.sos.cache.store import store as cache_mod
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import decide_conditions
+from certify.sos.poly.polynomial import Poly
 from symhop.cli import main
 
 
@@ -195,7 +195,7 @@ def test_a_fifo_a_link_or_a_huge_file_is_a_miss_with_a_note(tmp_path, monkeypatc
 
 
 def test_each_verdict_is_stored_as_soon_as_it_is_decided(tmp_path, monkeypatch):
-    from certify.sos import dispatch
+    from certify.sos.decide import dispatch
 
     class Stop(BaseException):
         pass
@@ -216,7 +216,7 @@ def test_each_verdict_is_stored_as_soon_as_it_is_decided(tmp_path, monkeypatch):
 
 
 def test_the_code_version_covers_every_source_file_of_the_checker():
-    from certify.sos.certificate import source_digest, source_files
+    from certify.sos.files.certificate import source_digest, source_files
 
     root = cache_mod.Path(cache_mod.__file__).parent
     files = source_files()

@@ -10,9 +10,9 @@ from fractions import Fraction as F
 import pytest
 from cli_run import run
 
-from certify.sos.conditions import Condition
-from certify.sos.hopper import hopper_polysystem
-from certify.sos.run import decide_conditions
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import decide_conditions
+from certify.sos.models.hopper import hopper_polysystem
 from symhop.cli import main
 from symhop.hopper import HopperParams, build_hopper, make_controller
 

@@ -1,8 +1,9 @@
-"""Claims decided on Dask (certify/sos/dispatch.py) get the local verdicts, records and cache.
+"""Claims decided on Dask (certify/sos/decide/dispatch.py) get the local verdicts, records
+and cache.
 
 Run in a fresh interpreter: a Dask client leaves threads behind in its process, and
 later tests of this process would then no longer fork their --jobs workers
-(certify/sos/workers.py).  The cluster is one process of threads, to stay fast.
+(certify/sos/decide/workers.py).  The cluster is one process of threads, to stay fast.
 """
 
 from __future__ import annotations
@@ -19,11 +20,11 @@ SCRIPT = """
 import json, sys
 from fractions import Fraction as F
 from distributed import Client, LocalCluster
-from certify.sos.cache import ClaimCache
-from certify.sos.conditions import Condition
-from certify.sos.polynomial import Poly
-from certify.sos.run import decide_conditions
-from certify.sos.system import PolyMode, PolySystem
+from certify.sos.cache.store.store import ClaimCache
+from certify.sos.claims.conditions import Condition
+from certify.sos.poly.polynomial import Poly
+from certify.sos.decide.run import decide_conditions
+from certify.sos.hybrid.system import PolyMode, PolySystem
 
 x, y = Poly.variables(2)
 system = PolySystem("osc", ("x", "y"), (PolyMode("m", (y, -x - y)),))

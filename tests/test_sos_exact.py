@@ -4,11 +4,11 @@ from fractions import Fraction as F
 
 import pytest
 
-from certify.sos.basis import monomials, newton_basis, prune_diagonal
-from certify.sos.conditions import Condition
-from certify.sos.gram import gram_poly, in_cone, is_diagonally_dominant, ldl_psd, sdd_scaling
-from certify.sos.polynomial import Poly, to_fraction
-from certify.sos.verify import verify_data
+from certify.sos.claims.conditions import Condition
+from certify.sos.exact.gram import gram_poly, in_cone, is_diagonally_dominant, ldl_psd, sdd_scaling
+from certify.sos.files.verify import verify_data
+from certify.sos.poly.basis import monomials, newton_basis, prune_diagonal
+from certify.sos.poly.polynomial import Poly, to_fraction
 
 x, y = Poly.variables(2)
 
@@ -105,9 +105,9 @@ def test_diagonal_pruning_drops_a_forced_zero_row():
 
 def test_a_certified_verdict_is_rechecked_by_the_file_verifier():
     """If the rounding code ever produced a wrong proof, the verdict must not survive."""
-    from certify.sos.conditions import Condition
-    from certify.sos.run import _recheck, decide_conditions
-    from certify.sos.system import PolyMode, PolySystem
+    from certify.sos.claims.conditions import Condition
+    from certify.sos.decide.run import _recheck, decide_conditions
+    from certify.sos.hybrid.system import PolyMode, PolySystem
 
     system = PolySystem("osc", ("x", "y"), (PolyMode("m", (y, -x - y)),))
     funcs = {"V": {"m": x * x * F(3, 2) + x * y + y * y}}
@@ -143,7 +143,7 @@ def test_an_exponent_is_an_integer_never_cast():
 
 
 def test_names_that_conditions_refer_to_are_unique():
-    from certify.sos.system import PolyGuard, PolyMode, PolySystem
+    from certify.sos.hybrid.system import PolyGuard, PolyMode, PolySystem
 
     m = PolyMode("m", (-x, -y), (x, y), ("h", "h2"))
     g = PolyGuard("g", "m", "m", x)
@@ -154,8 +154,8 @@ def test_names_that_conditions_refer_to_are_unique():
 
 
 def test_a_bound_must_hold_the_polynomial_of_the_constraint_it_names():
-    from certify.sos.conditions import base_expression
-    from certify.sos.system import PolyMode, PolySystem
+    from certify.sos.claims.conditions import base_expression
+    from certify.sos.hybrid.system import PolyMode, PolySystem
 
     system = PolySystem("s", ("x", "y"), (PolyMode("m", (-x, -y), (), (), (1 - x,), ("c",)),))
     fn = None

@@ -1,4 +1,4 @@
-"""Extraction of exact polynomials from CasADi without sympy (certify/sos/casadi_poly.py)."""
+"""Extraction of exact polynomials from CasADi without sympy (certify/sos/hybrid/casadi_poly.py)."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ from fractions import Fraction
 import casadi as ca
 import pytest
 
-from certify.sos import system as system_module
-from certify.sos.casadi_poly import NotPolynomial, casadi_to_polys
-from certify.sos.hopper import hopper_polysystem
-from certify.sos.polynomial import Poly
-from certify.sos.system import poly_of_casadi
+from certify.sos.hybrid import system as system_module
+from certify.sos.hybrid.casadi_poly import NotPolynomial, casadi_to_polys
+from certify.sos.hybrid.system import poly_of_casadi
+from certify.sos.models.hopper import hopper_polysystem
+from certify.sos.poly.polynomial import Poly
 
 
 def test_polynomial_ops_constants_and_decimal_parameters() -> None:

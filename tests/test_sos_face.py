@@ -1,4 +1,4 @@
-"""Facial reduction of the solver's point (certify/sos/face.py): the face is recovered
+"""Facial reduction of the solver's point (certify/sos/exact/face.py): the face is recovered
 exactly, or not at all; nothing it returns is trusted without the exact checks."""
 
 from fractions import Fraction as F
@@ -6,9 +6,9 @@ from fractions import Fraction as F
 import numpy as np
 import pytest
 
-from certify.sos.exactlin import left_kernel, project
-from certify.sos.face import _complement, find_face
-from certify.sos.program import GramBlock
+from certify.sos.exact.exactlin import left_kernel, project
+from certify.sos.exact.face import _complement, find_face
+from certify.sos.solve.program import GramBlock
 
 
 def block(n, cone="sos"):

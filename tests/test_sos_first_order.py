@@ -1,4 +1,5 @@
-"""The first-order (SCS) solve tried first on large SOS programs (certify/sos/scs_direct.py)."""
+"""The first-order (SCS) solve tried first on large SOS programs
+(certify/sos/solve/scs_direct.py)."""
 
 from __future__ import annotations
 
@@ -6,12 +7,12 @@ from fractions import Fraction
 
 import numpy as np
 
-from certify.sos import scs_direct
-from certify.sos.affine import Affine
-from certify.sos.basis import monomials
-from certify.sos.polynomial import Poly
-from certify.sos.program import SOSProgram
-from certify.sos.single import solve
+from certify.sos.decide.single import solve
+from certify.sos.poly.affine import Affine
+from certify.sos.poly.basis import monomials
+from certify.sos.poly.polynomial import Poly
+from certify.sos.solve import scs_direct
+from certify.sos.solve.program import SOSProgram
 
 
 def test_lower_triangle_order_is_the_transposed_upper_one() -> None:

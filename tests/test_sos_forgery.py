@@ -13,12 +13,12 @@ import re
 import pytest
 from cli_run import run
 
-from certify.sos.conditions import Condition
-from certify.sos.hopper import hopper_polysystem
-from certify.sos.polynomial import Poly
-from certify.sos.run import decide_conditions
-from certify.sos.system import PolyMode, PolySystem
-from certify.sos.verify import verify_data
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import decide_conditions
+from certify.sos.files.verify import verify_data
+from certify.sos.hybrid.system import PolyMode, PolySystem
+from certify.sos.models.hopper import hopper_polysystem
+from certify.sos.poly.polynomial import Poly
 from symhop.cli import main
 from symhop.hopper import HopperParams, build_hopper, make_controller
 

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from certify.sos.conditions import Condition
-from certify.sos.polynomial import Poly
-from certify.sos.run import Template, decide_conditions
-from certify.sos.system import PolyGuard, PolyMode, PolySystem
-from certify.sos.verify import verify_data
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import Template, decide_conditions
+from certify.sos.files.verify import verify_data
+from certify.sos.hybrid.system import PolyGuard, PolyMode, PolySystem
+from certify.sos.poly.polynomial import Poly
 
 
 def reverify(run):
@@ -248,7 +248,7 @@ def test_sector_partition_certifies_at_degree_six_on_the_face(cone):
     g = x1^2 - x2^2 make both jump polynomials V1 - V2 - l g and V2 - V1 - l' g SOS, so
     both vanish on x1 = +-x2 and their Gram matrices are singular at *every* feasible
     point (kernel z(t, +-t), not a set of monomials).  Rounding off that face failed in
-    every cone at degree 6; rounding on it (certify/sos/face_rounding.py) certifies."""
+    every cone at degree 6; rounding on it (certify/sos/exact/face_rounding.py) certifies."""
     system = sector_switching()
     run = decide_conditions(system, pwq_conditions(), templates={"V": Template(6, 2)}, cone=cone)
     assert all(r.status == "certified" for r in run.results), [r.reason for r in run.results]

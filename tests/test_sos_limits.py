@@ -8,12 +8,12 @@ import json
 import pytest
 from cli_run import run
 
-from certify.sos import schema
-from certify.sos.conditions import Condition
-from certify.sos.polynomial import Poly
-from certify.sos.run import decide_conditions
-from certify.sos.system import PolyMode, PolySystem
-from certify.sos.verify import verify_data
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import decide_conditions
+from certify.sos.files import schema
+from certify.sos.files.verify import verify_data
+from certify.sos.hybrid.system import PolyMode, PolySystem
+from certify.sos.poly.polynomial import Poly
 
 
 @pytest.fixture(scope="module")

@@ -10,9 +10,9 @@ from fractions import Fraction
 import casadi as ca
 from cli_run import run
 
-from certify.sos.casadi_poly import NUMBERS, parameter_values
-from certify.sos.polynomial import Poly
-from certify.sos.system import poly_of_casadi
+from certify.sos.hybrid.casadi_poly import NUMBERS, parameter_values
+from certify.sos.hybrid.system import poly_of_casadi
+from certify.sos.poly.polynomial import Poly
 
 #: E = (p3 - p1 - p2 + 1e-20) x^2 with p = 0.1, 0.2, 0.3: zero plus 1e-20 in decimals,
 #: -2.7755e-17 in doubles (where the added 1e-20 does not change the sum)

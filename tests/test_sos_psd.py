@@ -1,4 +1,4 @@
-"""The exact PSD test (characteristic polynomial, certify/sos/gram.py) agrees with LDL^T."""
+"""The exact PSD test (characteristic polynomial, certify/sos/exact/gram.py) agrees with LDL^T."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from fractions import Fraction as F
 import numpy as np
 import pytest
 
-from certify.sos.gram import _ldl_psd_fractions, ldl_psd
+from certify.sos.exact.gram import _ldl_psd_fractions, ldl_psd
 
 
 def _random_matrix(rng: np.random.Generator, n: int, rank: int, shift: F) -> list[list[F]]:

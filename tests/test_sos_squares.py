@@ -1,4 +1,4 @@
-"""Exact squares (certify/sos/squares.py): a polynomial c q^2 gets its rank-one Gram matrix
+"""Exact squares (certify/sos/exact/squares.py): a polynomial c q^2 gets its rank-one Gram matrix
 in rationals where rounding the solver's point fails; nothing else is certified by it."""
 
 from __future__ import annotations
@@ -7,12 +7,12 @@ from fractions import Fraction as F
 
 import pytest
 
-from certify.sos.conditions import Condition
-from certify.sos.polynomial import Poly
-from certify.sos.program import SOSProgram
-from certify.sos.run import decide_conditions
-from certify.sos.squares import square_root, square_solution
-from certify.sos.system import PolyMode, PolySystem
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import decide_conditions
+from certify.sos.exact.squares import square_root, square_solution
+from certify.sos.hybrid.system import PolyMode, PolySystem
+from certify.sos.poly.polynomial import Poly
+from certify.sos.solve.program import SOSProgram
 
 X, Y, Z = Poly.variables(3)
 # coefficients like the model's (decimals in ratios no rounding of ~1e-8 recovers)
@@ -35,7 +35,7 @@ def test_a_non_square_has_no_root(p):
 
 
 def _program(p: Poly) -> SOSProgram:
-    from certify.sos.affine import Affine
+    from certify.sos.poly.affine import Affine
 
     prog = SOSProgram(3, "sos")
     prog.add_sos(Affine.from_poly(p), "p")
@@ -63,8 +63,8 @@ def test_the_rank_one_gram_matrix_proves_the_claim_where_rounding_fails():
 def test_the_four_leg_energy_error_is_certified_positive():
     """symhop-poly on four legs: E = e^2/2 >= 0 was undecided (rank-one Gram matrix); it is
     certified now, and the file verifier accepts its record."""
-    from certify.sos.hopper import BOX, hopper_polysystem, mode_functions
-    from certify.sos.proofs import recheck_record
+    from certify.sos.claims.proofs import recheck_record
+    from certify.sos.models.hopper import BOX, hopper_polysystem, mode_functions
     from symhop.hopper import HopperParams, build_hopper, make_controller
 
     four = "l1+l2+r1+r2"

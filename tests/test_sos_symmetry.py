@@ -1,4 +1,4 @@
-"""Sign-symmetry reduction of SOS programs (certify/sos/symmetry.py) and its solver path."""
+"""Sign-symmetry reduction of SOS programs (certify/sos/solve/symmetry.py) and its solver path."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from certify.sos import clarabel_direct
-from certify.sos.affine import Affine
-from certify.sos.polynomial import Poly
-from certify.sos.program import SOSProgram
-from certify.sos.rounding import exact_solution
-from certify.sos.symmetry import _null_space, reduce
+from certify.sos.exact.rounding import exact_solution
+from certify.sos.poly.affine import Affine
+from certify.sos.poly.polynomial import Poly
+from certify.sos.solve import clarabel_direct
+from certify.sos.solve.program import SOSProgram
+from certify.sos.solve.symmetry import _null_space, reduce
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "bench"))
 from sos_dense import dense_system, lyapunov_program  # noqa: E402

@@ -1,14 +1,14 @@
 """Vacuous claims: a proven identity that says nothing is reported vacuous, never
-certified (certify/sos/vacuity.py)."""
+certified (certify/sos/claims/vacuity.py)."""
 
 import json
 from fractions import Fraction as F
 
-from certify.sos.conditions import Condition
-from certify.sos.polynomial import Poly
-from certify.sos.run import Template, decide_conditions
-from certify.sos.system import PolyMode, PolySystem
-from certify.sos.verify import verify_data
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import Template, decide_conditions
+from certify.sos.files.verify import verify_data
+from certify.sos.hybrid.system import PolyMode, PolySystem
+from certify.sos.poly.polynomial import Poly
 
 
 def test_a_zero_lyapunov_function_is_vacuous_not_certified():

@@ -1,4 +1,5 @@
-"""Worker processes are forked only from a single-threaded process (certify/sos/workers.py)."""
+"""Worker processes are forked only from a single-threaded process, and end with their parent
+(certify/sos/decide/workers.py)."""
 
 from __future__ import annotations
 
@@ -13,11 +14,11 @@ from pathlib import Path
 
 import pytest
 
-from certify.sos.conditions import Condition
-from certify.sos.polynomial import Poly
-from certify.sos.run import decide_conditions
-from certify.sos.system import PolyMode, PolySystem
-from certify.sos.workers import fork_is_safe, pool_context, threads
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import decide_conditions
+from certify.sos.decide.workers import fork_is_safe, pool_context, threads
+from certify.sos.hybrid.system import PolyMode, PolySystem
+from certify.sos.poly.polynomial import Poly
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -33,8 +34,8 @@ def test_a_clarabel_solve_leaves_the_process_single_threaded() -> None:
     """Clarabel's default starts a thread pool a forked worker would inherit dead."""
     got = _fresh("import sys; sys.path.insert(0, 'tests')\n"
                  "from test_sos_first_order import _big_sos\n"
-                 "from certify.sos import clarabel_direct\n"
-                 "from certify.sos.workers import threads, fork_is_safe\n"
+                 "from certify.sos.solve import clarabel_direct\n"
+                 "from certify.sos.decide.workers import threads, fork_is_safe\n"
                  "assert clarabel_direct.solve(_big_sos()).status == 'optimal'\n"
                  "print(threads(), fork_is_safe())")
     assert got == "1 True"
@@ -128,7 +129,7 @@ def test_workers_die_with_their_parent(tmp_path, sig) -> None:
 def test_a_busy_worker_is_killed_when_its_parent_is() -> None:
     """die_with_parent: a worker in a long computation ends with its parent's SIGKILL."""
     code = ("import os, sys, time\n"
-            "from certify.sos.workers import die_with_parent\n"
+            "from certify.sos.decide.workers import die_with_parent\n"
             "pid = os.fork()\n"
             "if pid == 0:\n"
             "    die_with_parent()\n"

@@ -13,9 +13,10 @@ from .common import add_model_options, at_least, model_from_args, positive_fract
 if TYPE_CHECKING:
     from fractions import Fraction
 
-    from certify.sos.cache import ClaimCache
-    from certify.sos.run import Run
-    from certify.sos.single import ConditionResult
+    from certify.sos.cache.store.store import ClaimCache
+
+    from certify.sos.decide.run import Run
+    from certify.sos.decide.single import ConditionResult
 
 HELP = "certify V1/V2 decrease, lift-off and bounds per mode (exact SOS)"
 #: what --help says of the command (argparse refills the lines)
@@ -36,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     if "numpy" not in sys.modules:
         # before the model options import numpy: OpenBLAS without its thread pool (the
         # claims' matrices are small, BLAS is held to one thread anyway), so that this
-        # process has one thread and may fork its --jobs workers (certify/sos/workers.py)
+        # process has one thread and may fork its --jobs workers (certify/sos/decide/workers.py)
         os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     p = sub.add_parser("certify", help=HELP, description=DESCRIPTION)
     add_model_options(p, hopper_controller="paper")
@@ -93,7 +94,7 @@ def claim_cache(args: argparse.Namespace) -> "ClaimCache | None":
 
     A ``--cache-dir`` that cannot be used is bad input (exit 2); a default folder that
     cannot be created (a read-only home) only loses the cache, said on stderr."""
-    from certify.sos.cache import ClaimCache
+    from certify.sos.cache.store.store import ClaimCache
 
     if args.no_cache:
         if args.cache_dir is not None:
@@ -116,7 +117,7 @@ def cache_counts(results: "Sequence[ConditionResult]") -> dict[str, int]:
     """How many claims the cache gave (``rechecked`` exactly, ``researched``: a search
     repeated) and how many were solved (``decided``; ``rejected``: an entry was there but
     did not hold; ``not_stored``: transient, never cached)."""
-    from certify.sos.reuse import RESEARCHED
+    from certify.sos.cache.store.reuse import RESEARCHED
 
     rechecked = sum(r.cache == "hit" for r in results)
     researched = sum(r.cache == RESEARCHED for r in results)
@@ -137,7 +138,7 @@ def cache_summary(results: "Sequence[ConditionResult]", cache: "ClaimCache | Non
 
 def cache_line(results: "Sequence[ConditionResult]", cache: "ClaimCache | None") -> list[str]:
     """What the cache did, in words (empty without a cache)."""
-    from certify.sos.reuse import RESEARCHED
+    from certify.sos.cache.store.reuse import RESEARCHED
 
     if cache is None:
         return []
@@ -159,7 +160,7 @@ def deliver(args: argparse.Namespace, run: "Run", summary: dict[str, object],
             cache: "ClaimCache | None") -> bool:
     """Write ``--out``; with ``--json`` print ``summary`` and the cache's, and say so
     (``True``: nothing else is printed)."""
-    from certify.sos.certificate import write_certificate
+    from certify.sos.files.certificate import write_certificate
 
     if args.out:
         write_certificate(run.certificate(), args.out)
@@ -175,7 +176,7 @@ def closing_lines(args: argparse.Namespace, run: "Run", cache: "ClaimCache | Non
     for line in cache_line(run.results, cache):
         print(line)
     if args.out:
-        from certify.sos.zoo import outside_registry
+        from certify.sos.models.zoo import outside_registry
 
         trust = " --trust-model" if run.origin and outside_registry(run.origin) else ""
         print(f"\ncertificate written to {args.out} (check it with `symhop verify{trust} "
@@ -186,7 +187,7 @@ def closing_lines(args: argparse.Namespace, run: "Run", cache: "ClaimCache | Non
 def run(args: argparse.Namespace) -> int:
     import contextlib
 
-    from certify.sos.polynomial import to_fraction
+    from certify.sos.poly.polynomial import to_fraction
 
     if args.out is not None and not args.out.lower().endswith(".json"):
         raise ValueError(f"--out must end in .json, got {args.out!r}")
@@ -197,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
     with contextlib.ExitStack() as stack:
         scheduler = None
         if args.scheduler is not None:
-            from certify.sos.dispatch import dask_client
+            from certify.sos.decide.dispatch import dask_client
 
             scheduler = stack.enter_context(dask_client(args.scheduler, jobs))
         return run_hopper(args, spec, level, jobs, cache, scheduler)
@@ -206,7 +207,7 @@ def run(args: argparse.Namespace) -> int:
 def run_hopper(args: argparse.Namespace, spec: object, level: "Fraction | None", jobs: int,
                cache: "ClaimCache | None", scheduler: object) -> int:
     """``certify`` on the hopper (its paper claims), or :func:`run_model` for a zoo model."""
-    from certify.sos.hopper import certify_hopper
+    from certify.sos.models.hopper import certify_hopper
 
     from ..models.hopper import HopperSpec
 
@@ -245,7 +246,7 @@ def _status(r: "ConditionResult") -> str:
 def run_model(args: argparse.Namespace, spec: object, jobs: int,
               cache: "ClaimCache | None" = None, scheduler: object = None) -> int:
     """``certify --model NAME`` for a model other than the hopper (energy claims)."""
-    from certify.sos.zoo import certify_model
+    from certify.sos.models.zoo import certify_model
 
     for option, value in (("--level", args.level), ("--mode", args.mode)):
         if value is not None:

@@ -204,7 +204,7 @@ class RegionFile:
 def region_file(path: str) -> RegionFile | None:
     """The file if it is a region certificate, else ``None`` (another kind)."""
     from certify.region.certificate import FORMAT
-    from certify.sos.schema import CertificateInputError, load_strict
+    from certify.sos.files.schema import CertificateInputError, load_strict
 
     try:
         with open(path, encoding="utf-8") as fh:

@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     region = region_file(args.certificate)
     if region is not None:  # a region of attraction (certify.region), not an SOS file
         return run_verify(args, region)
-    from certify.sos.verify import STANDALONE_WARNING, verify_file
+    from certify.sos.files.verify import STANDALONE_WARNING, verify_file
 
     result = verify_file(args.certificate, standalone=args.standalone,
                          trust_model=args.trust_model)
