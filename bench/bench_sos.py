@@ -125,7 +125,7 @@ def hopper_run(jobs: int) -> None:
     import os
 
     from certify.sos.files.verify import verify_data
-    from certify.sos.models.hopper import certify_hopper
+    from certify.sos.models.claims import certify_claims as certify_hopper
     from symhop.hopper import HopperParams, build_hopper, make_controller
 
     t0, c0 = time.perf_counter(), time.process_time()

@@ -24,7 +24,7 @@ def test_registered_without_switches():
 def test_modes_are_exactly_polynomial():
     """The SOS layer extracts the closed loops exactly (it rejects tanh, so `symhop` fails);
     three modes here for time, all 16 in `symhop certify --controller symhop-poly`."""
-    from certify.sos.models.hopper import hopper_polysystem
+    from certify.sos.models.claims import claims_polysystem as hopper_polysystem
 
     names = ["flight", "l1", "l1+l2+r1+r2"]
     ps, _ = hopper_polysystem(build_hopper(P, make_controller("symhop-poly")), names)

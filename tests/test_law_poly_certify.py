@@ -10,9 +10,10 @@ import pytest
 
 from certify.sos.claims.conditions import Condition
 from certify.sos.decide.run import decide_conditions
-from certify.sos.models.hopper import BOX, hopper_polysystem, mode_functions
+from certify.sos.models.claims import claims_of, claims_polysystem, conditions
 from symhop.cli import main
 from symhop.hopper import HopperParams, build_hopper, make_controller
+from symhop.models.hopper_claims import BOX
 
 FOUR = "l1+l2+r1+r2"
 
@@ -56,8 +57,7 @@ def test_four_leg_energy_decrease_is_refuted_by_an_exact_point(hopper):
     """E = e^2/2 does not decrease on four legs everywhere in the domain: the tilted body
     trades rotational and vertical energy.  The counterexample, re-evaluated with the hybrid
     system's own CasADi functions: in the domain and Edot > 0 there."""
-    ps, funcs = hopper_polysystem(hopper, [FOUR])
-    functions, _ = mode_functions(hopper, ps, funcs)
+    ps, functions = claims_polysystem(hopper, [FOUR])
     cond = Condition("decrease", "E", FOUR, valid=True)
     res = decide_conditions(ps, [cond], functions, box=BOX,
                             no_solve="test: refutation only").results[0]
@@ -76,14 +76,12 @@ def test_four_leg_stance_has_the_analytic_rest_equilibrium(hopper):
     """The law is zero at rest (a_z ~ zdot, attitude terms ~ angles and rates), so the body
     can rest on its four springs at z* = z0 - M g / (4 k): the four-leg mode is not left
     from there, the refutation of its "mode left" claim, found exactly."""
-    from certify.sos.models.hopper import default_level, hopper_conditions
-
-    ps, funcs = hopper_polysystem(hopper, [FOUR])
-    functions, sublevel = mode_functions(hopper, ps, funcs)
-    leave = next(c for c in hopper_conditions(ps, functions, default_level(hopper.params),
-                                              hopper.params, sublevel) if c.kind == "leave")
+    claims = claims_of(hopper)
+    ps, functions = claims_polysystem(claims, [FOUR])
+    leave = next(c for c in conditions(claims, ps, functions, claims.level)
+                 if c.kind == "leave")
     # the claim's own refutation search (domain, constraints and the ball B), exact
-    cex = leave.rule.refute(leave, ps, None, None, BOX, 0)  # type: ignore[arg-type]
+    cex = leave.rule.refute(leave, ps, None, None, np.array(BOX), 0)  # type: ignore[arg-type]
     assert cex is not None and cex["kind"] == "equilibrium"
     p = HopperParams()
     z_star = F(p.z0) - F(p.M) * F(p.g) / (4 * F(p.k))  # the doubles, exactly

@@ -50,7 +50,7 @@ def test_every_mode_is_polynomial_and_bounded_by_construction(sat_hopper):
     c0_i <= -ramp u_max / 2, a leg far above the ground, where rho_i < 0):
     |u_i| <= rho_i u_max <= u_max and c_i > 0 for a pressed leg; a saturated leg's input is
     the ramp times a constant."""
-    from certify.sos.models.hopper import hopper_polysystem
+    from certify.sos.models.claims import claims_polysystem as hopper_polysystem
 
     system, model = sat_hopper.system, sat_hopper.model
     ctrl = sat_hopper.controller

@@ -7,8 +7,8 @@ import json
 from fractions import Fraction as F
 
 import pytest
-from certify.sos.cache.store.store import ClaimCache
 
+from certify.sos.cache.store import ClaimCache
 from certify.sos.claims.conditions import Condition
 from certify.sos.decide.run import decide_conditions
 from certify.sos.hybrid.system import PolyMode, PolySystem

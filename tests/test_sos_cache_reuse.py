@@ -11,9 +11,9 @@ import threading
 from fractions import Fraction as F
 
 import pytest
-from certify.sos.cache.store.store import ClaimCache
 from test_sos_cache import CONDS, STATUSES, V, entries, run, system
 
+from certify.sos.cache.store import ClaimCache
 from certify.sos.cache.store import store as cache_mod
 from certify.sos.claims.conditions import Condition
 from certify.sos.decide.run import decide_conditions

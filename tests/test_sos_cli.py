@@ -12,7 +12,7 @@ from cli_run import run
 
 from certify.sos.claims.conditions import Condition
 from certify.sos.decide.run import decide_conditions
-from certify.sos.models.hopper import hopper_polysystem
+from certify.sos.models.claims import claims_polysystem
 from symhop.cli import main
 from symhop.hopper import HopperParams, build_hopper, make_controller
 
@@ -57,8 +57,7 @@ def test_stance_equilibrium_is_the_analytic_one(cert_file):
 
 def test_flight_decrease_is_not_strict():
     hopper = build_hopper(HopperParams(), make_controller("paper", "sign"))
-    ps, funcs = hopper_polysystem(hopper, ["flight|energy-"])
-    functions = {f: {"flight|energy-": p} for f, p in funcs.items()}
+    ps, functions = claims_polysystem(hopper, ["flight|energy-"])
     strict = Condition("decrease", "V1", "flight|energy-", eps=F(1, 1000))
     box = [[0.6, 4.0], [-0.3, 0.3], [-0.3, 0.3], [-5, 5], [-3, 3], [-3, 3]]
     assert decide_conditions(ps, [strict], functions, box=box).results[0].status == "refuted"

@@ -20,7 +20,7 @@ SCRIPT = """
 import json, sys
 from fractions import Fraction as F
 from distributed import Client, LocalCluster
-from certify.sos.cache.store.store import ClaimCache
+from certify.sos.cache.store import ClaimCache
 from certify.sos.claims.conditions import Condition
 from certify.sos.poly.polynomial import Poly
 from certify.sos.decide.run import decide_conditions

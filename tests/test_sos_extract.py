@@ -10,7 +10,7 @@ import pytest
 from certify.sos.hybrid import system as system_module
 from certify.sos.hybrid.casadi_poly import NotPolynomial, casadi_to_polys
 from certify.sos.hybrid.system import poly_of_casadi
-from certify.sos.models.hopper import hopper_polysystem
+from certify.sos.models.claims import claims_polysystem
 from certify.sos.poly.polynomial import Poly
 
 
@@ -57,13 +57,13 @@ def test_hopper_modes_equal_the_sympy_route(monkeypatch: pytest.MonkeyPatch) -> 
     from symhop.hopper import HopperParams, build_hopper, make_controller
 
     hopper_paper = build_hopper(HopperParams(), make_controller("paper", "sign"))
-    fast, funcs = hopper_polysystem(hopper_paper)
+    fast, funcs = claims_polysystem(hopper_paper)
 
     def off(*args: object, **kwargs: object) -> list[Poly]:
         raise NotPolynomial("sympy route forced")
 
     monkeypatch.setattr(system_module, "casadi_to_polys", off)
-    slow, funcs_slow = hopper_polysystem(hopper_paper)
+    slow, funcs_slow = claims_polysystem(hopper_paper)
     assert fast.to_json() == slow.to_json() and funcs == funcs_slow
 
 

@@ -17,7 +17,7 @@ from certify.sos.claims.conditions import Condition
 from certify.sos.decide.run import decide_conditions
 from certify.sos.files.verify import verify_data
 from certify.sos.hybrid.system import PolyMode, PolySystem
-from certify.sos.models.hopper import hopper_polysystem
+from certify.sos.models.claims import claims_polysystem
 from certify.sos.poly.polynomial import Poly
 from symhop.cli import main
 from symhop.hopper import HopperParams, build_hopper, make_controller
@@ -66,7 +66,7 @@ def forge_bound(d):
     genuine proof of the replaced claim (what an attacker with the library would do)."""
     rec = next(r for r in records(d, kind="bound", status="refuted"))
     hopper = build_hopper(HopperParams(), make_controller("paper", "sign"))
-    ps, funcs = hopper_polysystem(hopper, MODES)
+    ps, functions = claims_polysystem(hopper, MODES)
     cond = Condition.from_json(rec["condition"], ps.nx)
     one = Poly.const(ps.nx, 1)
     forged_mode = ps.mode(cond.mode)
@@ -79,7 +79,6 @@ def forge_bound(d):
         ps.guards)
     fake = Condition("bound", cond.function, cond.mode, level=cond.level, constraint=one,
                      constraint_name=cond.constraint_name)
-    functions = {f: {m.name: p for m in ps.modes} for f, p in funcs.items()}
     new = decide_conditions(forged, [fake], functions, falsify=False).results[0]
     assert new.status == "certified"  # the forged claim itself is true: 1 >= 0
     rec.clear()

@@ -64,13 +64,13 @@ def test_the_four_leg_energy_error_is_certified_positive():
     """symhop-poly on four legs: E = e^2/2 >= 0 was undecided (rank-one Gram matrix); it is
     certified now, and the file verifier accepts its record."""
     from certify.sos.claims.proofs import recheck_record
-    from certify.sos.models.hopper import BOX, hopper_polysystem, mode_functions
+    from certify.sos.models.claims import claims_polysystem
     from symhop.hopper import HopperParams, build_hopper, make_controller
+    from symhop.models.hopper_claims import BOX
 
     four = "l1+l2+r1+r2"
     hopper = build_hopper(HopperParams(), make_controller("symhop-poly"))
-    ps, funcs = hopper_polysystem(hopper, [four])
-    functions, _ = mode_functions(hopper, ps, funcs)
+    ps, functions = claims_polysystem(hopper, [four])
     cond = Condition("positivity", "E", four, on_domain=False)
     res = decide_conditions(ps, [cond], functions, box=BOX).results[0]
     assert res.status == "certified", res.reason

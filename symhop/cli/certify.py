@@ -13,8 +13,7 @@ from .common import add_model_options, at_least, model_from_args, positive_fract
 if TYPE_CHECKING:
     from fractions import Fraction
 
-    from certify.sos.cache.store.store import ClaimCache
-
+    from certify.sos.cache.store import ClaimCache
     from certify.sos.decide.run import Run
     from certify.sos.decide.single import ConditionResult
 
@@ -94,7 +93,7 @@ def claim_cache(args: argparse.Namespace) -> "ClaimCache | None":
 
     A ``--cache-dir`` that cannot be used is bad input (exit 2); a default folder that
     cannot be created (a read-only home) only loses the cache, said on stderr."""
-    from certify.sos.cache.store.store import ClaimCache
+    from certify.sos.cache.store import ClaimCache
 
     if args.no_cache:
         if args.cache_dir is not None:
@@ -117,7 +116,7 @@ def cache_counts(results: "Sequence[ConditionResult]") -> dict[str, int]:
     """How many claims the cache gave (``rechecked`` exactly, ``researched``: a search
     repeated) and how many were solved (``decided``; ``rejected``: an entry was there but
     did not hold; ``not_stored``: transient, never cached)."""
-    from certify.sos.cache.store.reuse import RESEARCHED
+    from certify.sos.cache.reuse import RESEARCHED
 
     rechecked = sum(r.cache == "hit" for r in results)
     researched = sum(r.cache == RESEARCHED for r in results)
@@ -138,7 +137,7 @@ def cache_summary(results: "Sequence[ConditionResult]", cache: "ClaimCache | Non
 
 def cache_line(results: "Sequence[ConditionResult]", cache: "ClaimCache | None") -> list[str]:
     """What the cache did, in words (empty without a cache)."""
-    from certify.sos.cache.store.reuse import RESEARCHED
+    from certify.sos.cache.reuse import RESEARCHED
 
     if cache is None:
         return []
@@ -176,7 +175,7 @@ def closing_lines(args: argparse.Namespace, run: "Run", cache: "ClaimCache | Non
     for line in cache_line(run.results, cache):
         print(line)
     if args.out:
-        from certify.sos.models.zoo import outside_registry
+        from certify.sos.models.claims import outside_registry
 
         trust = " --trust-model" if run.origin and outside_registry(run.origin) else ""
         print(f"\ncertificate written to {args.out} (check it with `symhop verify{trust} "
@@ -207,14 +206,13 @@ def run(args: argparse.Namespace) -> int:
 def run_hopper(args: argparse.Namespace, spec: object, level: "Fraction | None", jobs: int,
                cache: "ClaimCache | None", scheduler: object) -> int:
     """``certify`` on the hopper (its paper claims), or :func:`run_model` for a zoo model."""
-    from certify.sos.models.hopper import certify_hopper
+    from certify.sos.models.claims import certify_claims
 
     from ..models.hopper import HopperSpec
 
     if not isinstance(spec, HopperSpec):
         return run_model(args, spec, jobs, cache, scheduler)
-    hopper = spec.the_hopper
-    res = certify_hopper(hopper, cone=args.cone, level=level, modes=args.mode, jobs=jobs,
+    res = certify_claims(spec, cone=args.cone, level=level, modes=args.mode, jobs=jobs,
                          cache=cache, scheduler=scheduler)
     if deliver(args, res.run, res.summary(), cache):
         return 0
@@ -246,14 +244,13 @@ def _status(r: "ConditionResult") -> str:
 def run_model(args: argparse.Namespace, spec: object, jobs: int,
               cache: "ClaimCache | None" = None, scheduler: object = None) -> int:
     """``certify --model NAME`` for a model other than the hopper (energy claims)."""
-    from certify.sos.models.zoo import certify_model
+    from certify.sos.models.claims import certify_claims
 
     for option, value in (("--level", args.level), ("--mode", args.mode)):
         if value is not None:
             raise ValueError(f"{option} applies to the hopper's claims, not --model "
                              f"{args.model}")
-    res = certify_model(spec, cone=args.cone, jobs=jobs, cache=cache,  # type: ignore[arg-type]
-                        scheduler=scheduler)
+    res = certify_claims(spec, cone=args.cone, jobs=jobs, cache=cache, scheduler=scheduler)
     if deliver(args, res.run, res.summary(), cache):
         return 0
     print(f"model {res.model}, cone {res.cone}: "

@@ -92,7 +92,7 @@ def orbit_section(out: Path, progress: Progress, spec: ModelSpec) -> Section:
 def certificates_check(spec: ModelSpec) -> None:
     """The one-line error of a model the energy claims cannot be read for (before any
     section is built): not polynomial, or a mode without an energy."""
-    from certify.sos.models.zoo import model_polysystem
+    from certify.sos.models.claims import claims_polysystem as model_polysystem
 
     model_polysystem(spec)
 
@@ -103,7 +103,7 @@ def certificates_section(out: Path, progress: Progress, spec: ModelSpec) -> Sect
     certificate re-checked against the model rebuilt from its origin."""
     from certify.sos.files.certificate import write_certificate
     from certify.sos.files.verify import verify_file
-    from certify.sos.models.zoo import certify_model
+    from certify.sos.models.claims import certify_claims as certify_model
 
     progress(f"  energy claims of {spec.name} (SOS, exact rounding)")
     res = certify_model(spec)  # a model that is not polynomial is a one-line error

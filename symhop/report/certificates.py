@@ -88,7 +88,7 @@ def _stance(res, kind: str) -> str:
 def build(out: Path, progress: Progress) -> Section:
     from certify.sos.files.certificate import write_certificate
     from certify.sos.files.verify import verify_file
-    from certify.sos.models.hopper import certify_hopper
+    from certify.sos.models.claims import certify_claims as certify_hopper
 
     hopper = build_hopper(HopperParams(), make_controller("paper", "sign"))
     start = time.perf_counter()

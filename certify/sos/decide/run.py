@@ -48,7 +48,7 @@ DEFAULT_EXIT = Template(2, 1)  # the exit function W of a leave condition: a qua
 class Run:
     """The results of :func:`decide_conditions`, and the certificate they make.
 
-    ``origin`` (see :func:`certify.sos.models.hopper.origin`) says which model the system and
+    ``origin`` (see :func:`certify.sos.models.claims.origin`) says which model the system and
     functions were extracted from; without it a certificate can only be checked
     standalone.
     """

@@ -1,8 +1,9 @@
 """Bind a certificate to its model: rebuild what the file claims to be about, and compare.
 
 The ``origin`` of a certificate names the model and everything that selects its
-variant (controller, psi, kinematics, every parameter as the exact decimal it had,
-modes, cone, sublevel, templates).  :func:`regenerate` rebuilds from that alone the
+variant (the model's own naming: a loader target and options, or the hopper's
+controller, psi and kinematics; every parameter; the run's modes, cone, sublevel and
+templates).  :func:`regenerate` rebuilds from that alone the
 polynomial system, the Lyapunov functions and the list of claims, with the code that
 wrote the certificate; :func:`compare` lists every difference, one message each.
 Order does not matter (modes, guards, named sets and claims are compared by name);
@@ -19,43 +20,14 @@ from ..claims.conditions import Condition
 from ..hybrid.system import PolyGuard, PolyMode, PolySystem
 from ..poly.polynomial import Poly
 
-Regenerated = tuple[PolySystem, dict[str, dict[str, Poly]], list[Condition]]
-
-
-def _hopper(origin: Mapping[str, Any], trust_model: bool = False) -> Regenerated:
-    from ..models.hopper import regenerate
-
-    del trust_model  # the hopper is built here, never from code the file names
-    return regenerate(origin)
-
-
-def _zoo(origin: Mapping[str, Any], trust_model: bool = False) -> Regenerated:
-    from ..models.zoo import regenerate
-
-    return regenerate(origin, trust_model)
-
-
-#: model name -> rebuild function; an origin with a loader ``target`` (a zoo model or a
-#: user's model file, :mod:`certify.sos.models.zoo`) is rebuilt through the model loader
-MODELS: dict[str, Callable[..., Regenerated]] = {"hopper": _hopper}
-
-
-def search_box(origin: Mapping[str, Any]) -> Any:
-    """Where the certifier of the model ``origin`` names searched counterexamples and
-    witnesses (an ``(nx, 2)`` array), ``None`` for the default boxes."""
-    if origin.get("model") == "hopper":
-        from ..models.hopper import BOX
-
-        return BOX
-    return None
+#: what :func:`regenerate` rebuilds: the system, its functions, its claims, and where
+#: the certifier searched counterexamples (``None``: the default boxes)
+Regenerated = tuple[PolySystem, dict[str, dict[str, Poly]], list[Condition], Any]
 
 
 def regenerate(origin: Mapping[str, Any], trust_model: bool = False) -> Regenerated:
-    """The system, functions and claims that ``origin`` names (cached: models are pure)."""
-    model = origin["model"]
-    if model not in MODELS and "target" not in origin:
-        raise ValueError(f"unknown model {model!r} (known: {', '.join(sorted(MODELS))}, or "
-                         "an origin with a model loader target)")
+    """What ``origin`` names, built again (:func:`certify.sos.models.claims.regenerate`;
+    cached: models are pure)."""
     return _cached(json.dumps(origin, sort_keys=True), trust_model)
 
 
@@ -63,8 +35,9 @@ def regenerate(origin: Mapping[str, Any], trust_model: bool = False) -> Regenera
 def _cached(origin_json: str, trust_model: bool) -> Regenerated:
     # frozen results (PolySystem, Poly, Condition), so sharing them is safe; the lists
     # and dicts are copied by the callers that keep them
-    origin = json.loads(origin_json)
-    return MODELS.get(origin["model"], _zoo)(origin, trust_model)
+    from ..models.claims import regenerate as rebuild
+
+    return rebuild(json.loads(origin_json), trust_model)
 
 
 def _named(names: tuple[str, ...], polys: tuple[Poly, ...]) -> dict[str, Poly]:

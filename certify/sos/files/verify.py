@@ -44,6 +44,7 @@ from .schema import CertificateInputError, check_format, load_strict, violations
 
 if TYPE_CHECKING:
     from ..decide.single import Settings
+    from .binding import Regenerated
 
 STANDALONE_WARNING = ("STANDALONE: only the file's internal consistency was checked; nothing "
                       "ties its system, functions or claims to any model")
@@ -96,7 +97,10 @@ def verify_data(data: object, standalone: bool = False, where: str = "certificat
     functions = {f: {m: Poly.from_json(system.nx, p) for m, p in per.items()}
                  for f, per in data["functions"].items()}
     conds: dict[str, Condition] = {}
-    st = search_settings(None if standalone else data.get("origin"))
+    from ..decide.single import Settings
+
+    rebuilt, why = (None, "") if standalone else rebuild(data.get("origin"), trust_model)
+    st = Settings(box=None if rebuilt is None else rebuilt[3])  # the certifier's search box
     for rec in data["conditions"]:
         cid = rec["id"]
         try:
@@ -113,20 +117,27 @@ def verify_data(data: object, standalone: bool = False, where: str = "certificat
             continue
         out.checks.append(rederived(judge(rec, cond, system, functions), rec, cond, system,
                                     functions, st))
-    if not standalone:
-        errors, out.rebuilt = bind(data, system, functions, conds, out.notes, trust_model)
-        out.errors += errors
+    if rebuilt is not None:
+        out.rebuilt = True
+        out.errors += bind(data, system, functions, conds, rebuilt, out.notes)
+    elif not standalone:
+        out.errors.append(why)
     return out
 
 
-def search_settings(origin: object) -> Settings:
-    """How the certifier searched the claims of the model ``origin`` names (its box), or
-    the default search (boxes from the sets, :func:`certify.sos.search.falsify.search_boxes`)."""
-    from ..decide.single import Settings
-    from .binding import search_box
+def rebuild(origin: object, trust_model: bool = False) -> tuple[Regenerated | None, str]:
+    """The model ``origin`` names, built again (:func:`certify.sos.files.binding.regenerate`),
+    or ``None`` and why not."""
+    from .binding import regenerate
 
-    box = search_box(origin) if isinstance(origin, Mapping) else None
-    return Settings(box=box)
+    if not isinstance(origin, Mapping):
+        return None, ("the certificate names no model (no origin), so nothing ties it to a "
+                      "system; `symhop verify --standalone` checks its internal consistency "
+                      "only")
+    try:
+        return regenerate(origin, trust_model), ""
+    except ValueError as exc:
+        return None, f"origin: cannot rebuild the model it names: {exc}"
 
 
 def rederived(check: Check, rec: Mapping[str, Any], cond: Condition, system: PolySystem,
@@ -153,29 +164,20 @@ def rederived(check: Check, rec: Mapping[str, Any], cond: Condition, system: Pol
 
 
 def bind(data: Mapping[str, Any], system: PolySystem, functions: Mapping[str, Mapping[str, Poly]],
-         conds: Mapping[str, Condition], notes: list[str], trust_model: bool = False
-         ) -> tuple[list[str], bool]:
-    """Differences between the file and its model, re-extracted (one message each), and
-    whether the model was rebuilt."""
-    from .binding import compare, regenerate
+         conds: Mapping[str, Condition], rebuilt: Regenerated, notes: list[str]) -> list[str]:
+    """Differences between the file and its model, ``rebuilt`` (one message each)."""
+    from .binding import compare
     from .certificate import source_digest
 
-    origin = data.get("origin")
-    if origin is None:
-        return ["the certificate names no model (no origin), so nothing ties it to a system; "
-                "`symhop verify --standalone` checks its internal consistency only"], False
-    try:
-        ref_system, ref_functions, ref_conds = regenerate(origin, trust_model)
-    except ValueError as exc:
-        return [f"origin: cannot rebuild the model it names: {exc}"], False
+    origin = data["origin"]
+    ref_system, ref_functions, ref_conds, _ = rebuilt
     if origin["code"]["source"] != source_digest():
         notes.append("written by other certifier code (source digest differs); the claims "
                      "were re-derived from the model, so this does not matter to the verdict")
     cones = {rec["cone"] for rec in data["conditions"]}
     errors = [f"claims use the cone {c!r}, the origin says {origin['cone']!r}"
               for c in sorted(cones - {origin["cone"]})]
-    return errors + compare(system, functions, conds, ref_system, ref_functions,
-                            ref_conds), True
+    return errors + compare(system, functions, conds, ref_system, ref_functions, ref_conds)
 
 
 def verify_file(path: str | Path, standalone: bool = False,
