@@ -13,8 +13,8 @@ from fractions import Fraction as F
 import pytest
 from test_sos_cache import CONDS, STATUSES, V, entries, run, system
 
+from certify.sos.cache import store as cache_mod
 from certify.sos.cache.store import ClaimCache
-from certify.sos.cache.store import store as cache_mod
 from certify.sos.claims.conditions import Condition
 from certify.sos.decide.run import decide_conditions
 from certify.sos.poly.polynomial import Poly
@@ -218,7 +218,7 @@ def test_each_verdict_is_stored_as_soon_as_it_is_decided(tmp_path, monkeypatch):
 def test_the_code_version_covers_every_source_file_of_the_checker():
     from certify.sos.files.certificate import source_digest, source_files
 
-    root = cache_mod.Path(cache_mod.__file__).parent
+    root = cache_mod.Path(cache_mod.__file__).parents[1]  # certify/sos
     files = source_files()
     assert {p.relative_to(root).as_posix() for p in files} == {
         p.relative_to(root).as_posix() for p in root.rglob("*.py")}

@@ -7,3 +7,5 @@ vacuity and the verdict texts (:mod:`.vacuity`); and the re-derivation of the we
 verdicts, undecided and vacuous, that the verifier and the claim cache share
 (:mod:`.rederive`).
 """
+
+__all__: list[str] = []  # its modules are imported by name

@@ -5,3 +5,5 @@ programs), :func:`~.single.run_single` (one claim with given functions), where c
 run (:mod:`.dispatch`: this process, a pool of workers, or Dask) and the rules for
 worker processes (:mod:`.workers`: fork only when safe, none outlives its parent).
 """
+
+__all__: list[str] = []  # its modules are imported by name

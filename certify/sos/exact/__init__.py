@@ -6,3 +6,5 @@ face of the cone a point lies on (:mod:`.face`, :mod:`.face_rounding`), exact sq
 (:mod:`.squares`), and the exact tests of a Gram matrix in its cone (:mod:`.gram`: LDL^T
 for SOS, diagonal dominance for DSOS and SDSOS).
 """
+
+__all__: list[str] = []  # its modules are imported by name

@@ -5,3 +5,5 @@ the atomic writer and the code digest (:mod:`.certificate`), the binding of a fi
 the model it names, rebuilt and compared (:mod:`.binding`), and ``symhop verify``'s
 check of a whole file (:mod:`.verify`).
 """
+
+__all__: list[str] = []  # its modules are imported by name

@@ -6,3 +6,5 @@ guard function and reset) and :func:`~.system.from_hybrid`, which replays a
 (:mod:`.casadi_poly`).  How numbers are read is decided here, once
 (:data:`~.casadi_poly.NUMBERS`: every double converted exactly to a rational).
 """
+
+__all__: list[str] = []  # its modules are imported by name

@@ -3,3 +3,5 @@
 For a model whose closed loop is polynomial: the list of claims, the functions they are
 about and how a certificate names the model so that ``symhop verify`` can rebuild it.
 """
+
+__all__: list[str] = []  # its modules are imported by name

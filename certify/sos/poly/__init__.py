@@ -6,3 +6,5 @@ unknowns), the monomial bases of Gram matrices (:mod:`.basis`, Newton polytope p
 and fast float evaluation for the numerical searches (:mod:`.fastpoly`).  Nothing here
 knows of claims, solvers or files.
 """
+
+__all__: list[str] = []  # its modules are imported by name

@@ -5,3 +5,5 @@ refutes a ``leave`` claim); :mod:`.witnesses` a rational point of a claim's set 
 proof that a certified claim is not vacuous).  A numerical search only proposes; each
 point is accepted by exact rational arithmetic.
 """
+
+__all__: list[str] = []  # its modules are imported by name

@@ -6,3 +6,5 @@ rows; :mod:`.solvers` chooses how one is solved (Clarabel through its own interf
 :mod:`.scs_direct`; cvxpy otherwise), with the symmetry reduction of :mod:`.symmetry`.
 A :class:`~.solution.Solution` is a candidate only: nothing here proves anything.
 """
+
+__all__: list[str] = []  # its modules are imported by name
