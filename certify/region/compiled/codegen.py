@@ -1,0 +1,179 @@
+"""C for interval and Taylor-series evaluation of a CasADi SX function.
+
+The instruction list of an SX ``Function`` (the one :mod:`certify.symbolic.tape` reads)
+is rewritten in single-assignment form: every operation gets a node of its own (CasADi
+reuses work slots, but Taylor-mode differentiation needs every node's whole series), and
+the C function ``<name>_coef(k, W, K, P)`` computes coefficient ``k`` of every node from
+the coefficients ``<= k`` of its arguments (:file:`c/shr_series.h`).  ``k = 0`` is the
+interval evaluation of the function.
+
+Constants are written as C hexadecimal literals (``float.hex``), so the C constant is
+exactly the graph's double.  Operations are the smooth ones of
+:data:`certify.region.tape.BALL_TABLE` except ``tan`` and ``atan`` (not built here):
+integer powers become chains of squares and products, other powers ``exp(b log a)``
+(the identity :mod:`certify.region.tape` uses), ``sin``/``cos`` and ``tanh`` carry a
+companion series (``cos``/``sin``, ``1 - tanh^2``).  Non-smooth or discrete operations
+(``fabs``, ``sign``, comparisons, ``if_else``) are refused, as in the ball tapes.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+
+import casadi as ca
+
+from certify.symbolic.tape import op_name
+
+__all__ = ["CodegenError", "FieldSource", "field_source"]
+
+
+class CodegenError(ValueError):
+    """A CasADi function that cannot be compiled to rigorous interval C."""
+
+
+_BINARY = {ca.OP_ADD: "shs_add", ca.OP_SUB: "shs_sub", ca.OP_MUL: "shs_mul",
+           ca.OP_DIV: "shs_div"}
+_UNARY = {ca.OP_NEG: "shs_neg", ca.OP_TWICE: "shs_twice", ca.OP_SQ: "shs_sq",
+          ca.OP_INV: "shs_inv", ca.OP_SQRT: "shs_sqrt", ca.OP_EXP: "shs_exp",
+          ca.OP_LOG: "shs_log"}
+_PAIRED = {ca.OP_SIN, ca.OP_COS, ca.OP_TANH}
+_POW = {ca.OP_POW, ca.OP_CONSTPOW}
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class FieldSource:
+    """The generated C of one vector field ``f(x, p)`` (``x`` of size ``nx``)."""
+
+    name: str
+    nx: int
+    np: int
+    nodes: int
+    source: str
+
+
+class _Builder:
+    def __init__(self, name: str, nx: int, npar: int) -> None:
+        self.name = name
+        self.nodes = nx + npar
+        self.lines = [f"  shs_const(R({nx + j}), P[{j}], k);" for j in range(npar)]
+        self.const: dict[int, float] = {}
+
+    def new(self) -> int:
+        self.nodes += 1
+        return self.nodes - 1
+
+    def constant(self, c: float) -> int:
+        if not math.isfinite(c):
+            raise CodegenError(f"{self.name}: the constant {c!r} is not finite")
+        i = self.new()
+        self.const[i] = c
+        self.lines.append(f"  shs_const(R({i}), shr_pt({c.hex()}), k);")
+        return i
+
+    def unary(self, fn: str, a: int) -> int:
+        i = self.new()
+        self.lines.append(f"  {fn}(R({i}), R({a}), k);")
+        return i
+
+    def binary(self, fn: str, a: int, b: int) -> int:
+        i = self.new()
+        self.lines.append(f"  {fn}(R({i}), R({a}), R({b}), k);")
+        return i
+
+    def paired(self, op: int, a: int) -> int:
+        i, aux = self.new(), self.new()
+        if op == ca.OP_TANH:
+            self.lines.append(f"  shs_tanh(R({i}), R({aux}), R({a}), k);")
+        elif op == ca.OP_SIN:
+            self.lines.append(f"  shs_sincos(R({i}), R({aux}), R({a}), k);")
+        else:
+            self.lines.append(f"  shs_sincos(R({aux}), R({i}), R({a}), k);")
+        return i
+
+    def ipow(self, a: int, n: int) -> int:
+        if n == 0:
+            return self.constant(1.0)
+        if n < 0:
+            return self.unary("shs_inv", self.ipow(a, -n))
+        if n == 1:
+            return a
+        if n % 2 == 0:
+            return self.unary("shs_sq", self.ipow(a, n // 2))
+        return self.binary("shs_mul", a, self.ipow(a, n - 1))
+
+    def power(self, a: int, b: int) -> int:
+        c = self.const.get(b)
+        if c is not None and float(c).is_integer() and abs(c) <= 64:
+            return self.ipow(a, int(c))
+        # a^b = exp(b log a) for a > 0 (log refuses a <= 0 with a non-finite enclosure)
+        return self.unary("shs_exp", self.binary("shs_mul", b, self.unary("shs_log", a)))
+
+
+def field_source(f: ca.Function, name: str | None = None) -> FieldSource:
+    """The C of the vector field ``f: (x[, p]) -> xdot`` (an SX function whose single
+    dense output has the size of ``x``).  Raises :class:`CodegenError` naming the first
+    operation or shape that cannot be compiled."""
+    if not isinstance(f, ca.Function) or not f.is_a("SXFunction"):
+        raise CodegenError("f must be a casadi SX Function (built from ca.SX expressions)")
+    cname = name or f.name()
+    if not _NAME.match(cname):
+        raise CodegenError(f"{cname!r} is not a C identifier")
+    if f.n_in() not in (1, 2) or f.n_out() != 1:
+        raise CodegenError(f"{cname}: expected f(x) or f(x, p) with one output, got "
+                           f"{f.n_in()} inputs and {f.n_out()} outputs")
+    nx = f.nnz_in(0)
+    npar = f.nnz_in(1) if f.n_in() == 2 else 0
+    if f.numel_out(0) != nx or f.nnz_out(0) != nx:
+        raise CodegenError(f"{cname}: the output must be dense of the size of x ({nx}), got "
+                           f"{f.nnz_out(0)} nonzeros of {f.numel_out(0)}")
+    b = _Builder(cname, nx, npar)
+    slot: dict[int, int] = {}
+    out = [-1] * nx
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        ins, res = f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_CONST:
+            slot[res[0]] = b.constant(float(f.instruction_constant(k)))
+        elif op == ca.OP_INPUT:
+            slot[res[0]] = ins[1] if ins[0] == 0 else nx + ins[1]
+        elif op == ca.OP_OUTPUT:
+            out[res[1]] = slot[ins[0]]
+        elif op == ca.OP_ASSIGN:
+            slot[res[0]] = slot[ins[0]]
+        elif op in _BINARY:
+            slot[res[0]] = b.binary(_BINARY[op], slot[ins[0]], slot[ins[1]])
+        elif op in _UNARY:
+            slot[res[0]] = b.unary(_UNARY[op], slot[ins[0]])
+        elif op in _PAIRED:
+            slot[res[0]] = b.paired(op, slot[ins[0]])
+        elif op in _POW:
+            slot[res[0]] = b.power(slot[ins[0]], slot[ins[1]])
+        elif op == ca.OP_PARAMETER:
+            raise CodegenError(f"{cname}: free variables are not supported: pass them as inputs")
+        else:
+            raise CodegenError(f"{cname}: unsupported CasADi operation {op_name(op)} "
+                               "(the compiled enclosures need smooth operations)")
+    zero = None
+    for j in range(nx):
+        if out[j] < 0:  # a structural zero
+            zero = b.constant(0.0) if zero is None else zero
+            out[j] = zero
+    ints = ", ".join
+    src = "\n".join([
+        f"/* {cname}: interval Taylor coefficients of a CasADi function (generated) */",
+        f"static const int {cname}_xin[] = {{{ints(str(j) for j in range(nx))}}};",
+        f"static const int {cname}_out[] = {{{ints(str(j) for j in out)}}};",
+        f"static void {cname}_coef(int k, shr_iv *W, int K, const shr_iv *P) {{",
+        "  (void)k; (void)W; (void)K; (void)P;",
+        "#define R(i) (W + (size_t)(i) * K)",
+        *b.lines,
+        "#undef R",
+        "}",
+        f"static const shr_field {cname}_field = {{{b.nodes}, {nx}, {npar}, {cname}_xin, "
+        f"{cname}_out, {cname}_coef}};",
+        f"SHR_API const shr_field *{cname}_get(void) {{ return &{cname}_field; }}",
+        ""])
+    return FieldSource(cname, nx, npar, b.nodes, src)

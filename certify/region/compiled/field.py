@@ -1,0 +1,221 @@
+"""A vector field compiled to interval C, and its validated Taylor steps.
+
+:func:`compile_field` turns an SX function ``f(x, p) -> xdot`` into a
+:class:`CompiledField`; :meth:`CompiledField.step` has the contract of
+:func:`certify.region.taylor.validated_step`: Taylor coefficients ``x_k(X)``
+(``k <= order``) through the box ``X``, an a priori enclosure ``B`` of every solution
+from ``X`` over ``[0, h]`` (``X + [0, h] f(B)`` strictly inside ``B``; ``h`` halved on
+failure), and the Lagrange remainder ``x_{order+1}(B)``, so for every start in ``X`` and
+``s`` in ``[0, h]`` the state is in ``sum_k x_k(X) s^k + x_{order+1}(B) s^{order+1}``
+(:meth:`CompiledStep.at`).  The Taylor coefficients are computed by the automatic
+Taylor method (one pass over the graph per order) instead of Picard iteration on
+series: the same coefficients, in ``O(order^2)`` instead of ``O(order^3)`` work.
+
+Intervals cross the boundary as float arrays of shape ``(n, 2)`` (``lo, hi``);
+:func:`intervals_of` and :func:`balls_of` convert from and to python-flint ``arb``
+(outward, exactly: a double is an exact arb).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import casadi as ca
+import numpy as np
+
+from .codegen import CodegenError, field_source
+from .library import Library, compile_fields
+
+__all__ = ["CompiledField", "CompiledStep", "compile_field", "compile_vectorfield",
+           "intervals_of", "balls_of", "StepFailed"]
+
+_STATUS = {1: "no a priori enclosure down to the shortest step",
+           2: "non-finite Taylor coefficients through the box",
+           3: "invalid arguments", 4: "the rounding mode could not be set"}
+
+
+class StepFailed(RuntimeError):
+    """No validated step could be made (the message says why)."""
+
+
+def _ptr(a: np.ndarray) -> int:
+    return int(a.ctypes.data)
+
+
+def intervals_of(balls: Sequence[Any]) -> np.ndarray:
+    """``(n, 2)`` array of doubles ``[lo, hi]`` containing each ball (outward)."""
+    from flint import arb
+
+    out = np.empty((len(balls), 2))
+    for i, x in enumerate(balls):
+        if not isinstance(x, arb):
+            x = arb(x)
+        if not x.is_finite():
+            out[i] = (-math.inf, math.inf)
+            continue
+        lo, hi = x.lower(), x.upper()
+        flo, fhi = float(lo), float(hi)
+        if arb(flo) > lo:
+            flo = math.nextafter(flo, -math.inf)
+        if arb(fhi) < hi:
+            fhi = math.nextafter(fhi, math.inf)
+        out[i] = (flo, fhi)
+    return out
+
+
+def balls_of(iv: np.ndarray) -> list[Any]:
+    """Balls containing each interval row ``[lo, hi]`` of ``iv``."""
+    from flint import arb
+
+    out = []
+    for lo, hi in np.asarray(iv, dtype=float).reshape(-1, 2):
+        if math.isfinite(lo) and math.isfinite(hi):
+            out.append(arb(float(lo)).union(arb(float(hi))))
+        else:
+            out.append(arb("nan"))
+    return out
+
+
+def _as_iv(x: Any, n: int, what: str) -> np.ndarray:
+    a = np.ascontiguousarray(x, dtype=float)
+    if a.shape == (n,):
+        a = np.stack([a, a], axis=1)
+    if a.shape != (n, 2):
+        raise ValueError(f"{what}: expected {n} intervals as an array of shape ({n}, 2), "
+                         f"got shape {a.shape}")
+    if np.any(a[:, 0] > a[:, 1]) or np.any(np.isnan(a)):
+        raise ValueError(f"{what}: every row must be an interval [lo, hi] with lo <= hi")
+    return np.ascontiguousarray(a)
+
+
+@dataclass(frozen=True)
+class CompiledStep:
+    """A validated Taylor step: coefficients through ``X``, remainder over ``B``."""
+
+    h: float  # the step length (a double, exact)
+    coefficients: np.ndarray  # (order + 1, n, 2): x_k(X)
+    remainder: np.ndarray  # (n, 2): x_{order+1}(B)
+    enclosure: np.ndarray  # (n, 2): B, the states over [0, h]
+    library: Library
+
+    @property
+    def order(self) -> int:
+        return self.coefficients.shape[0] - 1
+
+    def at(self, s: Any) -> np.ndarray:
+        """``(n, 2)`` intervals enclosing ``x(s)`` for every start in ``X``; ``s`` a
+        double or an interval ``(lo, hi)`` inside ``[0, h]``."""
+        pair = [float(s), float(s)] if np.ndim(s) == 0 else np.asarray(s, dtype=float)
+        si = _as_iv(np.reshape(pair, (1, 2)), 1, "s")
+        if si[0, 0] < 0.0 or si[0, 1] > self.h:
+            raise ValueError(f"s must lie in [0, h] = [0, {self.h!r}], got {si[0].tolist()}")
+        n = self.remainder.shape[0]
+        out = np.empty((n, 2))
+        self.library.dll.shr_at(n, self.order, _ptr(self.coefficients), _ptr(self.remainder),
+                                _ptr(si), _ptr(out))
+        return out
+
+    def as_step(self) -> Any:
+        """The same step as a :class:`certify.region.taylor.Step` of arb balls (each
+        ball contains its interval, so every enclosure stays true)."""
+        from flint import arb
+
+        from certify.region.taylor import Step
+
+        coeffs = tuple(tuple(balls_of(row)) for row in self.coefficients)
+        return Step(arb(self.h), coeffs, tuple(balls_of(self.remainder)),
+                    tuple(balls_of(self.enclosure)))
+
+
+class CompiledField:
+    """An autonomous vector field ``f(x, p)`` compiled to interval C.
+
+    Parameters
+    ----------
+    library : Library
+        The loaded library holding the field.
+    name : str
+        The field's name in the library.
+    """
+
+    def __init__(self, library: Library, name: str) -> None:
+        self.library = library
+        self.name = name
+        self._field = ctypes.c_void_p(library.fields[name])
+        sizes = (ctypes.c_int * 3)()
+        library.dll.shr_field_sizes(self._field, ctypes.addressof(sizes))
+        self.nodes, self.nx, self.np = (int(v) for v in sizes)
+
+    def _params(self, p: Any) -> np.ndarray:
+        if self.np == 0:
+            return np.zeros((1, 2))
+        return _as_iv(p, self.np, f"{self.name}: p")
+
+    def eval(self, x: Any, p: Any = ()) -> np.ndarray:
+        """``(nx, 2)`` intervals enclosing ``f`` over the box ``x`` and parameters ``p``
+        (arrays of shape ``(n, 2)``, or of points)."""
+        xi, pi = _as_iv(x, self.nx, f"{self.name}: x"), self._params(p)
+        out = np.empty((self.nx, 2))
+        self._check(self.library.dll.shr_eval(self._field, _ptr(xi), _ptr(pi), _ptr(out)))
+        return out
+
+    def taylor(self, x: Any, p: Any, order: int) -> np.ndarray:
+        """``(order + 1, nx, 2)``: the Taylor coefficients of the solution through every
+        point of the box ``x``."""
+        xi, pi = _as_iv(x, self.nx, f"{self.name}: x"), self._params(p)
+        out = np.empty((order + 1, self.nx, 2))
+        self._check(self.library.dll.shr_taylor(self._field, _ptr(xi), _ptr(pi), int(order),
+                                                _ptr(out)))
+        return out
+
+    def step(self, x: Any, p: Any, h: float, order: int, min_h: float = 1e-9,
+             tries: int = 12, max_width: float = math.inf) -> CompiledStep:
+        """A :class:`CompiledStep` of length at most ``h`` (halved until an a priori
+        enclosure of width at most ``max_width`` exists).  Raises :class:`StepFailed`."""
+        if order < 1 or not h > 0 or not min_h > 0:
+            raise ValueError(f"{self.name}: need order >= 1, h > 0 and min_h > 0, got "
+                             f"order={order}, h={h!r}, min_h={min_h!r}")
+        xi, pi = _as_iv(x, self.nx, f"{self.name}: x"), self._params(p)
+        n = self.nx
+        coeffs = np.empty((order + 1, n, 2))
+        rem, encl = np.empty((n, 2)), np.empty((n, 2))
+        h_out = np.zeros(1)
+        status = self.library.dll.shr_step(self._field, _ptr(xi), _ptr(pi), int(order),
+                                           float(h), float(min_h), int(tries),
+                                           float(max_width), _ptr(h_out), _ptr(coeffs),
+                                           _ptr(rem), _ptr(encl))
+        if status:
+            raise StepFailed(f"{self.name}: {_STATUS.get(status, f'status {status}')} "
+                             f"(h = {h:g}, min_h = {min_h:g})")
+        return CompiledStep(float(h_out[0]), coeffs, rem, encl, self.library)
+
+    def _check(self, status: int) -> None:
+        if status:
+            raise StepFailed(f"{self.name}: {_STATUS.get(status, f'status {status}')}")
+
+
+def compile_field(f: ca.Function, name: str | None = None) -> CompiledField:
+    """The compiled field of the SX function ``f: (x[, p]) -> xdot``."""
+    src = field_source(f, name)
+    return CompiledField(compile_fields([src]), src.name)
+
+
+def compile_vectorfield(field: Any) -> tuple[CompiledField, CompiledField]:
+    """``(f, ext)`` compiled from a :class:`certify.region.flow.Vectorfield` (the same
+    CasADi functions its ball tapes replay), in one library."""
+    fns = [field.f.tape.function, field.ext.tape.function]
+    srcs = [field_source(fn, _cname(fn.name())) for fn in fns]
+    lib = compile_fields(srcs)
+    return CompiledField(lib, srcs[0].name), CompiledField(lib, srcs[1].name)
+
+
+def _cname(name: str) -> str:
+    out = "".join(c if c.isalnum() or c == "_" else "_" for c in name)
+    if not out or out[0].isdigit():
+        out = "f_" + out
+    if not out.isidentifier():
+        raise CodegenError(f"cannot make a C name of {name!r}")
+    return out
