@@ -1,0 +1,141 @@
+"""Benchmark: the compiled validated Taylor step (certify.region.compiled) against the
+arb tape step (certify.region.taylor), both in this process, on the hopper's stance
+flow (symhop law, every leg in contact) from a box around a mid-stance state.
+
+* per step: the C^1 box step (variational system, 42 components) and the C^0 centre
+  step at the same length and order (the arb step's accepted length);
+* per passage: a stance segment of ``--passage`` seconds in C^1 Lohner form
+  (:func:`certify.region.flow.advance` against :func:`certify.region.compiled.flow.
+  advance`; the step rule of the region code, ``crossing._next_h``), which is what a
+  tile passage repeats between its events.
+
+Printed: wall and CPU seconds of each, the load average before and after, the compile
+time (cold: the first build of this graph on this machine; warm: from the cache), and
+the widths of both enclosures (the compiled one must not be much wider).
+
+Run: ``.venv/bin/python bench/bench_region_compiled.py [--box 1e-5] [--order 14]
+[--repeat 3] [--passage 0.005]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import numpy as np
+
+X_MID_STANCE = (0.47, 0.01, -0.01, -7.0, 0.1, -0.1)
+
+
+def _clock() -> tuple[float, float]:
+    return time.perf_counter(), time.process_time()
+
+
+def _since(t: tuple[float, float]) -> tuple[float, float]:
+    w, c = _clock()
+    return w - t[0], c - t[1]
+
+
+def main() -> None:
+    from flint import arb
+
+    from certify.region.compiled import intervals_of
+    from certify.region.compiled.flow import advance as c_advance
+    from certify.region.compiled.flow import compile_flow
+    from certify.region.crossing import _next_h
+    from certify.region.flow import _identity, start
+    from certify.region.flow import advance as a_advance
+    from certify.region.hopper_map import HopperRegion, hopper_tapes
+    from certify.region.taylor import validated_step
+    from symhop.hopper.model import LEGS
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--box", type=float, default=1e-5, help="half-width of the box")
+    ap.add_argument("--order", type=int, default=14)
+    ap.add_argument("--h", type=float, default=0.02, help="first step [s]")
+    ap.add_argument("--tol", type=float, default=1e-15, help="remainder target per step")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--passage", type=float, default=0.005, help="stance segment [s]")
+    args = ap.parse_args()
+    for name in ("box", "h", "tol", "passage"):
+        if not getattr(args, name) > 0:
+            ap.error(f"--{name} must be > 0")
+    if args.order < 1 or args.repeat < 1:
+        ap.error("--order and --repeat must be >= 1")
+    print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
+    tapes, _ = hopper_tapes(HopperRegion())
+    field = tapes.field(frozenset(LEGS))
+    params = tapes.params
+    t = _clock()
+    cfield = compile_flow(field)
+    w, c = _since(t)
+    print(f"compile (or cache load) of f ({cfield.f.nodes} nodes) and ext ({cfield.ext.nodes} "
+          f"nodes): wall {w:.2f} s, CPU {c:.2f} s (this process; gcc runs as a child)")
+    x0 = np.array(X_MID_STANCE)
+    box = [arb(float(v)).union(arb(float(v - args.box))).union(arb(float(v + args.box)))
+           for v in x0]
+    n = len(box)
+    vbox = list(box) + _identity(n)
+    p_iv = intervals_of(params)
+
+    # ---- per step: the C^1 box step and the C^0 centre step ----
+    for label, tape, cf, start_set in (("box step (ext, C^1)", field.ext, cfield.ext, vbox),
+                                       ("centre step (f, C^0)", field.f, cfield.f,
+                                        [arb(float(v)) for v in x0])):
+        t = _clock()
+        for _ in range(args.repeat):
+            ast = validated_step(tape, start_set, params, args.h, args.order)
+        aw, ac = (v / args.repeat for v in _since(t))
+        h = float(ast.h.mid())
+        iv = intervals_of(start_set)
+        reps = max(args.repeat, 20)
+        t = _clock()
+        for _ in range(reps):
+            cst = cf.step(iv, p_iv, h, args.order)
+        cw, cc = (v / reps for v in _since(t))
+        free = cf.step(iv, p_iv, args.h, args.order).h
+        a_end = ast.at(ast.h)
+        c_end = cst.at(cst.h)
+        a_width = np.array([2 * float(b.rad()) for b in a_end])
+        c_width = np.diff(c_end, axis=1).ravel()
+        ratio = float(np.max(c_width / np.maximum(a_width, 1e-300)))
+        print(f"{label}, order {args.order}, h = {h:g} s (the arb step's; the compiled one "
+              f"alone accepts h = {free:g} s):")
+        print(f"  arb tape: wall {aw * 1e3:.1f} ms, CPU {ac * 1e3:.1f} ms per step")
+        print(f"  compiled: wall {cw * 1e3:.3f} ms, CPU {cc * 1e3:.3f} ms per step "
+              f"(x{aw / cw:.0f} wall, x{ac / max(cc, 1e-12):.0f} CPU)")
+        print(f"  widths at h: max arb {a_width.max():.3e}, max compiled {c_width.max():.3e}, "
+              f"largest ratio compiled/arb {ratio:.3f}")
+
+    # ---- per passage: a stance segment in C^1 Lohner form ----
+    results = {}
+    for label, adv_fn, fld in (("arb tape", a_advance, field), ("compiled", c_advance, cfield)):
+        enc, h, tt, steps = start(box), args.h, 0.0, 0
+        t = _clock()
+        while tt < args.passage:
+            adv = adv_fn(fld, enc, params, min(h, args.passage - tt), args.order)
+            tt += float(adv.h.mid())
+            steps += 1
+            enc = adv.end()
+            h = _next_h(adv, args.tol, h)
+        results[label] = (_since(t), steps, enc)
+    (aw, ac), asteps, aenc = results["arb tape"]
+    (cw, cc), csteps, cenc = results["compiled"]
+    a_box = np.array([2 * float(b.rad()) for b in aenc.box])
+    c_box = np.array([2 * float(b.rad()) for b in cenc.box])
+    print(f"stance passage of {args.passage:g} s from a box of half-width {args.box:g} "
+          f"(C^1 Lohner form, Lohner algebra in arb for both):")
+    print(f"  arb tape: {asteps} steps, wall {aw:.2f} s, CPU {ac:.2f} s")
+    print(f"  compiled: {csteps} steps, wall {cw:.2f} s, CPU {cc:.2f} s "
+          f"(x{aw / cw:.1f} wall, x{ac / max(cc, 1e-12):.1f} CPU)")
+    print(f"  final box widths: arb max {a_box.max():.3e}, compiled max {c_box.max():.3e}; "
+          f"per component compiled/arb "
+          f"{', '.join(f'{v:.3f}' for v in c_box / np.maximum(a_box, 1e-300))}")
+    overlap = all(a.overlaps(b) for a, b in zip(aenc.box, cenc.box))
+    print(f"  the two final boxes overlap (enclose the same set): {overlap}")
+    print(f"load average at end: {os.getloadavg()[0]:.2f} (2 cores)")
+
+
+if __name__ == "__main__":
+    main()

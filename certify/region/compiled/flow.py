@@ -1,0 +1,66 @@
+"""C^1 Lohner steps with compiled Taylor steps: :func:`certify.region.flow.advance`'s
+contract, its two validated steps made in C.
+
+:class:`CompiledVectorfield` holds the compiled ``f`` and variational ``ext`` of a
+:class:`certify.region.flow.Vectorfield` (the same CasADi graphs).  :func:`advance`
+makes the centre step and the box step, both of one length (the shorter of the two
+accepted lengths, both recomputed at it when they differ, so the two steps always
+share their length), converts them to :class:`certify.region.taylor.Step` (balls that
+contain the intervals) and returns the :class:`certify.region.flow.Advance`, whose
+Lohner algebra (QR frame, mean-value form) stays in arb.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from .field import CompiledField, StepFailed, compile_vectorfield, intervals_of
+
+__all__ = ["CompiledVectorfield", "compile_flow", "advance"]
+
+
+@dataclass(frozen=True)
+class CompiledVectorfield:
+    """The compiled ``f`` and ``ext`` of a vector field of dimension ``n``."""
+
+    name: str
+    n: int
+    f: CompiledField
+    ext: CompiledField
+
+
+def compile_flow(field: Any) -> CompiledVectorfield:
+    """Compile a :class:`certify.region.flow.Vectorfield` (cached on disk)."""
+    f, ext = compile_vectorfield(field)
+    return CompiledVectorfield(field.name, field.n, f, ext)
+
+
+def advance(field: CompiledVectorfield, enc: Any, params: Sequence[Any], h: float,
+            order: int, min_h: float = 1e-9, max_width: float = math.inf) -> Any:
+    """A :class:`certify.region.flow.Advance` of length at most ``h``: the step of the
+    variational system over ``enc.box`` and of the centre ``C[:, 0]``, in C.  Raises
+    :class:`~certify.region.taylor.StepError` where no step exists down to ``min_h``."""
+    from certify.region.flow import Advance
+    from certify.region.taylor import StepError
+
+    n = field.n
+    p = intervals_of(params)
+    box = intervals_of(list(enc.box))
+    eye = np.eye(n).ravel(order="F")
+    vbox = np.concatenate([box, np.stack([eye, eye], axis=1)])
+    centre = intervals_of([enc.base[i, 0] for i in range(n)])
+    try:
+        bs = field.ext.step(vbox, p, h, order, min_h=min_h, max_width=max_width)
+        cs = field.f.step(centre, p, bs.h, order, min_h=min_h, max_width=max_width)
+        if cs.h != bs.h:
+            bs = field.ext.step(vbox, p, cs.h, order, min_h=min_h, max_width=max_width)
+    except StepFailed as exc:
+        raise StepError(str(exc)) from None
+    if cs.h != bs.h:
+        raise StepError(f"{field.name}: the centre and box steps ended with different "
+                        f"lengths ({cs.h!r}, {bs.h!r})")
+    return Advance(enc, cs.as_step(), bs.as_step())
