@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from typing import Any
 
 import numpy as np
 
@@ -110,7 +111,9 @@ def main() -> None:
 
     # ---- per passage: a stance segment in C^1 Lohner form ----
     results = {}
-    for label, adv_fn, fld in (("arb tape", a_advance, field), ("compiled", c_advance, cfield)):
+    runs: tuple[tuple[str, Any, Any], ...] = (("arb tape", a_advance, field),
+                                              ("compiled", c_advance, cfield))
+    for label, adv_fn, fld in runs:
         enc, h, tt, steps = start(box), args.h, 0.0, 0
         t = _clock()
         while tt < args.passage:
