@@ -9,12 +9,20 @@ flow (symhop law, every leg in contact) from a box around a mid-stance state.
   advance`; the step rule of the region code, ``crossing._next_h``), which is what a
   tile passage repeats between its events.
 
+* per tile passage (``--tile``, on by default): one apex-to-apex enclosure of a level
+  drop tile (``enclose_hopper_box``, half-width ``--tile-box``) by today's region code,
+  once as it is (arb tapes) and twice with its Lohner steps made by the compiled
+  :func:`~certify.region.compiled.flow.advance` (the bench rebinds the name ``advance``
+  in ``certify.region.hopper_map`` and ``certify.region.crossing`` for those runs and
+  restores it after; the window steps, guards and sections stay in arb).  The second
+  compiled run shows the cost once the per-process CasADi graphs are built.
+
 Printed: wall and CPU seconds of each, the load average before and after, the compile
 time (cold: the first build of this graph on this machine; warm: from the cache), and
 the widths of both enclosures (the compiled one must not be much wider).
 
 Run: ``.venv/bin/python bench/bench_region_compiled.py [--box 1e-5] [--order 14]
-[--repeat 3] [--passage 0.005]``.
+[--repeat 3] [--passage 0.005] [--tile-box 1e-4] [--no-tile]``.
 """
 
 from __future__ import annotations
@@ -27,6 +35,8 @@ from typing import Any
 import numpy as np
 
 X_MID_STANCE = (0.47, 0.01, -0.01, -7.0, 0.1, -0.1)
+#: the name the region code calls its Lohner step by (rebound for the compiled runs)
+HOOK = "advance"
 
 
 def _clock() -> tuple[float, float]:
@@ -58,10 +68,13 @@ def main() -> None:
     ap.add_argument("--tol", type=float, default=1e-15, help="remainder target per step")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--passage", type=float, default=0.005, help="stance segment [s]")
+    ap.add_argument("--tile-box", type=float, default=1e-4,
+                    help="half-width of the drop tile (theta, phi, rates) [rad, rad/s]")
+    ap.add_argument("--no-tile", action="store_true", help="skip the tile passages")
     args = ap.parse_args()
-    for name in ("box", "h", "tol", "passage"):
+    for name in ("box", "h", "tol", "passage", "tile_box"):
         if not getattr(args, name) > 0:
-            ap.error(f"--{name} must be > 0")
+            ap.error(f"--{name.replace('_', '-')} must be > 0")
     if args.order < 1 or args.repeat < 1:
         ap.error("--order and --repeat must be >= 1")
     print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
@@ -137,7 +150,61 @@ def main() -> None:
           f"{', '.join(f'{v:.3f}' for v in c_box / np.maximum(a_box, 1e-300))}")
     overlap = all(a.overlaps(b) for a, b in zip(aenc.box, cenc.box))
     print(f"  the two final boxes overlap (enclose the same set): {overlap}")
+    if not args.no_tile:
+        tile_passages(args.tile_box)
     print(f"load average at end: {os.getloadavg()[0]:.2f} (2 cores)")
+
+
+def tile_passages(r: float) -> None:
+    """Today's tile passage (arb) against the same code on compiled Lohner steps."""
+    from flint import arb
+
+    import certify.region.crossing as crossing
+    import certify.region.hopper_map as hopper_map
+    from certify.region.compiled.flow import advance as c_advance
+    from certify.region.compiled.flow import compile_flow
+    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+
+    modules = [m for m in (hopper_map, crossing) if hasattr(m, HOOK)]
+    if len(modules) < 2:
+        print("tile passage: certify.region no longer calls flow.advance by that name; "
+              "not measured")
+        return
+    compiled: dict[str, Any] = {}
+
+    def advance(field: Any, enc: Any, params: Any, h: float, order: int) -> Any:
+        cf = compiled.get(field.name)
+        if cf is None:
+            cf = compiled[field.name] = compile_flow(field)
+        return c_advance(cf, enc, params, h, order)
+
+    box = [arb(3.5)] + [arb(0, r)] * 4
+    spec = HopperRegion()
+    print(f"tile passage (apex to apex, level drop from 3.5 m, half-width {r:g}, "
+          f"{spec.settings}):")
+    originals = [getattr(m, HOOK) for m in modules]
+    widths = {}
+    for label in ("arb tape", "compiled (first, builds)", "compiled (warm)"):
+        if label != "arb tape":
+            for m in modules:
+                setattr(m, HOOK, advance)
+        t = _clock()
+        try:
+            img = enclose_hopper_box(spec, box)
+            what = "enclosed"
+            widths[label] = np.array([2 * float(v.rad()) for v in img.image])
+        except Exception as exc:  # a failed proof is a result, reported as such
+            what = f"FAILED ({type(exc).__name__}: {exc})"
+        finally:
+            for m, a in zip(modules, originals):
+                setattr(m, HOOK, a)
+        w, c = _since(t)
+        print(f"  {label}: {what}, wall {w:.2f} s, CPU {c:.2f} s")
+    if "arb tape" in widths and "compiled (warm)" in widths:
+        ratio = widths["compiled (warm)"] / np.maximum(widths["arb tape"], 1e-300)
+        print(f"  image widths (z, theta, phi, thetadot, phidot): arb "
+              f"{', '.join(f'{v:.2e}' for v in widths['arb tape'])}; compiled/arb "
+              f"{', '.join(f'{v:.3f}' for v in ratio)}")
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ import numpy as np
 from .codegen import CodegenError, field_source
 from .library import Library, compile_fields
 
-__all__ = ["CompiledField", "CompiledStep", "compile_field", "compile_vectorfield",
+__all__ = ["BallStep", "CompiledField", "CompiledStep", "compile_field", "compile_vectorfield",
            "intervals_of", "balls_of", "StepFailed"]
 
 _STATUS = {1: "no a priori enclosure down to the shortest step",
@@ -67,16 +67,22 @@ def intervals_of(balls: Sequence[Any]) -> np.ndarray:
 
 
 def balls_of(iv: np.ndarray) -> list[Any]:
-    """Balls containing each interval row ``[lo, hi]`` of ``iv``."""
+    """Balls containing each interval row ``[lo, hi]`` of ``iv``.
+
+    The ball is ``arb(m, r)`` with ``m`` the float midpoint (exact as a double) and
+    ``r = fl(max(hi - m, m - lo)) (1 + 2^-50) + 2^-1074``: each subtraction is rounded to
+    nearest (relative error <= 2^-53), so ``r`` bounds the exact half-width."""
     from flint import arb
 
-    out = []
-    for lo, hi in np.asarray(iv, dtype=float).reshape(-1, 2):
-        if math.isfinite(lo) and math.isfinite(hi):
-            out.append(arb(float(lo)).union(arb(float(hi))))
-        else:
-            out.append(arb("nan"))
-    return out
+    a = np.asarray(iv, dtype=float).reshape(-1, 2)
+    lo, hi = a[:, 0], a[:, 1]
+    with np.errstate(all="ignore"):
+        mid = 0.5 * lo + 0.5 * hi  # no overflow; any double is a valid centre
+        rad = np.maximum(hi - mid, mid - lo) * (1 + 2.0 ** -50) + 2.0 ** -1074
+        rad[lo == hi] = 0.0  # a point stays an exact ball
+    ok = np.isfinite(lo) & np.isfinite(hi) & np.isfinite(rad)
+    nan = arb("nan")
+    return [arb(m, r) if g else nan for m, r, g in zip(mid.tolist(), rad.tolist(), ok.tolist())]
 
 
 def _as_iv(x: Any, n: int, what: str) -> np.ndarray:
@@ -106,17 +112,26 @@ class CompiledStep:
         return self.coefficients.shape[0] - 1
 
     def at(self, s: Any) -> np.ndarray:
-        """``(n, 2)`` intervals enclosing ``x(s)`` for every start in ``X``; ``s`` a
-        double or an interval ``(lo, hi)`` inside ``[0, h]``."""
+        """``(n, 2)`` intervals enclosing ``x(s)`` for every start in ``X`` and every
+        ``s`` in ``S`` within ``[0, h]`` (``S`` a double or an interval ``(lo, hi)``
+        meeting ``[0, h]``).  The step proves nothing outside ``[0, h]``, so ``S`` is
+        cut to it: a ball of times ``arb(0).union(h)`` reaches below 0 by a rounding of
+        its radius, and those instants are not times of this step."""
         pair = [float(s), float(s)] if np.ndim(s) == 0 else np.asarray(s, dtype=float)
         si = _as_iv(np.reshape(pair, (1, 2)), 1, "s")
-        if si[0, 0] < 0.0 or si[0, 1] > self.h:
-            raise ValueError(f"s must lie in [0, h] = [0, {self.h!r}], got {si[0].tolist()}")
+        if si[0, 1] < 0.0 or si[0, 0] > self.h:
+            raise ValueError(f"s must meet [0, h] = [0, {self.h!r}], got {si[0].tolist()}")
+        si[0] = (max(si[0, 0], 0.0), min(si[0, 1], self.h))
         n = self.remainder.shape[0]
         out = np.empty((n, 2))
         self.library.dll.shr_at(n, self.order, _ptr(self.coefficients), _ptr(self.remainder),
                                 _ptr(si), _ptr(out))
         return out
+
+    def ball_step(self) -> "BallStep":
+        """The step as :class:`certify.region.taylor.Step` sees it (``h``, remainder,
+        enclosure and ``at`` in arb balls), evaluated in C: only results are converted."""
+        return BallStep(self)
 
     def as_step(self) -> Any:
         """The same step as a :class:`certify.region.taylor.Step` of arb balls (each
@@ -128,6 +143,31 @@ class CompiledStep:
         coeffs = tuple(tuple(balls_of(row)) for row in self.coefficients)
         return Step(arb(self.h), coeffs, tuple(balls_of(self.remainder)),
                     tuple(balls_of(self.enclosure)))
+
+
+class BallStep:
+    """A :class:`CompiledStep` with the interface of :class:`certify.region.taylor.Step`
+    (what :class:`certify.region.flow.Advance` reads): ``at(s)`` takes an arb ``s``,
+    encloses it outward in doubles, runs the Horner sum in C and returns balls
+    containing the result intervals.  Coefficients are converted only when read."""
+
+    def __init__(self, step: CompiledStep) -> None:
+        from flint import arb
+
+        self.step = step
+        self.h = arb(step.h)
+        self.remainder = tuple(balls_of(step.remainder))
+        self.enclosure = tuple(balls_of(step.enclosure))
+        self._coefficients: tuple[tuple[Any, ...], ...] | None = None
+
+    @property
+    def coefficients(self) -> tuple[tuple[Any, ...], ...]:
+        if self._coefficients is None:
+            self._coefficients = tuple(tuple(balls_of(r)) for r in self.step.coefficients)
+        return self._coefficients
+
+    def at(self, s: Any) -> list[Any]:
+        return balls_of(self.step.at(intervals_of([s])[0]))
 
 
 class CompiledField:

@@ -3,11 +3,12 @@ contract, its two validated steps made in C.
 
 :class:`CompiledVectorfield` holds the compiled ``f`` and variational ``ext`` of a
 :class:`certify.region.flow.Vectorfield` (the same CasADi graphs).  :func:`advance`
-makes the centre step and the box step, both of one length (the shorter of the two
-accepted lengths, both recomputed at it when they differ, so the two steps always
-share their length), converts them to :class:`certify.region.taylor.Step` (balls that
-contain the intervals) and returns the :class:`certify.region.flow.Advance`, whose
-Lohner algebra (QR frame, mean-value form) stays in arb.
+makes the box step and the centre step with one length (the shorter accepted length;
+the box step is redone at it when the centre step was shortened, and equal lengths are
+checked) and returns the :class:`certify.region.flow.Advance` of the two, each wrapped
+as a :class:`~certify.region.compiled.field.BallStep` (the interface of
+:class:`certify.region.taylor.Step`, its sums evaluated in C).  The Lohner algebra
+(QR frame, mean-value form) stays in arb.
 """
 
 from __future__ import annotations
@@ -63,4 +64,4 @@ def advance(field: CompiledVectorfield, enc: Any, params: Sequence[Any], h: floa
     if cs.h != bs.h:
         raise StepError(f"{field.name}: the centre and box steps ended with different "
                         f"lengths ({cs.h!r}, {bs.h!r})")
-    return Advance(enc, cs.as_step(), bs.as_step())
+    return Advance(enc, cs.ball_step(), bs.ball_step())  # type: ignore[arg-type]
