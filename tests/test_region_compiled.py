@@ -240,3 +240,30 @@ def test_powers_structural_zeros_and_constants_are_compiled_exactly():
     assert got[1].tolist() == [0.0, 0.0]
     assert intervals_of([arb(third)])[0].tolist() == [third, third]
     assert math.isfinite(got[2][1] - got[2][0]) and got[2][1] - got[2][0] < 1e-14
+
+
+def test_compiled_tapes_of_the_hoppers_guards_and_jacobian_contain_arbs_values():
+    from certify.region.compiled.function import compile_tapes
+    from certify.region.hopper_map import HopperRegion, hopper_tapes
+    from symhop.hopper.model import LEGS
+
+    tapes, _ = hopper_tapes(HopperRegion())
+    _, field, x0, p = FIELDS[0]
+    arb_tapes = [*tapes.guard(frozenset(LEGS), "l1"), *tapes.guard(frozenset(), "r2"),
+                 field.jac]
+    compiled = compile_tapes([t.tape.function for t in arb_tapes])
+    pb = [arb(v) for v in p]
+    for ta, tc in zip(arb_tapes, compiled):
+        assert tc.n_out == ta.n_out
+        for _ in range(3):
+            pt = x0 + RNG.uniform(-0.01, 0.01, x0.size)
+            box = [arb(float(v)).union(arb(float(v + 1e-4))) for v in pt]
+            got = tc(box, pb)
+            for _ in range(3):
+                q = [arb(float(v) + float(RNG.uniform(0, 1e-4))) for v in pt]
+                q = [v if v.upper() <= b.upper() else b.upper() for v, b in zip(q, box)]
+                want = ta(q, pb)
+                for wo, go in zip(want, got):
+                    assert all(g.contains(w) for w, g in zip(wo, go)), ta.name
+    with pytest.raises(ValueError, match="expected 2 inputs"):
+        compiled[0]([arb(0)] * 6)

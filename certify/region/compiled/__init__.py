@@ -4,7 +4,10 @@
 CasADi graph the ball tapes of :mod:`certify.region.tape` replay) on intervals and on
 truncated Taylor series with interval coefficients; :func:`compile_field` compiles it
 (gcc, cached) and :meth:`CompiledField.step` makes a validated Taylor step with the
-contract of :func:`certify.region.taylor.validated_step`.
+contract of :func:`certify.region.taylor.validated_step`;
+:func:`certify.region.compiled.flow.advance` is :func:`certify.region.flow.advance` on
+those steps, and :func:`compile_tapes` gives any SX function (guards, Jacobians) the
+call of a ball tape, evaluated in C.
 
 Why the arithmetic is sound
 ---------------------------
@@ -79,7 +82,7 @@ and exact rationals, and the compiled enclosures of the hopper's and the zoo mod
 flows with the arb tapes and with float trajectories.
 """
 
-from .codegen import CodegenError, FieldSource, field_source
+from .codegen import CodegenError, FieldSource, field_source, function_source
 from .field import (
     CompiledField,
     CompiledStep,
@@ -89,8 +92,9 @@ from .field import (
     compile_vectorfield,
     intervals_of,
 )
+from .function import CompiledTape, compile_tapes
 from .library import Library, compile_fields
 
-__all__ = ["CodegenError", "FieldSource", "field_source", "CompiledField", "CompiledStep",
-           "StepFailed", "balls_of", "compile_field", "compile_vectorfield", "intervals_of",
-           "Library", "compile_fields"]
+__all__ = ["CodegenError", "FieldSource", "field_source", "function_source", "CompiledField",
+           "CompiledStep", "StepFailed", "balls_of", "compile_field", "compile_vectorfield",
+           "intervals_of", "CompiledTape", "compile_tapes", "Library", "compile_fields"]

@@ -26,7 +26,7 @@ import casadi as ca
 
 from certify.symbolic.tape import op_name
 
-__all__ = ["CodegenError", "FieldSource", "field_source"]
+__all__ = ["CodegenError", "FieldSource", "field_source", "function_source"]
 
 
 class CodegenError(ValueError):
@@ -45,13 +45,15 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 @dataclass(frozen=True)
 class FieldSource:
-    """The generated C of one vector field ``f(x, p)`` (``x`` of size ``nx``)."""
+    """The generated C of one vector field ``f(x, p)`` (``x`` of size ``nx``) or of one
+    function evaluated on intervals (:func:`function_source`)."""
 
     name: str
     nx: int
     np: int
     nodes: int
     source: str
+    nout: int  # the outputs' total size (nx for a vector field)
 
 
 class _Builder:
@@ -116,11 +118,7 @@ def field_source(f: ca.Function, name: str | None = None) -> FieldSource:
     """The C of the vector field ``f: (x[, p]) -> xdot`` (an SX function whose single
     dense output has the size of ``x``).  Raises :class:`CodegenError` naming the first
     operation or shape that cannot be compiled."""
-    if not isinstance(f, ca.Function) or not f.is_a("SXFunction"):
-        raise CodegenError("f must be a casadi SX Function (built from ca.SX expressions)")
-    cname = name or f.name()
-    if not _NAME.match(cname):
-        raise CodegenError(f"{cname!r} is not a C identifier")
+    cname = _check(f, name)
     if f.n_in() not in (1, 2) or f.n_out() != 1:
         raise CodegenError(f"{cname}: expected f(x) or f(x, p) with one output, got "
                            f"{f.n_in()} inputs and {f.n_out()} outputs")
@@ -129,18 +127,50 @@ def field_source(f: ca.Function, name: str | None = None) -> FieldSource:
     if f.numel_out(0) != nx or f.nnz_out(0) != nx:
         raise CodegenError(f"{cname}: the output must be dense of the size of x ({nx}), got "
                            f"{f.nnz_out(0)} nonzeros of {f.numel_out(0)}")
+    return _source(f, cname, [0, nx], nx, npar)
+
+
+def function_source(f: ca.Function, name: str | None = None) -> FieldSource:
+    """The C of any SX function with dense outputs, for interval evaluation: its inputs
+    concatenated are the field's ``x`` (``nx`` their total size, no ``p``), its outputs
+    concatenated the field's outputs (``nout``)."""
+    cname = _check(f, name)
+    for i in range(f.n_out()):
+        if f.nnz_out(i) != f.numel_out(i):
+            raise CodegenError(f"{cname}: output {i} is sparse; densify it first")
+    sizes = [f.nnz_in(i) for i in range(f.n_in())]
+    offsets = [sum(sizes[:i]) for i in range(len(sizes))]
+    return _source(f, cname, offsets, sum(sizes), 0)
+
+
+def _check(f: ca.Function, name: str | None) -> str:
+    if not isinstance(f, ca.Function) or not f.is_a("SXFunction"):
+        raise CodegenError("f must be a casadi SX Function (built from ca.SX expressions)")
+    cname = name or f.name()
+    if not _NAME.match(cname):
+        raise CodegenError(f"{cname!r} is not a C identifier")
+    return cname
+
+
+def _source(f: ca.Function, cname: str, in_offsets: list[int], nx: int,
+            npar: int) -> FieldSource:
+    """``in_offsets[i]``: the node of nonzero 0 of input ``i`` (state nodes ``< nx``,
+    parameter nodes ``nx .. nx + npar - 1``)."""
     b = _Builder(cname, nx, npar)
+    out_sizes = [f.nnz_out(i) for i in range(f.n_out())]
+    out_offsets = [sum(out_sizes[:i]) for i in range(len(out_sizes))]
+    nout = sum(out_sizes)
     slot: dict[int, int] = {}
-    out = [-1] * nx
+    out = [-1] * nout
     for k in range(f.n_instructions()):
         op = f.instruction_id(k)
         ins, res = f.instruction_input(k), f.instruction_output(k)
         if op == ca.OP_CONST:
             slot[res[0]] = b.constant(float(f.instruction_constant(k)))
         elif op == ca.OP_INPUT:
-            slot[res[0]] = ins[1] if ins[0] == 0 else nx + ins[1]
+            slot[res[0]] = in_offsets[ins[0]] + ins[1]
         elif op == ca.OP_OUTPUT:
-            out[res[1]] = slot[ins[0]]
+            out[out_offsets[res[0]] + res[1]] = slot[ins[0]]
         elif op == ca.OP_ASSIGN:
             slot[res[0]] = slot[ins[0]]
         elif op in _BINARY:
@@ -157,23 +187,23 @@ def field_source(f: ca.Function, name: str | None = None) -> FieldSource:
             raise CodegenError(f"{cname}: unsupported CasADi operation {op_name(op)} "
                                "(the compiled enclosures need smooth operations)")
     zero = None
-    for j in range(nx):
+    for j in range(nout):
         if out[j] < 0:  # a structural zero
             zero = b.constant(0.0) if zero is None else zero
             out[j] = zero
     ints = ", ".join
     src = "\n".join([
         f"/* {cname}: interval Taylor coefficients of a CasADi function (generated) */",
-        f"static const int {cname}_xin[] = {{{ints(str(j) for j in range(nx))}}};",
-        f"static const int {cname}_out[] = {{{ints(str(j) for j in out)}}};",
+        f"static const int {cname}_xin[] = {{{ints(str(j) for j in range(nx)) or '0'}}};",
+        f"static const int {cname}_out[] = {{{ints(str(j) for j in out) or '0'}}};",
         f"static void {cname}_coef(int k, shr_iv *W, int K, const shr_iv *P) {{",
         "  (void)k; (void)W; (void)K; (void)P;",
         "#define R(i) (W + (size_t)(i) * K)",
         *b.lines,
         "#undef R",
         "}",
-        f"static const shr_field {cname}_field = {{{b.nodes}, {nx}, {npar}, {cname}_xin, "
-        f"{cname}_out, {cname}_coef}};",
+        f"static const shr_field {cname}_field = {{{b.nodes}, {nx}, {npar}, {nout}, "
+        f"{cname}_xin, {cname}_out, {cname}_coef}};",
         f"SHR_API const shr_field *{cname}_get(void) {{ return &{cname}_field; }}",
         ""])
-    return FieldSource(cname, nx, npar, b.nodes, src)
+    return FieldSource(cname, nx, npar, b.nodes, src, nout)

@@ -185,9 +185,9 @@ class CompiledField:
         self.library = library
         self.name = name
         self._field = ctypes.c_void_p(library.fields[name])
-        sizes = (ctypes.c_int * 3)()
+        sizes = (ctypes.c_int * 4)()
         library.dll.shr_field_sizes(self._field, ctypes.addressof(sizes))
-        self.nodes, self.nx, self.np = (int(v) for v in sizes)
+        self.nodes, self.nx, self.np, self.nout = (int(v) for v in sizes)
 
     def _params(self, p: Any) -> np.ndarray:
         if self.np == 0:
@@ -195,10 +195,10 @@ class CompiledField:
         return _as_iv(p, self.np, f"{self.name}: p")
 
     def eval(self, x: Any, p: Any = ()) -> np.ndarray:
-        """``(nx, 2)`` intervals enclosing ``f`` over the box ``x`` and parameters ``p``
-        (arrays of shape ``(n, 2)``, or of points)."""
+        """``(nout, 2)`` intervals enclosing ``f`` over the box ``x`` and parameters
+        ``p`` (arrays of shape ``(n, 2)``, or of points)."""
         xi, pi = _as_iv(x, self.nx, f"{self.name}: x"), self._params(p)
-        out = np.empty((self.nx, 2))
+        out = np.empty((self.nout, 2))
         self._check(self.library.dll.shr_eval(self._field, _ptr(xi), _ptr(pi), _ptr(out)))
         return out
 

@@ -17,9 +17,9 @@
 
 
 typedef struct {
-  int nn, nx, np;
+  int nn, nx, np, nout;
   const int *xin; /* node of state component j */
-  const int *out; /* node of output component j */
+  const int *out; /* node of output component j (nout of them; nout = nx for a field) */
   void (*coef)(int k, shr_iv *W, int K, const shr_iv *P);
 } shr_field;
 
@@ -55,7 +55,7 @@ static void shr_series(const shr_field *F, const shr_iv *x0, const shr_iv *P, in
 static void shr_f(const shr_field *F, const shr_iv *x, const shr_iv *P, shr_iv *W, shr_iv *fx) {
   for (int j = 0; j < F->nx; j++) W[F->xin[j]] = x[j];
   F->coef(0, W, 1, P);
-  for (int j = 0; j < F->nx; j++) fx[j] = W[F->out[j]];
+  for (int j = 0; j < F->nout; j++) fx[j] = W[F->out[j]];
 }
 
 /* Picard-Lindeloef: a box B with X + [0, h] f(B) inside the interior of B, so every
@@ -93,7 +93,7 @@ SHR_WORK int shr_step_work(const shr_field *F, const shr_iv *X, const shr_iv *P,
                            double h, double h_min, int tries, double max_width,
                            double *h_out, shr_iv *coeffs, shr_iv *rem, shr_iv *encl) {
   int n = F->nx, K = order + 2;
-  if (order < 0 || !(h > 0.0) || !(h_min > 0.0)) return SHR_BAD_ARGS;
+  if (order < 0 || !(h > 0.0) || !(h_min > 0.0) || F->nout != F->nx) return SHR_BAD_ARGS;
   shr_iv *W = malloc(sizeof(shr_iv) * ((size_t)F->nn * K + n));
   if (!W) return SHR_BAD_ARGS;
   shr_iv *fb = W + (size_t)F->nn * K;
@@ -127,6 +127,7 @@ SHR_WORK int shr_step_work(const shr_field *F, const shr_iv *X, const shr_iv *P,
 SHR_WORK int shr_series_work(const shr_field *F, const shr_iv *X, const shr_iv *P, int order,
                              shr_iv *coeffs) {
   int n = F->nx, K = order + 1;
+  if (F->nout != F->nx) return SHR_BAD_ARGS;
   shr_iv *W = malloc(sizeof(shr_iv) * (size_t)F->nn * K);
   if (!W) return SHR_BAD_ARGS;
   shr_series(F, X, P, order, W, K);
@@ -213,7 +214,7 @@ SHR_API int shr_selftest(void) {
   SHR_ROUNDED(shr_selftest_work(&one, &three));
 }
 SHR_API int shr_field_sizes(const shr_field *F, int *sizes) {
-  sizes[0] = F->nn; sizes[1] = F->nx; sizes[2] = F->np;
+  sizes[0] = F->nn; sizes[1] = F->nx; sizes[2] = F->np; sizes[3] = F->nout;
   return SHR_OK;
 }
 
