@@ -9,7 +9,9 @@ flow (symhop law, every leg in contact) from a box around a mid-stance state.
   advance`; the step rule of the region code, ``crossing._next_h``), which is what a
   tile passage repeats between its events.
 
-* per tile passage (``--tile``, on by default): one apex-to-apex enclosure of a level
+* a whole Van der Pol region proof (``certify_region``, ``--vdp-boxes`` boxes, one
+  process) as it is and with its Lohner steps compiled;
+* per tile passage (on unless ``--no-tile``): one apex-to-apex enclosure of a level
   drop tile (``enclose_hopper_box``, half-width ``--tile-box``) by today's region code,
   once as it is (arb tapes) and twice with its Lohner steps made by the compiled
   :func:`~certify.region.compiled.flow.advance` (the bench rebinds the name ``advance``
@@ -22,15 +24,16 @@ time (cold: the first build of this graph on this machine; warm: from the cache)
 the widths of both enclosures (the compiled one must not be much wider).
 
 Run: ``.venv/bin/python bench/bench_region_compiled.py [--box 1e-5] [--order 14]
-[--repeat 3] [--passage 0.005] [--tile-box 1e-4] [--no-tile]``.
+[--repeat 3] [--passage 0.005] [--tile-box 1e-4] [--no-tile] [--vdp-boxes 4]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import time
-from typing import Any
+from typing import Any, Iterator, Sequence
 
 import numpy as np
 
@@ -71,12 +74,13 @@ def main() -> None:
     ap.add_argument("--tile-box", type=float, default=1e-4,
                     help="half-width of the drop tile (theta, phi, rates) [rad, rad/s]")
     ap.add_argument("--no-tile", action="store_true", help="skip the tile passages")
+    ap.add_argument("--vdp-boxes", type=int, default=4, help="Van der Pol boxes")
     args = ap.parse_args()
     for name in ("box", "h", "tol", "passage", "tile_box"):
         if not getattr(args, name) > 0:
             ap.error(f"--{name.replace('_', '-')} must be > 0")
-    if args.order < 1 or args.repeat < 1:
-        ap.error("--order and --repeat must be >= 1")
+    if args.order < 1 or args.repeat < 1 or args.vdp_boxes < 1:
+        ap.error("--order, --repeat and --vdp-boxes must be >= 1")
     print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
     tapes, _ = hopper_tapes(HopperRegion())
     field = tapes.field(frozenset(LEGS))
@@ -150,26 +154,19 @@ def main() -> None:
           f"{', '.join(f'{v:.3f}' for v in c_box / np.maximum(a_box, 1e-300))}")
     overlap = all(a.overlaps(b) for a, b in zip(aenc.box, cenc.box))
     print(f"  the two final boxes overlap (enclose the same set): {overlap}")
+    van_der_pol(args.vdp_boxes)
     if not args.no_tile:
         tile_passages(args.tile_box)
     print(f"load average at end: {os.getloadavg()[0]:.2f} (2 cores)")
 
 
-def tile_passages(r: float) -> None:
-    """Today's tile passage (arb) against the same code on compiled Lohner steps."""
-    from flint import arb
-
-    import certify.region.crossing as crossing
-    import certify.region.hopper_map as hopper_map
+@contextlib.contextmanager
+def compiled_steps(modules: Sequence[Any]) -> Iterator[None]:
+    """Inside: the name ``advance`` in ``modules`` is the compiled Lohner step (each
+    vector field compiled once, on first use); restored on exit."""
     from certify.region.compiled.flow import advance as c_advance
     from certify.region.compiled.flow import compile_flow
-    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
 
-    modules = [m for m in (hopper_map, crossing) if hasattr(m, HOOK)]
-    if len(modules) < 2:
-        print("tile passage: certify.region no longer calls flow.advance by that name; "
-              "not measured")
-        return
     compiled: dict[str, Any] = {}
 
     def advance(field: Any, enc: Any, params: Any, h: float, order: int) -> Any:
@@ -178,26 +175,45 @@ def tile_passages(r: float) -> None:
             cf = compiled[field.name] = compile_flow(field)
         return c_advance(cf, enc, params, h, order)
 
+    originals = [getattr(m, HOOK) for m in modules]
+    for m in modules:
+        setattr(m, HOOK, advance)
+    try:
+        yield
+    finally:
+        for m, a in zip(modules, originals):
+            setattr(m, HOOK, a)
+
+
+def tile_passages(r: float) -> None:
+    """Today's tile passage (arb) against the same code on compiled Lohner steps."""
+    from flint import arb
+
+    import certify.region.crossing as crossing
+    import certify.region.hopper_map as hopper_map
+    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+
+    modules = [m for m in (hopper_map, crossing) if hasattr(m, HOOK)]
+    if len(modules) < 2:
+        print("tile passage: certify.region no longer calls flow.advance by that name; "
+              "not measured")
+        return
     box = [arb(3.5)] + [arb(0, r)] * 4
     spec = HopperRegion()
     print(f"tile passage (apex to apex, level drop from 3.5 m, half-width {r:g}, "
           f"{spec.settings}):")
-    originals = [getattr(m, HOOK) for m in modules]
     widths = {}
     for label in ("arb tape", "compiled (first, builds)", "compiled (warm)"):
-        if label != "arb tape":
-            for m in modules:
-                setattr(m, HOOK, advance)
         t = _clock()
-        try:
-            img = enclose_hopper_box(spec, box)
-            what = "enclosed"
-            widths[label] = np.array([2 * float(v.rad()) for v in img.image])
-        except Exception as exc:  # a failed proof is a result, reported as such
-            what = f"FAILED ({type(exc).__name__}: {exc})"
-        finally:
-            for m, a in zip(modules, originals):
-                setattr(m, HOOK, a)
+        with contextlib.ExitStack() as stack:
+            if label != "arb tape":
+                stack.enter_context(compiled_steps(modules))
+            try:
+                img = enclose_hopper_box(spec, box)
+                what = f"enclosed, return time {img.time.str(6)}"
+                widths[label] = np.array([2 * float(v.rad()) for v in img.image])
+            except Exception as exc:  # a failed proof is a result, reported as such
+                what = f"FAILED ({type(exc).__name__}: {exc})"
         w, c = _since(t)
         print(f"  {label}: {what}, wall {w:.2f} s, CPU {c:.2f} s")
     if "arb tape" in widths and "compiled (warm)" in widths:
@@ -205,6 +221,26 @@ def tile_passages(r: float) -> None:
         print(f"  image widths (z, theta, phi, thetadot, phidot): arb "
               f"{', '.join(f'{v:.2e}' for v in widths['arb tape'])}; compiled/arb "
               f"{', '.join(f'{v:.3f}' for v in ratio)}")
+
+
+def van_der_pol(n: int) -> None:
+    """certify_region on Van der Pol (mu = 1, x* +- 0.02 in n boxes, one process) as
+    it is and with its Lohner steps compiled: the whole proof, both ways."""
+    import certify.region.crossing as crossing
+    from certify.region import VanDerPol, certify_region
+
+    x_star = 2.00861986087484
+    print(f"van der pol region proof, x* +- 0.02 in {n} boxes, 1 process:")
+    for label in ("arb tape", "compiled"):
+        t = _clock()
+        with contextlib.ExitStack() as stack:
+            if label == "compiled":
+                stack.enter_context(compiled_steps([crossing]))
+            res = certify_region(VanDerPol(), [x_star - 0.02], [x_star + 0.02], [n],
+                                 np.eye(1), workers=1, progress=False)
+        w, c = _since(t)
+        print(f"  {label}: certified {res.certified}, |DP| <= {res.contraction:.6g}, "
+              f"wall {w:.2f} s, CPU {c:.2f} s")
 
 
 if __name__ == "__main__":
