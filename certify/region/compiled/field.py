@@ -145,6 +145,22 @@ class CompiledStep:
                     tuple(balls_of(self.enclosure)))
 
 
+class _Rows(Sequence[tuple[Any, ...]]):
+    """The coefficient rows as balls, each converted when read (the step-size rule
+    only asks how many there are)."""
+
+    def __init__(self, rows: np.ndarray) -> None:
+        self._rows = rows
+
+    def __len__(self) -> int:
+        return len(self._rows)
+
+    def __getitem__(self, k: Any) -> Any:
+        if isinstance(k, slice):
+            return [tuple(balls_of(r)) for r in self._rows[k]]
+        return tuple(balls_of(self._rows[k]))
+
+
 class BallStep:
     """A :class:`CompiledStep` with the interface of :class:`certify.region.taylor.Step`
     (what :class:`certify.region.flow.Advance` reads): ``at(s)`` takes an arb ``s``,
@@ -158,13 +174,7 @@ class BallStep:
         self.h = arb(step.h)
         self.remainder = tuple(balls_of(step.remainder))
         self.enclosure = tuple(balls_of(step.enclosure))
-        self._coefficients: tuple[tuple[Any, ...], ...] | None = None
-
-    @property
-    def coefficients(self) -> tuple[tuple[Any, ...], ...]:
-        if self._coefficients is None:
-            self._coefficients = tuple(tuple(balls_of(r)) for r in self.step.coefficients)
-        return self._coefficients
+        self.coefficients = _Rows(step.coefficients)
 
     def at(self, s: Any) -> list[Any]:
         return balls_of(self.step.at(intervals_of([s])[0]))
