@@ -75,3 +75,16 @@ def test_a_compiled_lohner_step_agrees_with_the_arb_step_and_is_not_wider():
     s = arb(0).union(c.h)
     box_s, _ = c.at(s)
     assert all(b.is_finite() for b in box_s)
+
+
+def test_a_set_whose_centre_point_is_outside_its_box_is_refused():
+    from dataclasses import replace
+
+    from certify.region.taylor import StepError
+
+    field, _ = _vdp()
+    cf = compile_flow(field)
+    enc = start([arb(2.0, 1e-4), arb(0.0, 1e-4)])
+    moved = replace(enc, box=(arb(3.0, 1e-4), arb(0.0, 1e-4)))
+    with pytest.raises(StepError, match="centre point of the set is not inside its box"):
+        advance(cf, moved, [arb(1.0)], 0.1, 12)

@@ -3,10 +3,12 @@ contract, its two validated steps made in C.
 
 :class:`CompiledVectorfield` holds the compiled ``f`` and variational ``ext`` of a
 :class:`certify.region.flow.Vectorfield` (the same CasADi graphs).  :func:`advance`
-makes the box step and the centre step with one length (the shorter accepted length;
-the box step is redone at it when the centre step was shortened, and equal lengths are
-checked) and returns the :class:`certify.region.flow.Advance` of the two, each wrapped
-as a :class:`~certify.region.compiled.field.BallStep` (the interface of
+checks that the set's centre point lies in its box (the mean-value form uses the box
+step's Jacobian on the segments from it), makes the box step and the centre step with
+one length (the shorter accepted length; the box step is redone at it when the centre
+step was shortened, and equal lengths are checked) and returns the
+:class:`certify.region.flow.Advance` of the two, each wrapped as a
+:class:`~certify.region.compiled.field.BallStep` (the interface of
 :class:`certify.region.taylor.Step`, its sums evaluated in C).  The Lohner algebra
 (QR frame, mean-value form) stays in arb.
 """
@@ -49,6 +51,10 @@ def advance(field: CompiledVectorfield, enc: Any, params: Sequence[Any], h: floa
     from certify.region.taylor import StepError
 
     n = field.n
+    # the mean-value form needs the box step's Jacobian on the segments from the centre
+    # point C[:, 0] to the set: the point must lie in the box (proven, not assumed)
+    if not all(b.contains(enc.base[i, 0]) for i, b in enumerate(enc.box)):
+        raise StepError(f"{field.name}: the centre point of the set is not inside its box")
     p = intervals_of(params)
     box = intervals_of(list(enc.box))
     eye = np.eye(n).ravel(order="F")
