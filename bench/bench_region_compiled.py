@@ -54,14 +54,9 @@ def _since(t: tuple[float, float]) -> tuple[float, float]:
 def main() -> None:
     from flint import arb
 
-    from certify.region.compiled import intervals_of
-    from certify.region.compiled.flow import advance as c_advance
     from certify.region.compiled.flow import compile_flow
-    from certify.region.crossing import _next_h
-    from certify.region.flow import _identity, start
-    from certify.region.flow import advance as a_advance
+    from certify.region.flow import _identity
     from certify.region.hopper_map import HopperRegion, hopper_tapes
-    from certify.region.taylor import validated_step
     from symhop.hopper.model import LEGS
 
     ap = argparse.ArgumentParser()
@@ -95,9 +90,23 @@ def main() -> None:
            for v in x0]
     n = len(box)
     vbox = list(box) + _identity(n)
-    p_iv = intervals_of(params)
 
-    # ---- per step: the C^1 box step and the C^0 centre step ----
+    per_step(field, cfield, params, vbox, x0, args)
+    passage(field, cfield, params, box, args)
+    van_der_pol(args.vdp_boxes)
+    if not args.no_tile:
+        tile_passages(args.tile_box)
+    print(f"load average at end: {os.getloadavg()[0]:.2f} (2 cores)")
+
+
+def per_step(field: Any, cfield: Any, params: Any, vbox: Any, x0: Any, args: Any) -> None:
+    """The C^1 box step and the C^0 centre step, arb tape against compiled."""
+    from flint import arb
+
+    from certify.region.compiled import intervals_of
+    from certify.region.taylor import validated_step
+
+    p_iv = intervals_of(params)
     for label, tape, cf, start_set in (("box step (ext, C^1)", field.ext, cfield.ext, vbox),
                                        ("centre step (f, C^0)", field.f, cfield.f,
                                         [arb(float(v)) for v in x0])):
@@ -126,7 +135,15 @@ def main() -> None:
         print(f"  widths at h: max arb {a_width.max():.3e}, max compiled {c_width.max():.3e}, "
               f"largest ratio compiled/arb {ratio:.3f}")
 
-    # ---- per passage: a stance segment in C^1 Lohner form ----
+
+
+def passage(field: Any, cfield: Any, params: Any, box: Any, args: Any) -> None:
+    """A stance segment in C^1 Lohner form, arb tape against compiled."""
+    from certify.region.compiled.flow import advance as c_advance
+    from certify.region.crossing import _next_h
+    from certify.region.flow import advance as a_advance
+    from certify.region.flow import start
+
     results = {}
     runs: tuple[tuple[str, Any, Any], ...] = (("arb tape", a_advance, field),
                                               ("compiled", c_advance, cfield))
@@ -154,10 +171,6 @@ def main() -> None:
           f"{', '.join(f'{v:.3f}' for v in c_box / np.maximum(a_box, 1e-300))}")
     overlap = all(a.overlaps(b) for a, b in zip(aenc.box, cenc.box))
     print(f"  the two final boxes overlap (enclose the same set): {overlap}")
-    van_der_pol(args.vdp_boxes)
-    if not args.no_tile:
-        tile_passages(args.tile_box)
-    print(f"load average at end: {os.getloadavg()[0]:.2f} (2 cores)")
 
 
 @contextlib.contextmanager
@@ -241,6 +254,46 @@ def van_der_pol(n: int) -> None:
         w, c = _since(t)
         print(f"  {label}: certified {res.certified}, |DP| <= {res.contraction:.6g}, "
               f"wall {w:.2f} s, CPU {c:.2f} s")
+    same_steps(x_star, 0.02 / n)
+
+
+def same_steps(x: float, r: float) -> None:
+    """One Van der Pol box: the compiled steps on the step lengths the arb run chose
+    (the step-size rule grows h from each step's remainder, and the compiled remainders
+    are smaller, so on its own the compiled run takes longer steps)."""
+    from flint import arb
+
+    import certify.region.crossing as crossing
+    from certify.region.problems import VanDerPol, _vdp_box
+
+    lengths: list[float] = []
+    inner = crossing.advance
+
+    def record(field: Any, enc: Any, params: Any, h: float, order: int) -> Any:
+        adv = inner(field, enc, params, h, order)
+        lengths.append(float(adv.h.mid()))
+        return adv
+
+    out = {}
+    crossing.advance = record  # type: ignore[assignment]
+    try:
+        out["arb tape"] = _vdp_box(VanDerPol(), [arb(x, r)])
+    finally:
+        crossing.advance = inner
+    with compiled_steps([crossing]):
+        compiled, todo = crossing.advance, list(lengths)
+
+        def forced(field: Any, enc: Any, params: Any, h: float, order: int) -> Any:
+            return compiled(field, enc, params, todo.pop(0) if todo else h, order)
+
+        crossing.advance = forced
+        try:
+            out["compiled on the arb run's step lengths"] = _vdp_box(VanDerPol(), [arb(x, r)])
+        finally:
+            crossing.advance = compiled
+    print(f"  one box x* +- {r:g}, {len(lengths)} arb steps: " + "; ".join(
+        f"{k}: image +- {float(v.image[0].rad()):.4g}, "
+        f"|DP| <= {float(abs(v.dp[0, 0]).upper()):.4g}" for k, v in out.items()))
 
 
 if __name__ == "__main__":
