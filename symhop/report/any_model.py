@@ -39,6 +39,12 @@ def _ref(spec: ModelSpec) -> str:
     return spec.name if REGISTRY.get(spec.name) == target else target
 
 
+def _label(spec: ModelSpec) -> str:
+    """The model as a page names it: ``name``, and its description when it has one."""
+    about = spec.description or spec.system.name
+    return f"`{spec.name}`" + (f" ({about})" if about != spec.name else "")
+
+
 def _params(spec: ModelSpec) -> str:
     """Every parameter value of the model this page is about (defaults included)."""
     return _state(spec.system.param_names, spec.system.params)
@@ -61,17 +67,20 @@ def orbit_section(out: Path, progress: Progress, spec: ModelSpec) -> Section:
     write_text(out / f"{page}.json", json.dumps(data, indent=1, allow_nan=False) + "\n")
     assert spec.section is not None  # analyse_model checked it
     s = spec.section
-    lines = [f"Model `{spec.name}` ({spec.description or spec.system.name}), controller "
+    lines = [f"Model {_label(spec)}, controller "
              f"`{spec.controller}`, parameters {_params(spec)}; section "
              f"`{s.state} = {s.value:g}` ({s.direction}).", "",
              f"- verdict: **{fp.stability}** ({fp.message})"]
     if fp.converged:
-        moduli = ", ".join(f"{abs(z):.10g}" for z in fp.multipliers)
-        mults = ", ".join(f"{z.real:+.10g}{z.imag:+.10g}i" for z in fp.multipliers)
+        moduli = ", ".join(fp.modulus_text(abs(z), ".10g") for z in fp.multipliers)
+        mults = ", ".join(f"{z.real:+.10g}{z.imag:+.10g}i" if fp.resolved(abs(z)) else
+                          f"|lambda| {fp.modulus_text(abs(z))}" for z in fp.multipliers)
         lines += [f"- fixed point: {_state(names, fp.x)}",
                   f"- period {fp.period:.12g} s; modes {' -> '.join(fp.modes)}",
                   f"- nontrivial multipliers (chart {', '.join(fp.chart_names)}): {mults}; "
-                  f"moduli {moduli}; spectral radius {fp.spectral_radius:.10g}",
+                  f"moduli {moduli}; spectral radius "
+                  f"{fp.modulus_text(fp.spectral_radius, '.10g')} ({fp.multiplier_source}; "
+                  f"error bound {fp.resolution:.1e})",
                   f"- finite-difference check of the exact Jacobian: max relative error "
                   f"{g.fd_error:.1e}; accuracy check (rtol / 100): max |dA| = "
                   f"{g.step_error:.1e}, max |d lambda| = {g.multiplier_step_error:.1e}",
