@@ -295,7 +295,7 @@ class InputFileError(OSError):
 
 
 def _kind(mode: int) -> str:
-    for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
+    for test, name in ((stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
                        (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
                        (stat.S_ISSOCK, "a socket")):
         if test(mode):
@@ -361,5 +361,5 @@ def read_text_bounded(path: str | os.PathLike[str], what: str = "file",
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        raise InputFileError(errno.EINVAL, f"{what} {os.fspath(path)} is not UTF-8 text "
-                                           f"(byte {exc.start})") from None
+        raise InputFileError(errno.EINVAL, f"cannot read {what} {os.fspath(path)}: not "
+                                           f"UTF-8 text (byte {exc.start})") from None

@@ -10,8 +10,9 @@ interpreter's: it dies of it, exit -2); ``commit`` is when the quicker of two
 uninterrupted runs renamed its output into place (its ctime), after which the new
 output is the answer.  A run
 faster than the calibration may still finish before its signal: a try whose output was
-replaced before the signal was sent (and whose command says it wrote it, or exited 0)
-is not counted, and a new moment is drawn.
+replaced before the signal was sent (and whose command says it wrote it, or had
+returned: exit 0, or -2 from a signal during the interpreter's exit) is not counted,
+and a new moment is drawn.
 """
 
 from __future__ import annotations
@@ -115,10 +116,12 @@ def one_try(argv: Sequence[str], output: Path, cwd: Path, delay: float) -> Try:
         os.killpg(proc.pid, signal.SIGKILL)
         _, err = proc.communicate()
     intact = _identity(output) == before and sorted(os.listdir(output.parent)) == neighbours
-    # replaced, and by the time of the signal: the run had finished its work (a load
-    # peak made it faster than the calibrated window); the command says so
+    # replaced, and by the time of the signal: the run had finished its work (it was
+    # faster than the calibrated window); the command says so, or had already returned
+    # (exit 0, or -2: the signal came during the interpreter's exit, after main())
     late = (not intact and _changed_at(output) <= sent
-            and (proc.returncode == 0 or "it had written" in err))
+            and (proc.returncode in (0, -signal.SIGINT) and err == ""
+                 or "it had written" in err))
     return Try(delay, proc.returncode, err, intact, late)
 
 

@@ -34,7 +34,7 @@ def hostile_files(tmp_path):
     folder = tmp_path / "folder.json"
     folder.mkdir()
     return {"a FIFO (named pipe)": fifo, "a character device": zero,
-            "larger than 256 MiB": big, "a folder": folder}
+            "larger than 256 MiB": big, "a directory": folder}
 
 
 def test_the_shared_reader_refuses_what_is_not_a_small_regular_file(hostile_files):
@@ -65,7 +65,7 @@ def test_the_shared_reader_reads_a_file_and_says_when_it_is_missing(tmp_path):
     with pytest.raises(io.InputFileError, match="does not exist"):
         io.read_bounded(tmp_path / "missing.json")
     (tmp_path / "bin").write_bytes(b"\xff\xfe")
-    with pytest.raises(io.InputFileError, match="is not UTF-8 text"):
+    with pytest.raises(io.InputFileError, match="cannot read .*: not UTF-8 text"):
         io.read_text_bounded(tmp_path / "bin")
 
 
@@ -87,7 +87,7 @@ def test_verify_on_a_fifo_does_not_block_as_a_process(hostile_files):
     assert done.returncode == 2 and done.stderr.count("\n") == 1
 
 
-@pytest.mark.parametrize("kind,what", [("folder", "is a folder, not a file"),
+@pytest.mark.parametrize("kind,what", [("folder", "is a directory, not a file"),
                                        ("fifo", "is a FIFO (named pipe), not a file")])
 def test_a_model_file_that_is_not_a_file_says_what_it_is(capsys, tmp_path, kind, what):
     path = tmp_path / "model.py"
