@@ -24,7 +24,7 @@ def test_registered_without_switches():
 def test_modes_are_exactly_polynomial():
     """The SOS layer extracts the closed loops exactly (it rejects tanh, so `symhop` fails);
     three modes here for time, all 16 in `symhop certify --controller symhop-poly`."""
-    from certify.sos.hopper import hopper_polysystem
+    from certify.sos.models.claims import claims_polysystem as hopper_polysystem
 
     names = ["flight", "l1", "l1+l2+r1+r2"]
     ps, _ = hopper_polysystem(build_hopper(P, make_controller("symhop-poly")), names)
@@ -136,7 +136,7 @@ def test_experiment_targets_met(poly_hoppers, test, kinematics):
 def test_experiment_3_is_not_met(poly_hoppers, kinematics):
     """Test 3 (1 rad, 0.5 rad) is not met: landing on one corner spins the body past what
     the soft saturation covers (|w_i| > sqrt(3) A, where it has turned back and changed sign),
-    and the stroke constraint stops the run in the first stance (docs/certified-gait.md)."""
+    and the stroke constraint stops the run in the first stance (docs/certifiable-laws.md)."""
     from symhop.experiments import run_test
 
     run = run_test("test3", hopper=poly_hoppers[kinematics])

@@ -51,16 +51,19 @@ def register(sub: argparse._SubParsersAction) -> None:
                         f"stays bounded for any value: at most {DEFAULT.max_samples} samples "
                         "are kept (every other one dropped when full), and a run stops after "
                         f"{DEFAULT.max_events} events or {DEFAULT.max_steps} steps")
-    p.add_argument("--rtol", type=rtol, default=DEFAULT.rtol,
-                   help=f"relative error target of each step, in [{RTOL_RANGE[0]:g}, "
-                        f"{RTOL_RANGE[1]:g}] (default {DEFAULT.rtol:g})")
-    p.add_argument("--atol", type=atol, default=DEFAULT.atol,
-                   help=f"absolute error target of each step, in [{ATOL_RANGE[0]:g}, "
-                        f"{ATOL_RANGE[1]:g}] (default {DEFAULT.atol:g})")
+    p.add_argument("--rtol", type=rtol, default=None,
+                   help=f"relative error target of each adaptive step, in [{RTOL_RANGE[0]:g}, "
+                        f"{RTOL_RANGE[1]:g}] (default {DEFAULT.rtol:g}); an error with a fixed "
+                        "step")
+    p.add_argument("--atol", type=atol, default=None,
+                   help=f"absolute error target of each adaptive step, in [{ATOL_RANGE[0]:g}, "
+                        f"{ATOL_RANGE[1]:g}] (default {DEFAULT.atol:g}); an error with a fixed "
+                        "step")
     p.add_argument("--step", type=positive, default=None,
                    help="a fixed step [s] with no error control, only if you want one, "
                         f"in [--t-end / {DEFAULT.max_steps:,}, --t-end] "
-                        "(default: adaptive DOP853 at --rtol/--atol)")
+                        "(default: adaptive DOP853 at --rtol/--atol; a model that sets its own "
+                        "fixed step says so in the output, and refuses --rtol/--atol)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", metavar="FILE", help="save the trajectory (.npz or .csv)")
     p.add_argument("--plot", metavar="FILE.png", help="plot height, angles and mode")
@@ -81,6 +84,12 @@ def run(args: argparse.Namespace) -> int:
     spec = model_from_args(args)
     t_end = spec.t_end if args.t_end is None else args.t_end
     step = step_and_end(args.step, t_end, spec.step)
+    if step is not None and (args.rtol is not None or args.atol is not None):
+        which = "--rtol" if args.rtol is not None else "--atol"
+        why = ("--step gives a fixed step" if args.step is not None else
+               f"model {spec.name!r} runs with its own fixed step {spec.step:g} s")
+        raise ValueError(f"{which} sets the adaptive engine's error target, but {why} (no "
+                         "error control): drop one of them")
     values = param_overrides(args, "init")
     for name in HOPPER_START:
         if getattr(args, name) is not None:
@@ -94,7 +103,7 @@ def run(args: argparse.Namespace) -> int:
     config = GRID_1MS if (args.out or args.plot) else None
     with progress.engine_time(t_end, f"symhop simulate --t-end {t_end:g}"):
         traj = simulate(spec.system, x0, t_end, step=step, rtol=args.rtol, atol=args.atol,
-                        config=config)
+                        config=config, observers=spec.observers())
     summary = summarize(spec, traj)
     outputs = [(name, path) for name, path in (("out", args.out), ("plot", args.plot)) if path]
     # every output written beside its place, then all renamed (errors name the user's path)
@@ -115,6 +124,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"status: {summary['status']} ({summary['message']}){flag}")
         visited = ", ".join(summary["modes_visited"])
         print(f"events: {summary['n_events']}, modes visited: {visited}")
+        if step is not None:
+            whose = "--step" if args.step is not None else "the model's fixed step"
+            print(f"steps: fixed {step:g} s ({whose}; no error control)")
         if "apex_heights" in summary:
             print(f"apex heights [m]: {listing(summary['apex_heights'], '.4f')}")
         final = ", ".join(f"{k}={v:.6g}" for k, v in summary["final_state"].items())
@@ -124,6 +136,11 @@ def run(args: argparse.Namespace) -> int:
             after = ", ".join(f"{k}={v:.10g}" for k, v in last["state_after"].items())
             print(f"after the last event (t={last['time']:.10g} s, "
                   f"{', '.join(last['guards'])}): {after}")
+        section = summary.get("section")
+        if section and section["last"]:
+            at = ", ".join(f"{k}={v:.6g}" for k, v in section["last"]["state"].items())
+            print(f"section {section['name']}: {section['crossings']} crossings, the last at "
+                  f"t={section['last']['time']:.10g} s: {at}")
         drift = summary["energy_drift"]
         what = "mechanical energy" if isinstance(spec, HopperSpec) else "the energy"
         print(f"relative drift of {what}: " + ("no energy defined" if drift is None
