@@ -3,15 +3,34 @@ origin target "os:system" ran a shell command during verification)."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
+
+import pytest
 
 from symhop.cli import main
 
 
-def test_verify_does_not_run_code_named_by_the_file(tmp_path, capsys):
-    cert = tmp_path / "bb.json"
-    assert main(["certify", "--model", "bouncing_ball", "--out", str(cert)]) == 0
-    capsys.readouterr()
+@pytest.fixture(scope="module")
+def bb_run(tmp_path_factory):
+    """The bouncing ball's certificate, written once for the tests of this module, and
+    what certify printed."""
+    cert = tmp_path_factory.mktemp("bb") / "bb.json"
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        code = main(["certify", "--model", "bouncing_ball", "--no-cache", "--out", str(cert)])
+    assert code == 0
+    return cert, out.getvalue()
+
+
+@pytest.fixture
+def bb_cert(bb_run):
+    return bb_run[0]
+
+
+def test_verify_does_not_run_code_named_by_the_file(tmp_path, capsys, bb_cert):
+    cert = bb_cert
     marker = tmp_path / "PWNED"
     data = json.loads(cert.read_text())
     data["origin"]["target"] = "os:system"
@@ -25,13 +44,10 @@ def test_verify_does_not_run_code_named_by_the_file(tmp_path, capsys):
     assert main(["verify", str(cert)]) == 0  # the genuine file still verifies
 
 
-def test_a_huge_rational_is_a_reason_not_a_crash(tmp_path, capsys):
+def test_a_huge_rational_is_a_reason_not_a_crash(tmp_path, capsys, bb_cert):
     """Found by review: a 5000-digit denominator hit Python's int-parsing limit and
     exited 2 ("cannot read") instead of 1 with the place named."""
-    cert = tmp_path / "bb.json"
-    assert main(["certify", "--model", "bouncing_ball", "--out", str(cert)]) == 0
-    capsys.readouterr()
-    data = json.loads(cert.read_text())
+    data = json.loads(bb_cert.read_text())
 
     def first_eps(node):
         if isinstance(node, dict):
@@ -76,11 +92,13 @@ def test_a_user_model_gets_the_verify_command_that_works(tmp_path, capsys):
     assert main(["verify", "--trust-model", str(cert)]) == 0
 
 
-def test_a_byte_order_mark_is_accepted(tmp_path, capsys):
-    cert = tmp_path / "bb.json"
-    assert main(["certify", "--model", "bouncing_ball", "--no-cache", "--out", str(cert)]) == 0
-    out = capsys.readouterr().out
+def test_a_registry_model_gets_the_plain_verify_command(bb_run):
+    cert, out = bb_run
     assert f"check it with `symhop verify {cert}`" in out
+
+
+def test_a_byte_order_mark_is_accepted(tmp_path, capsys, bb_cert):
+    cert = bb_cert
     marked = tmp_path / "bom.json"
     marked.write_bytes(b"\xef\xbb\xbf" + cert.read_bytes())
     assert main(["verify", str(marked)]) == 0
