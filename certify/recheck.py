@@ -4,26 +4,21 @@ The audit (:mod:`certify.identities`) decides a failure in exact arithmetic.  Th
 the independent check: at each counterexample state the claim is rebuilt as a CasADi
 function of ``(x, u, p)`` and evaluated in floats; the state must lie in the mode's
 domain and branch (to 1e-9), and the claim must be violated by the reported residual
-(relative 1e-6).  The report runs it on every audit it shows; the tests on the small-
-angle audit.
+(relative 1e-6).  A span claim's reported row vector must be out of reach of the
+matrix's columns (least squares, in floats).  The report runs it on every audit it
+shows; the tests on the small-angle audit.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
+from typing import Any
 
 import casadi as ca
 import numpy as np
 
-from symhop.hopper.model import LEGS, SIGNS, HopperModel, all_contacts, contact_name
-from symhop.hopper.params import HopperParams
-
-from .identities import PAPER_CLAIMS, Audit, ClaimResult, Setting, branches, make_setting
-
-_STATE = ("z", "theta", "phi", "zdot", "thetadot", "phidot")
-_CLAIMS = {c.key: c for c in PAPER_CLAIMS}
-_CONTACTS = {contact_name(c): c for c in all_contacts()}
+from .identities import Audit, Claim, ClaimResult
 
 
 @dataclass
@@ -38,51 +33,50 @@ class Recheck:
         return not self.problems
 
 
-@lru_cache(maxsize=None)
-def _model(kinematics: str) -> HopperModel:
-    return HopperModel(kinematics)
+def _span_problem(claim: Claim, setting: Any, v: ClaimResult, params: np.ndarray
+                  ) -> str | None:
+    """The reported row vector must be out of reach of the span claim's columns."""
+    import sympy
+
+    assert claim.span is not None and v.counterexample is not None
+    a_sym, names = claim.span(setting)
+    pnames = setting.variables.param_names
+    at = {sympy.Symbol(n): float(params[pnames.index(n)]) for n in names}
+    rows = claim.span_rows
+    a = np.array(a_sym.xreplace(at), dtype=float).reshape(len(rows), a_sym.cols)
+    w = np.array([v.counterexample[k] for k in rows])
+    sol = np.linalg.lstsq(a, w, rcond=None)[0] if a_sym.cols else np.zeros(0)
+    if np.linalg.norm(a @ sol - w) > 1e-3:
+        return None
+    return "the reported vector is in the columns' span"
 
 
-@lru_cache(maxsize=None)
-def _setting(kinematics: str, mode: str, branch_name: str, psi: str) -> Setting:
-    branch = next(b for b in branches(psi) if b.name == branch_name)
-    return make_setting(_model(kinematics), _CONTACTS[mode], branch)
-
-
-def _rank_problem(v: ClaimResult, params: HopperParams) -> str | None:
-    """The requested (force, pitch, roll) must be out of reach of the contact legs."""
-    legs = [g for g in LEGS if g in v.mode.split("+")]
-    a = np.array([[1.0] * len(legs), [SIGNS[g][0] * params.l for g in legs],
-                  [SIGNS[g][1] * params.d for g in legs]]).reshape(3, len(legs))
-    assert v.counterexample is not None
-    w = np.array([v.counterexample[k] for k in ("force", "pitch", "roll")])
-    sol = np.linalg.lstsq(a, w, rcond=None)[0] if legs else np.zeros(0)
-    return None if np.linalg.norm(a @ sol - w) > 1e-3 else "the wrench is reachable"
-
-
-def recheck_failures(audit: Audit, params: HopperParams | None = None) -> Recheck:
-    """Re-evaluate every counterexample of ``audit`` (see the module docstring)."""
-    params = HopperParams() if params is None else params
-    p = params.vector()
+def recheck_failures(audit: Audit, params: Sequence[float] | None = None) -> Recheck:
+    """Re-evaluate every counterexample of ``audit`` (see the module docstring) at the
+    parameter values ``params`` (default: the problem's)."""
+    problem = audit.problem
+    var = problem.variables
+    p = np.array(var.param_values if params is None else params, dtype=float)
+    claims = {c.key: c for c in problem.claims}
+    settings = {(s.mode_name, s.branch_name): s for s in problem.settings()}
     out = Recheck()
     for v in audit.verdicts:
         if v.counterexample is None:
             continue
         out.checked += 1
         where = f"{v.claim} in {v.mode} ({v.branch})"
-        claim = _CLAIMS[v.claim]
+        claim = claims[v.claim]
+        s = settings[(v.mode, v.branch)]
         if claim.rank:
-            problem = _rank_problem(v, params)
-            if problem:
-                out.problems.append(f"{where}: {problem}")
+            problem_text = _span_problem(claim, s, v, p)
+            if problem_text:
+                out.problems.append(f"{where}: {problem_text}")
             continue
-        s = _setting(audit.kinematics, v.mode, v.branch, audit.psi)
         lhs, rhs = claim.build(s)
         diff = lhs - rhs if claim.kind == "eq" else lhs
-        f = ca.Function("f", [s.model.x, s.model.u, s.model.p],
-                        [ca.vec(diff), ca.vertcat(*s.region)])
-        x = np.array([v.counterexample[n] for n in _STATE])
-        u = np.array([v.counterexample.get(f"u_{g}", 0.0) for g in LEGS])
+        f = ca.Function("f", [var.x, var.u, var.p], [ca.vec(diff), ca.vertcat(*s.region)])
+        x = np.array([v.counterexample[n] for n in var.state_names])
+        u = np.array([v.counterexample.get(n, 0.0) for n in var.input_names])
         d, r = (np.asarray(o).ravel() for o in f(x, u, p))
         worst = d.max() if claim.kind == "le0" else d[np.argmax(np.abs(d))]
         if r.size and r.min() < -1e-9:

@@ -9,19 +9,14 @@ import numpy as np
 import pytest
 import sympy
 
-from certify.identities import (
-    PAPER_CLAIMS,
-    branches,
-    decide,
-    make_setting,
-    run_audit,
-    sign_certificate,
-)
+from certify.identities import decide, run_audit, sign_certificate
 from certify.identities.algebra import numerator
 from certify.recheck import recheck_failures
 from certify.symbolic import is_identically_zero, to_sympy
 from symhop.hopper.model import LEGS, SIGNS, HopperModel, all_contacts, contact_name
 from symhop.hopper.params import HopperParams
+from symhop.models.hopper_identities import branches, identity_problem, make_setting
+from symhop.models.hopper_printed import PAPER_CLAIMS
 from symhop.verdict import Verdict
 
 CLAIMS = {c.key: c for c in PAPER_CLAIMS}
@@ -31,7 +26,7 @@ FOUR = frozenset(LEGS)
 
 @pytest.fixture(scope="module")
 def audit():
-    return run_audit("small", "sign")
+    return run_audit(identity_problem("small", "sign"))
 
 
 _MODELS = {k: HopperModel(k) for k in ("small", "exact")}
@@ -63,7 +58,7 @@ def test_every_failure_is_reproduced_numerically_by_casadi(audit):
 @pytest.mark.parametrize("kinematics, psi", [("exact", "sign"), ("small", "sat")])
 def test_failures_reproduced_for_exact_kinematics_and_saturation(kinematics, psi):
     """Slow (minutes): the report runs the same re-check on both audits and prints it."""
-    audit = run_audit(kinematics, psi)
+    audit = run_audit(identity_problem(kinematics, psi))
     fails = [v for v in audit.verdicts if v.status is Verdict.FAILS]
     assert fails and all(v.counterexample is not None for v in fails)
     assert recheck_failures(audit).problems == []

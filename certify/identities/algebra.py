@@ -8,38 +8,39 @@ import sympy
 from sympy import QQ
 from sympy.polys.fields import FracField
 
-from symhop.hopper.model import INPUT_NAMES, STATE_NAMES, HopperModel
-from symhop.hopper.params import PARAM_NAMES
+from symhop.models.identities import Variables
 
 from ..symbolic import function_to_sympy
 
-X_SYM: tuple[sympy.Symbol, ...] = tuple(sympy.Symbol(n) for n in STATE_NAMES)
-U_SYM: tuple[sympy.Symbol, ...] = tuple(sympy.Symbol(n) for n in INPUT_NAMES)
-P_SYM: tuple[sympy.Symbol, ...] = tuple(sympy.Symbol(n) for n in PARAM_NAMES)
+
+def symbols(names: tuple[str, ...]) -> tuple[sympy.Symbol, ...]:
+    """One sympy symbol per name."""
+    return tuple(sympy.Symbol(n) for n in names)
 
 
-def sympy_of(model: HopperModel, exprs: ca.SX) -> sympy.Matrix:
-    """``exprs`` (CasADi, in the model's ``x, u, p``) as a sympy column, exactly."""
-    f = ca.Function("claim", [model.x, model.u, model.p], [ca.vec(exprs)])
-    return function_to_sympy(f, [X_SYM, U_SYM, P_SYM])[0]
+def sympy_of(v: Variables, exprs: ca.SX) -> sympy.Matrix:
+    """``exprs`` (CasADi, in the variables' ``x, u, p``) as a sympy column, exactly."""
+    f = ca.Function("claim", [v.x, v.u, v.p], [ca.vec(exprs)])
+    return function_to_sympy(f, [symbols(v.state_names), symbols(v.input_names),
+                                 symbols(v.param_names)])[0]
 
 
 def _trig_to_algebraic(expr: sympy.Expr) -> tuple[sympy.Expr, list[sympy.Expr]]:
-    """Replace ``sin(a), cos(a)`` of each angle by symbols ``s_a, c_a``; return the
-    relations ``s_a^2 + c_a^2 - 1``."""
+    """Replace ``sin(a), cos(a)`` of each angle ``a`` (a symbol) by symbols ``sin_a,
+    cos_a``; return the relations ``sin_a^2 + cos_a^2 - 1``."""
     rel = []
     rep = {}
+    angles = set()
     for atom in expr.atoms(sympy.sin, sympy.cos):
         arg = atom.args[0]
         if not arg.is_Symbol:
             raise ValueError(f"trig of a non-symbol {arg}: outside the exact reduction")
-    for name in ("theta", "phi"):
-        a = sympy.Symbol(name)
-        s_, c_ = sympy.Symbol(f"sin_{name}"), sympy.Symbol(f"cos_{name}")
-        if expr.has(sympy.sin(a)) or expr.has(sympy.cos(a)):
-            rep[sympy.sin(a)] = s_
-            rep[sympy.cos(a)] = c_
-            rel.append(s_**2 + c_**2 - 1)
+        angles.add(arg)
+    for a in sorted(angles, key=str):
+        s_, c_ = sympy.Symbol(f"sin_{a.name}"), sympy.Symbol(f"cos_{a.name}")
+        rep[sympy.sin(a)] = s_
+        rep[sympy.cos(a)] = c_
+        rel.append(s_**2 + c_**2 - 1)
     return expr.xreplace(rep), rel
 
 

@@ -32,6 +32,13 @@ def summary_counts(audit: Audit) -> dict[str, dict[str, int]]:
     return out
 
 
+def _heading(audit: Audit) -> str:
+    """``<title>: <option>=<value>, ..., <subject>``."""
+    p = audit.problem
+    return f"{p.title}: " + ", ".join([f"{k}={v}" for k, v in p.options]
+                                      + ([p.subject] if p.subject else []))
+
+
 def format_text(audit: Audit) -> str:
     """The claim x mode table of ``audit`` as plain text (one letter per psi branch)."""
     cols = _columns(audit)
@@ -39,11 +46,10 @@ def format_text(audit: Audit) -> str:
     branch_names = cols[0][2] if cols else []
     width = max(2, len(branch_names))
     lines = [
-        f"Symbolic audit of the paper's identities: kinematics={audit.kinematics}, "
-        f"psi={audit.psi}, literal paper controller (eqs 12, 21, 32)",
+        _heading(audit),
         "Parameters symbolic; counterexamples at the default parameters.",
         LEGEND + ".",
-        f"Columns: mode label (paper's 1-8; 9-16 unnamed); one letter per branch "
+        f"Columns: {audit.problem.columns}; one letter per branch "
         f"({', '.join(branch_names)}).",
         "",
         f"{'claim':14s} {'eq':9s} " + " ".join(f"{lab:<{width}d}" for lab, _, _ in cols)

@@ -34,15 +34,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from certify.identities import PAPER_CLAIMS, format_text, run_audit
+    from certify.identities import format_text, run_audit
 
+    from ..models.hopper_identities import identity_problem
     from .common import is_hopper
 
     if not is_hopper(args.model):
         raise ValueError(f"identities audits the hopper paper's printed identities; it does "
                          f"not apply to --model {args.model} (orbit, sweep, codegen and, for "
                          "polynomial models, certify do)")
-    known = [c.key for c in PAPER_CLAIMS]
+    problem = identity_problem(args.kinematics, args.psi)
+    known = [c.key for c in problem.claims]
     for key in args.claim or []:
         if key not in known:
             raise ValueError(f"--claim must be one of {', '.join(known)}, got {key!r}")
@@ -51,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
 
     with progress.working(f"symhop identities: deciding {len(keys or known)} claims in "
                           f"every mode and branch (psi = {args.psi})"):
-        audit = run_audit(args.kinematics, args.psi, keys)
+        audit = run_audit(problem, keys)
     if args.json:
         json.dump(audit.as_dict(), sys.stdout)
         sys.stdout.write("\n")

@@ -48,13 +48,14 @@ def _tally(audit) -> tuple[int, int, int, int]:
 def build(out: Path, progress: Progress) -> Section:
     from certify.identities import LEGEND, counterexample_lines, format_markdown, run_audit
     from certify.recheck import recheck_failures
+    from symhop.models.hopper_identities import identity_problem
 
     blocks = []
     files = []
     tallies, short = [], []
     for kinematics, psi in RUNS:
         progress(f"  identities: {kinematics} kinematics, psi={psi}")
-        audit = run_audit(kinematics, psi)
+        audit = run_audit(identity_problem(kinematics, psi))
         name = f"identities_{kinematics}_{psi}.json"
         write_text(out / name, json.dumps(audit.as_dict(), indent=1))
         files.append(name)

@@ -1,23 +1,35 @@
-"""The settings of the audit: one contact mode and one branch of ``psi``, as CasADi.
+"""The paper's printed identities on the hopper, as data for the exact audit.
 
-A :class:`Setting` holds the literal paper law, its closed-loop flow, and the region
-(the branch's defining inequalities and the mode's domain, each ``>= 0``) in which a
-claim is decided.
+The settings of the audit: one contact mode (which legs are compressed, 16 of them) and
+one branch of ``psi`` of the literal paper law.  A :class:`Setting` holds the law, its
+closed-loop flow, and the region (the branch's defining inequalities and the mode's
+domain, each ``>= 0``) in which a claim is decided; the claims are in
+:mod:`symhop.models.hopper_printed`.  :func:`identity_problem` is what
+:mod:`certify.identities` decides.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property
+from functools import lru_cache
 from itertools import product
 
 import casadi as ca
-import sympy
+import numpy as np
 
-from symhop.hopper.controllers import PSI_CHOICES, PaperController
-from symhop.hopper.model import LEGS, Contact, HopperModel
-
-from .algebra import sympy_of
+from ..hopper.controllers import PSI_CHOICES, PaperController
+from ..hopper.model import (
+    INPUT_NAMES,
+    LEGS,
+    STATE_NAMES,
+    Contact,
+    HopperModel,
+    all_contacts,
+    contact_name,
+    mode_label,
+)
+from ..hopper.params import PARAM_NAMES, HopperParams
+from .identities import IdentityProblem, Variables
 
 
 @dataclass(frozen=True)
@@ -57,7 +69,45 @@ def _psi_value(kind: str, s: ca.SX, width: ca.SX) -> tuple[ca.SX, list[ca.SX]]:
     return ca.SX(sign), [sign * s - width]
 
 
-@dataclass(frozen=True)
+def _samples(n: int, values: tuple[float, ...], seed: int) -> np.ndarray:
+    """Candidate states (rows: the 6 states, then the 4 inputs).
+
+    A third broad (heights up to 5 m, angles up to 0.8 rad, speeds up to 12 m/s, rates up
+    to 8 rad/s), a third near the rest length (where the stance domains are), and a third
+    on shells of the energy error ``V - V_LC*`` (``zdot`` solved for a target error in
+    ``[-2, 2]`` J/kg), where the psi branches meet and ``V_LC - V_LC*`` changes sign."""
+    params = HopperParams(**dict(zip(PARAM_NAMES, values)))
+    rng = np.random.default_rng(seed)
+    k = n // 3
+    z = np.concatenate([rng.uniform(0.0, 5.0, k), rng.uniform(0.2, 0.8, n - k)])
+    small = np.where(rng.random(n) < 0.3, 0.1, 1.0)
+    ang = rng.uniform(-0.8, 0.8, (2, n)) * small
+    rates = rng.uniform(-8, 8, (2, n)) * np.where(rng.random(n) < 0.3, 0.05, 1.0)
+    rates[:, rng.random(n) < 0.15] = 0.0
+    zd = rng.uniform(-12, 12, n)
+    shell = np.arange(n) >= n - k
+    v_t = params.I / (2 * params.M) * (rates[0] ** 2 + rates[1] ** 2)
+    target = rng.uniform(-2, 2, n) + params.v_lc_star - params.g * z - v_t
+    ok = shell & (target > 0)
+    zd[ok] = np.sign(rng.uniform(-1, 1, ok.sum())) * np.sqrt(2 * target[ok])
+    u = rng.uniform(-params.u_max, params.u_max, (4, n))
+    return np.vstack([z, ang, zd, rates, u])
+
+
+def _cost(pts: np.ndarray, values: tuple[float, ...]) -> np.ndarray:
+    """Plausible states first: near the rest length, small angles and rates."""
+    z0 = values[PARAM_NAMES.index("z0")]
+    return (np.abs(pts[0] - z0) + np.abs(pts[1]) + np.abs(pts[2])
+            + np.abs(pts[3]) / 10 + (np.abs(pts[4]) + np.abs(pts[5])) / 5)
+
+
+def variables(model: HopperModel) -> Variables:
+    """The hopper's states, inputs and parameters as the audit's variables."""
+    return Variables(model.x, model.u, model.p, STATE_NAMES, INPUT_NAMES, PARAM_NAMES,
+                     tuple(float(v) for v in HopperParams().vector()), _samples, _cost)
+
+
+@dataclass(frozen=True, eq=False)
 class Setting:
     """One (contact mode, psi branch) of the literal paper law, as CasADi expressions."""
 
@@ -71,6 +121,25 @@ class Setting:
     law: ca.SX
     flow: ca.SX  # closed loop F(x, p)
     open_flow: ca.SX  # f(x, u, p), air legs' u = 0
+    variables: Variables
+
+    @property
+    def mode_name(self) -> str:
+        return contact_name(self.contact)
+
+    @property
+    def mode_label(self) -> int:
+        return mode_label(self.contact)
+
+    @property
+    def branch_name(self) -> str:
+        return self.branch.name
+
+    @property
+    def n_known(self) -> int:
+        """The branch's defining polynomials (each ``>= 0``), which sign proofs may use:
+        the region without the mode's domain (its last four entries, the compressions)."""
+        return len(self.region) - len(LEGS)
 
     def dot(self, expr: ca.SX) -> ca.SX:
         """Time derivative along the closed-loop flow (CasADi AD)."""
@@ -108,14 +177,6 @@ class Setting:
             "u_LC": -self.par("Gamma2") * self.psi_lc * m.s("zdot") + s_l + s_r,
         }
 
-    @cached_property
-    def known_signs(self) -> list[tuple[sympy.Expr, int]]:
-        """The branch's defining polynomials (each ``>= 0``, sign ``+1``) in sympy, which
-        sign proofs may use; translated once per setting.  The mode's domain (the last
-        four region entries, the compressions) is not used in proofs."""
-        region = sympy_of(self.model, ca.vertcat(*self.region))
-        n = len(self.region) - len(LEGS)
-        return [(sympy.expand(region[i]), 1) for i in range(n)]
 
 def make_setting(model: HopperModel, contact: Contact, branch: Branch) -> Setting:
     """The literal paper law of ``model`` in contact mode ``contact`` (the compressed legs)
@@ -142,4 +203,29 @@ def make_setting(model: HopperModel, contact: Contact, branch: Branch) -> Settin
     air = ca.vertcat(*[m.u_of(g) if g in contact else 0 for g in LEGS])
     open_flow = ca.substitute(m.flow(contact), m.u, air)
     return Setting(m, contact, branch, psi_lc, psi_t1, psi_t2, tuple(region), law, flow,
-                   open_flow)
+                   open_flow, variables(m))
+
+
+@lru_cache(maxsize=8)
+def identity_problem(kinematics: str = "small", psi: str = "sign") -> IdentityProblem:
+    """The paper's printed identities (:data:`~symhop.models.hopper_printed.PAPER_CLAIMS`)
+    in all 16 contact modes and every branch of ``psi`` of the literal paper law, with
+    the hopper's ``kinematics``."""
+    from .hopper_printed import PAPER_CLAIMS
+
+    model = HopperModel(kinematics)
+    cells = [(c, b) for c in all_contacts() for b in branches(psi)]
+
+    @lru_cache(maxsize=1)
+    def settings() -> tuple[Setting, ...]:
+        return tuple(make_setting(model, c, b) for c, b in cells)
+
+    return IdentityProblem(
+        variables(model), PAPER_CLAIMS, settings,
+        options=(("kinematics", kinematics), ("psi", psi)),
+        title="Symbolic audit of the paper's identities",
+        subject="literal paper controller (eqs 12, 21, 32)",
+        columns="mode label (paper's 1-8; 9-16 unnamed)")
+
+
+__all__ = ["Branch", "Setting", "branches", "identity_problem", "make_setting", "variables"]

@@ -1,39 +1,23 @@
-"""The paper's printed identities as claims: one builder per equation, in :data:`PAPER_CLAIMS`.
+"""The paper's printed identities on the hopper as claims: one builder per equation, in
+:data:`PAPER_CLAIMS`.
 
-A builder maps a :class:`~certify.identities.setting.Setting` to ``(lhs, rhs)`` (CasADi);
-the claim is ``lhs == rhs`` (``kind="eq"``) or ``lhs <= 0`` (``kind="le0"``).
+A builder maps a :class:`~symhop.models.hopper_identities.Setting` to ``(lhs, rhs)``
+(CasADi); the claim is ``lhs == rhs`` (``kind="eq"``) or ``lhs <= 0`` (``kind="le0"``).
+:mod:`certify.identities` decides them.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import casadi as ca
+import sympy
 
-from symhop.hopper.model import LEGS, SIGNS
+from ..hopper.model import LEGS, SIGNS
+from .identities import IdentityClaim as Claim
 
-from .setting import Setting
-
-Builder = Callable[[Setting], tuple[ca.SX, ca.SX]]
-
-
-@dataclass(frozen=True)
-class Claim:
-    """A printed identity: ``lhs == rhs`` (``kind="eq"``) or ``lhs <= 0`` (``"le0"``)."""
-
-    key: str
-    equation: str
-    printed: str
-    reading: str
-    kind: str
-    build: Builder
-    open_loop: bool = False
-    uses_psi: bool = True
-    assume: tuple[str, ...] = ()
-    assumption: str = ""
-    rank: bool = False
-    at_rest: tuple[str, ...] = ()  # states the statement itself sets to 0
+if TYPE_CHECKING:
+    from .hopper_identities import Setting
 
 
 def _printed_leg(setting: Setting, st: int, sp: int) -> ca.SX:
@@ -73,6 +57,15 @@ def _eq12_pitch(s: Setting) -> tuple[ca.SX, ca.SX]:
 
 def _eq12_roll(s: Setting) -> tuple[ca.SX, ca.SX]:
     return _alloc_sum(s, lambda g: float(SIGNS[g][1])), s.u_parts()["u_T2"]
+
+
+def _eq12_span(s: Setting) -> tuple[sympy.Matrix, tuple[str, ...]]:
+    """``[1; s_theta l; s_phi d]``, one column per leg in contact, and its parameters."""
+    legs = [g for g in LEGS if g in s.contact]
+    l_, d_ = sympy.Symbol("l"), sympy.Symbol("d")
+    a = sympy.Matrix([[1] * len(legs), [SIGNS[g][0] * l_ for g in legs],
+                      [SIGNS[g][1] * d_ for g in legs]]) if legs else sympy.zeros(3, 0)
+    return a, ("l", "d")
 
 
 def _lk_m(s: Setting) -> ca.SX:
@@ -203,7 +196,8 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
           "sum_i s_phi,i u_i over legs in contact equals u_T2", "eq", _eq12_roll),
     Claim("eq12-rank", "12", "the contact legs realise (force, pitch, roll) moments",
           "rank of [1; s_theta l; s_phi d] over the legs in contact is 3", "eq",
-          _eq12_force, uses_psi=False, rank=True),
+          _eq12_force, uses_psi=False, span=_eq12_span, span_rows=("force", "pitch", "roll"),
+          span_column="leg"),
     Claim("eq14", "14 (=23)", "V1dot = V_T(1) V_T(1)dot + V_T(2) V_T(2)dot",
           "chain rule along the closed-loop flow", "eq", _eq14),
     Claim("eq15-16", "15-16", "V_T(1)dot = I/M thetadot thetaddot, V_T(2)dot = I/M phidot "
@@ -248,3 +242,6 @@ PAPER_CLAIMS: tuple[Claim, ...] = (
           "transverse acceleration never points away from theta = phi = 0 at rest)", "le0",
           _eq35_restoring, at_rest=_RATES),
 )
+
+
+__all__ = ["PAPER_CLAIMS"]
