@@ -183,7 +183,7 @@ def rebuild(origin: Mapping[str, Any], trust_model: bool = False) -> Any:
     """The model spec ``origin`` names (:func:`origin_of`).  A target outside the model
     registry is imported only with ``trust_model`` (``symhop verify --trust-model``)."""
     from symhop.models import load_model
-    from symhop.models.registry import REGISTRY
+    from symhop.models.registry import check_trusted
     from symhop.models.spec import ModelError
 
     if set(origin) != {"model", "controller", "target", "options", "overrides"}:
@@ -192,10 +192,10 @@ def rebuild(origin: Mapping[str, Any], trust_model: bool = False) -> Any:
     target = origin["target"]
     if not isinstance(target, str):
         raise BindingError(f"the origin's target must be a string, got {target!r}")
-    if target not in set(REGISTRY.values()) and not trust_model:
-        raise BindingError(f"its model {target!r} is code outside the model registry; "
-                           "verification imports code a file names only when asked: "
-                           "`symhop verify --trust-model` if you trust that file")
+    try:
+        check_trusted(target, trust_model)
+    except ModelError as exc:
+        raise BindingError(str(exc)) from None
     try:
         spec = load_model(target, dict(origin["options"]),
                           {k: float(v) for k, v in dict(origin["overrides"]).items()})

@@ -71,6 +71,23 @@ def model_names() -> tuple[str, ...]:
 MAX_MODEL_BYTES = 16 * 2**20
 
 
+def outside_registry(target: str) -> bool:
+    """Whether the loader reference ``target`` is code outside the model registry (a
+    module or a file the reference names), not a zoo name or a zoo builder."""
+    return target not in set(REGISTRY) | set(REGISTRY.values())
+
+
+def check_trusted(target: str, trust_model: bool) -> None:
+    """The one rule of verification for the code a certificate names: a ``target``
+    outside the model registry is imported only with ``trust_model`` (``symhop verify
+    --trust-model``); else :class:`ModelError` naming the option."""
+    if outside_registry(target) and not trust_model:
+        raise ModelError(f"its model {target!r} is code outside the model registry "
+                         f"({', '.join(sorted(REGISTRY))}); verification imports code a "
+                         "file names only when asked: `symhop verify --trust-model` if you "
+                         "trust that file")
+
+
 def _what_failed(exc: BaseException) -> str:
     """One line for an exception of a user's code; ``sys.exit`` is an error too (it
     made symhop exit 0 silently)."""

@@ -143,10 +143,11 @@ def origin(claims: LyapunovClaims, cone: str, level: Fraction | None,
 
 def outside_registry(org: Mapping[str, Any]) -> bool:
     """Whether the model ``org`` names is code outside the model registry (a module or a
-    file), which verification imports only with ``--trust-model``."""
-    from symhop.models.registry import REGISTRY
+    file), which verification imports only with ``--trust-model``
+    (:func:`symhop.models.registry.outside_registry`)."""
+    from symhop.models.registry import outside_registry as outside
 
-    return "target" in org and org["target"] not in set(REGISTRY) | set(REGISTRY.values())
+    return "target" in org and outside(org["target"])
 
 
 def regenerate(org: Mapping[str, Any], trust_model: bool = False
@@ -158,13 +159,10 @@ def regenerate(org: Mapping[str, Any], trust_model: bool = False
     certificate naming a module or a file would otherwise make verification run code
     that the file chose (``symhop verify --trust-model`` opts in)."""
     from symhop.models.lyapunov import claims_from_origin
-    from symhop.models.registry import REGISTRY
+    from symhop.models.registry import check_trusted
 
-    if outside_registry(org) and not trust_model:
-        raise ValueError(f"its target {org['target']!r} is code outside the model registry "
-                         f"({', '.join(sorted(REGISTRY))}); verification does not import code "
-                         "a file names unless asked: `symhop verify --trust-model` if you "
-                         "trust that file")
+    if "target" in org:
+        check_trusted(org["target"], trust_model)
     tpl = org.get("templates")
     want = {"W": {"degree": EXIT_TEMPLATE.degree, "min_degree": EXIT_TEMPLATE.min_degree}}
     if tpl is not None and tpl != want:
