@@ -14,6 +14,11 @@ Layers, lowest first (docs/architecture.md draws them):
 A module imports only modules of its own layer or below, also inside functions (a lazy
 import is still a dependency).  Every module must be given a layer here, so a new
 module is placed on purpose.
+
+The checks know hybrid systems, not one model: no module of ``certify/`` imports
+``symhop.hopper`` or names the hopper in its code (an identifier, an imported name, a
+string that is not a docstring); what a check needs of a model comes through the model
+protocol in ``symhop/models/``.  Docstrings and comments may name it as an example.
 """
 
 from __future__ import annotations
@@ -202,3 +207,95 @@ def f():
     found = _imports("symhop.hopper.system", source, is_package=False)
     assert sorted(found) == [("symhop.hopper.analysis", False), ("symhop.hopper.model", True),
                              ("symhop.hybrid", True), ("symhop.io", True)]
+
+
+# -- the checks name no model ---------------------------------------------------------
+
+MODEL = "hopper"
+#: modules of certify/ that still name the hopper in code, each with why (the list only
+#: shrinks: a module that no longer needs its entry fails the test below)
+KNOWN_MODEL_NAMES: dict[str, str] = {
+    "certify.region.hopper_map": "the hopper's region problem (apex chart, level drops, "
+                                 "touchdown height) not yet supplied by symhop/models",
+    "certify.region.binding": "hopper_loop: the contact-set closed loop read per leg",
+    "certify.region.contacts": "HopperTapes: the contact jumps of the library's legs",
+    "certify.region.window": "the contact window reads HopperTapes",
+    "certify.region.sampling": "sample_hopper_region simulates with the hopper's apex",
+    "certify.region.problems": "the problem dispatch names hopper_map's HopperRegion",
+    "certify.region.schema": "a certificate's problem is read back as a HopperRegion",
+}
+
+
+def _docstring_ids(tree: ast.AST) -> set[int]:
+    """The string constants that are docstrings (of a module, class or function) or bare
+    string statements (attribute docstrings)."""
+    return {id(node.value) for node in ast.walk(tree)
+            if isinstance(node, ast.Expr) and isinstance(node.value, ast.Constant)
+            and isinstance(node.value.value, str)}
+
+
+def model_names_in_code(source: str, name: str = MODEL) -> list[tuple[int, str]]:
+    """``(line, text)`` of every identifier, attribute, imported module or name, argument
+    and non-docstring string constant of ``source`` that contains ``name`` (any case);
+    comments are not code and are not read."""
+    tree = ast.parse(source)
+    docs = _docstring_ids(tree)
+    found = []
+    for node in ast.walk(tree):
+        texts: list[str] = []
+        if isinstance(node, ast.Name):
+            texts = [node.id]
+        elif isinstance(node, ast.Attribute):
+            texts = [node.attr]
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.ClassDef)):
+            texts = [node.name]
+        elif isinstance(node, ast.arg):
+            texts = [node.arg]
+        elif isinstance(node, ast.alias):
+            texts = [node.name, node.asname or ""]
+        elif isinstance(node, ast.ImportFrom):
+            texts = [node.module or ""]
+        elif isinstance(node, ast.Constant) and isinstance(node.value, str) \
+                and id(node) not in docs:
+            texts = [node.value]
+        found += [(getattr(node, "lineno", 0), t) for t in texts if name in t.lower()]
+    return sorted(found)
+
+
+CHECKS_NAMING_THE_MODEL = {m: model_names_in_code(p.read_text()) for m, p in MODULES.items()
+                           if m == "certify" or m.startswith("certify.")}
+
+
+def test_no_check_imports_the_hopper():
+    bad = sorted(f"{m} imports {t}" for m, deps in GRAPH.items()
+                 if (m == "certify" or m.startswith("certify.")) and m not in KNOWN_MODEL_NAMES
+                 for t, _ in deps if t == "symhop.hopper" or t.startswith("symhop.hopper."))
+    assert not bad, "the model layer supplies it (symhop/models/):\n" + "\n".join(bad)
+
+
+def test_no_check_names_the_hopper_in_its_code():
+    bad = sorted(f"{m}:{line}: {text[:60]!r}" for m, hits in CHECKS_NAMING_THE_MODEL.items()
+                 if m not in KNOWN_MODEL_NAMES for line, text in hits)
+    assert not bad, ("a check names the hopper; supply what it needs through the model "
+                     "protocol (symhop/models/):\n" + "\n".join(bad))
+
+
+def test_the_known_exceptions_still_need_their_entry():
+    stale = sorted(m for m in KNOWN_MODEL_NAMES if not CHECKS_NAMING_THE_MODEL.get(m))
+    assert not stale, f"remove from KNOWN_MODEL_NAMES: {stale}"
+
+
+def test_the_model_name_reader_skips_docstrings_and_comments():
+    source = '''"""The hopper, as an example."""
+import symhop.hopper.model as m  # the hopper
+from symhop.models import hopper_claims
+class A:
+    """A hopper's."""
+    kind = "hopper-region"
+    def f(self, hopper_x):
+        return m.HopperModel
+'''
+    found = model_names_in_code(source)
+    assert [t for _, t in found] == ["symhop.hopper.model", "hopper_claims", "hopper-region",
+                                     "hopper_x", "HopperModel"]
+    assert model_names_in_code('"""hopper"""\n# hopper\nx = 1\n') == []
