@@ -217,9 +217,8 @@ MODEL = "hopper"
 KNOWN_MODEL_NAMES: dict[str, str] = {
     "certify.region.hopper_map": "the hopper's region problem (apex chart, level drops, "
                                  "touchdown height) not yet supplied by symhop/models",
-    "certify.region.binding": "hopper_loop: the contact-set closed loop read per leg",
-    "certify.region.contacts": "HopperTapes: the contact jumps of the library's legs",
-    "certify.region.window": "the contact window reads HopperTapes",
+    "certify.region.binding": "hopper_loop, HopperLoop stay importable for the command line "
+                              "(the rule is the generic contact_loop)",
     "certify.region.sampling": "sample_hopper_region simulates with the hopper's apex",
     "certify.region.problems": "the problem dispatch names hopper_map's HopperRegion",
     "certify.region.schema": "a certificate's problem is read back as a HopperRegion",

@@ -1,10 +1,12 @@
 """Bind a region proof to the exact closed loop it is about.
 
 A region problem carries the CasADi functions it is proven with, extracted from the
-very model object the user gave (:func:`hopper_loop`, :func:`vdp_loop`): each mode's
-flow and feedback law (every gain is inside the feedback's expression), each contact
-guard, and the parameter doubles.  The enclosures are computed from these functions
-and nothing else, so no law is ever rebuilt from its name.
+very model object the user gave (:func:`contact_loop` for a system with named
+unilateral contacts, read against the contact physics its model supplies;
+:func:`vdp_loop`): each mode's flow and feedback law (every gain is inside the
+feedback's expression), each contact guard, and the parameter doubles.  The enclosures
+are computed from these functions and nothing else, so no law is ever rebuilt from its
+name.
 
 A certificate records the :func:`digest` of those functions (SHA-256 of their CasADi
 serialisations and of the parameters' hex doubles) and a readable origin (the model
@@ -26,8 +28,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import casadi as ca
 
-__all__ = ["BindingError", "HopperLoop", "digest", "hopper_loop", "origin_of", "rebuild",
-           "vdp_loop", "VdpLoop"]
+__all__ = ["BindingError", "ContactLoop", "HopperLoop", "contact_loop", "digest",
+           "hopper_loop", "origin_of", "rebuild", "vdp_loop", "VdpLoop"]
 
 
 class BindingError(ValueError):
@@ -57,22 +59,22 @@ def _contact_key(contact: frozenset) -> str:
 
 
 @dataclass(frozen=True)
-class HopperLoop:
-    """The hopper's closed loop as the region proof uses it: per contact set its flow
-    ``f(x, u, p)`` and feedback ``u = k(x, p)``, per contact set and leg the guard
-    ``g(x, p)`` of that leg's contact change (lift-off ``c_i`` in contact, touchdown
-    ``z_i - z0`` in the air), all serialised; the parameters; the kinematics of the
-    library's :class:`~symhop.hopper.model.HopperModel` whose flows they are."""
+class ContactLoop:
+    """A closed loop with named unilateral contacts as the region proof uses it: per
+    contact set its flow ``f(x, u, p)`` and feedback ``u = k(x, p)``, per contact set and
+    contact the guard ``g(x, p)`` of that contact's change (breaking it while in
+    contact, making it while not), all serialised; the parameters; the variant of the
+    model's physics (:class:`symhop.models.contacts.ContactPhysics`) whose flows they
+    are, and the tag its digest starts with."""
 
-    kinematics: str
+    kinematics: str  # the physics' variant
     functions: tuple[tuple[str, str], ...]  # (key, CasADi serialisation), sorted by key
     params: tuple[float, ...]
-
-    TAG = "symhop.region.hopper-loop/1"
+    tag: str = ""
 
     @cached_property
     def digest(self) -> str:
-        return digest(f"{self.TAG} {self.kinematics}", self.functions, self.params)
+        return digest(f"{self.tag} {self.kinematics}", self.functions, self.params)
 
     def function(self, key: str) -> ca.Function:
         return ca.Function.deserialize(dict(self.functions)[key])
@@ -87,23 +89,16 @@ class HopperLoop:
         return self.function(f"guard:{_contact_key(contact)}:{leg}")
 
 
-def hopper_loop(hopper: Any) -> HopperLoop:
-    """The closed loop of the :class:`~symhop.hopper.system.Hopper` ``hopper`` (its
-    system's own functions and parameter doubles); :class:`BindingError` when it is not
-    one the region proof covers.
-
-    The proof's contact-jump formula (:meth:`.contacts.HopperTapes.jump`) is the
-    difference of the library model's flows, so each mode's flow must be exactly the
-    library :class:`~symhop.hopper.model.HopperModel`'s (compared by serialisation);
-    the law is the user's, read from each mode's feedback function."""
-    from symhop.hopper.model import LEGS, HopperModel
-
-    model, system = hopper.model, hopper.system
-    if type(model) is not HopperModel:
-        raise BindingError("--certify-region: the hopper's model must be the library's "
-                           f"HopperModel (its contact physics is the proof's), not "
-                           f"{type(model).__name__}")
-    x, u, p = model.x, model.u, model.p
+def contact_loop(system: Any, physics: Any) -> ContactLoop:
+    """The closed loop of the hybrid system ``system`` (its own functions and parameter
+    doubles), read against ``physics`` (a :class:`symhop.models.contacts.ContactPhysics`:
+    the contacts, their reference flows and guard names); :class:`BindingError` when it
+    is not one the region proof covers: one mode per contact set, each without a law
+    switch, with the reference flow (compared by serialisation: the proof's jump formula
+    is the physics') and a feedback law (the user's), and per contact one guard into the
+    mode with that contact flipped, without reset."""
+    x, u, p = physics.x, physics.u, physics.p
+    contacts, name = tuple(physics.contacts), physics.name
     funcs: dict[str, str] = {}
     by_name = {m.name: m for m in system.modes}
     for mode in system.modes:
@@ -113,18 +108,18 @@ def hopper_loop(hopper: Any) -> HopperLoop:
         key = _contact_key(mode.contact)
         if "flow:" + key in funcs:
             raise BindingError(f"--certify-region: two modes have the contact set {key}")
-        ref = ca.Function(mode.flow.name(), [x, u, p], [model.flow(mode.contact)],
+        ref = ca.Function(mode.flow.name(), [x, u, p], [physics.flow(mode.contact)],
                           ["x", "u", "p"], ["xdot"])
         if mode.flow.serialize() != ref.serialize():
             raise BindingError(f"--certify-region: mode {mode.name!r}'s flow is not the "
-                               "hopper model's (the proof's contact physics)")
+                               f"{name} model's (the proof's contact physics)")
         if mode.feedback is None:
             raise BindingError(f"--certify-region: mode {mode.name!r} has no feedback law")
         funcs["flow:" + key] = mode.flow.serialize()
         funcs["law:" + key] = mode.feedback.serialize()
         guards = {g.event: g for g in system.guards_from(mode.name)}
-        for leg in LEGS:
-            event = f"liftoff:{leg}" if leg in mode.contact else f"touchdown:{leg}"
+        for leg in contacts:
+            event = physics.event(leg, leg in mode.contact)
             g = guards.get(event)
             target = by_name.get(g.target) if g is not None else None
             if g is None or g.reset is not None or target is None or (
@@ -133,11 +128,28 @@ def hopper_loop(hopper: Any) -> HopperLoop:
                                    f"{event!r} into the mode with leg {leg} flipped and no "
                                    "reset")
             funcs[f"guard:{key}:{leg}"] = g.function.serialize()
-    if len(system.modes) != 2 ** len(LEGS):
-        raise BindingError(f"--certify-region: the hopper needs one mode per contact set "
-                           f"({2 ** len(LEGS)}), it has {len(system.modes)}")
-    return HopperLoop(model.kinematics, tuple(sorted(funcs.items())),
-                      tuple(float(v) for v in system.params))
+    if len(system.modes) != 2 ** len(contacts):
+        raise BindingError(f"--certify-region: the {name} needs one mode per contact set "
+                           f"({2 ** len(contacts)}), it has {len(system.modes)}")
+    return ContactLoop(physics.variant, tuple(sorted(funcs.items())),
+                       tuple(float(v) for v in system.params), physics.tag)
+
+
+#: the names a hopper's loop had before the contact logic was generic
+HopperLoop = ContactLoop
+
+
+def hopper_loop(hopper: Any) -> ContactLoop:
+    """The closed loop of the :class:`~symhop.hopper.system.Hopper` ``hopper``:
+    :func:`contact_loop` of its system against its model's contact physics
+    (:func:`symhop.models.hopper_region.physics_of`)."""
+    from symhop.models.hopper_region import physics_of
+
+    try:
+        physics = physics_of(hopper)
+    except TypeError as exc:
+        raise BindingError(f"--certify-region: {exc}") from None
+    return contact_loop(hopper.system, physics)
 
 
 @dataclass(frozen=True)

@@ -1,15 +1,17 @@
-"""Leg statuses and the hopper's per-contact-set tapes (shared by the map and windows).
+"""Contact statuses and the per-contact-set tapes of a system with named unilateral
+contacts (shared by a return map's enclosure and its contact windows).
 
-A leg's status is proven on the whole set: ``air`` (touchdown guard ``z_i - z0 > 0``),
-``touching``, ``contact`` (lift-off guard ``c_i > 0`` under every possible law),
-``leaving``, ``left`` (in the air after lift-off).
+A contact's status is proven on the whole set: ``air`` (its guard of making contact is
+positive: for a hopper's leg ``z_i - z0 > 0``), ``touching``, ``contact`` (its guard of
+breaking contact is positive under every possible law: a leg's compression ``c_i > 0``),
+``leaving``, ``left`` (in the air after breaking contact).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from itertools import product
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import casadi as ca
 
@@ -17,7 +19,7 @@ from .crossing import CrossingError
 from .flow import Vectorfield, vectorfield
 from .tape import Tape
 
-__all__ = ["AIR", "TOUCHING", "CONTACT", "LEAVING", "LEFT", "WINDOW", "HopperTapes",
+__all__ = ["AIR", "TOUCHING", "CONTACT", "LEAVING", "LEFT", "WINDOW", "ContactTapes",
            "enter_windows", "possible_modes", "unproven_legs", "value", "stays_positive"]
 
 AIR, TOUCHING, CONTACT, LEAVING, LEFT = "air", "touching", "contact", "leaving", "left"
@@ -26,16 +28,19 @@ WINDOW = (TOUCHING, LEAVING)
 
 
 @dataclass
-class HopperTapes:
-    """Ball-arithmetic tapes of one hopper, built per contact set on demand from its
-    extracted closed loop (:class:`.binding.HopperLoop`: the user's own functions)."""
+class ContactTapes:
+    """Ball-arithmetic tapes of one closed loop with unilateral contacts ``legs``, built
+    per contact set on demand from its extracted functions (:class:`.binding.ContactLoop`:
+    the user's own), with the model's jump of the flow at a contact change
+    (``jump_expr``, :attr:`symhop.models.contacts.ContactPhysics.jump`)."""
 
     x: ca.SX
     p: ca.SX
-    model: Any  # the library HopperModel of the loop's kinematics (symbols, structure)
-    loop: Any  # HopperLoop
+    model: Any  # the symbolic model the symbols are of (its named views)
+    loop: Any  # ContactLoop
     params: list[Any]
     legs: tuple[str, ...]
+    jump_expr: Callable[[frozenset, frozenset, ca.SX, ca.SX], ca.SX]
     _laws: dict[frozenset, ca.SX] = field(default_factory=dict)
     _fields: dict[frozenset, Vectorfield] = field(default_factory=dict)
     _guards: dict[tuple[frozenset, str], tuple[Tape, Tape, Tape]] = field(default_factory=dict)
@@ -57,37 +62,20 @@ class HopperTapes:
         return self._fields[contact]
 
     def jump(self, before: frozenset, after: frozenset) -> Tape:
-        """``f_after - f_before`` built as one expression: the leg that changes contact
-        contributes its force, every other leg in contact only the change of its
-        command (the law depends on the contact set), so the interval evaluation does not
-        subtract two large enclosures of nearly the same forces."""
+        """``f_after - f_before`` built as one expression by the model (``jump_expr``,
+        with both contact sets' laws), so the interval evaluation does not subtract two
+        large enclosures of nearly the same forces."""
         key = (before, after)
         if key not in self._jumps:
-            m, k = self.model, self.model.par("k")
-            la, lb = self.law(after), self.law(before)
-            q = self.x[0:3]
-            mass, inertia = m.par("M"), m.par("I")
-            acc = ca.SX.zeros(3)
-            for leg in (leg for leg in self.legs if leg in after or leg in before):
-                i = self.legs.index(leg)
-                if leg in after and leg in before:
-                    force = k * (la[i] - lb[i])
-                elif leg in after:
-                    force = k * m.compression(leg, la)
-                else:
-                    force = -k * m.compression(leg, lb)
-                grad = ca.jacobian(m.leg_height(leg), q).T
-                acc = acc + force * ca.vertcat(grad[0] / mass, grad[1] / inertia,
-                                               grad[2] / inertia)
-            expr = ca.densify(ca.vertcat(ca.SX.zeros(3), acc))
+            expr = self.jump_expr(before, after, self.law(after), self.law(before))
             names = ["_".join(sorted(c)) or "flight" for c in (before, after)]
             nm = f"jump_{names[0]}_to_{names[1]}"
             self._jumps[key] = Tape(ca.Function(nm, [self.x, self.p], [expr]))
         return self._jumps[key]
 
     def guard(self, contact: frozenset, leg: str) -> tuple[Tape, Tape, Tape]:
-        """``(g, L_f g, grad g)`` of leg ``leg`` in mode ``contact``: the lift-off guard
-        ``c_i`` (law substituted) if the leg is in contact, else ``z_i - z0``."""
+        """``(g, L_f g, grad g)`` of contact ``leg`` in mode ``contact``: the loop's guard
+        of breaking it (law substituted) if it is in contact, else of making it."""
         key = (contact, leg)
         if key not in self._guards:
             g = self.loop.guard(contact, leg)(self.x, self.p)
@@ -122,7 +110,7 @@ def enter_windows(status: dict[str, str], legs: Sequence[str]) -> dict[str, str]
             for leg, st in status.items()}
 
 
-def unproven_legs(tp: HopperTapes, status: dict[str, str], modes: Sequence[frozenset],
+def unproven_legs(tp: ContactTapes, status: dict[str, str], modes: Sequence[frozenset],
                 box: Sequence[Any]) -> list[str]:
     """Legs with a certain status whose guard is not proven positive on ``box``."""
     bad = []
@@ -136,7 +124,7 @@ def unproven_legs(tp: HopperTapes, status: dict[str, str], modes: Sequence[froze
     return bad
 
 
-def stays_positive(tp: HopperTapes, leg: str, modes: Sequence[frozenset], start: Sequence[Any],
+def stays_positive(tp: ContactTapes, leg: str, modes: Sequence[frozenset], start: Sequence[Any],
                    apriori: Sequence[Any]) -> bool:
     """Leg ``leg``'s guard is proven positive over a step by monotonicity: ``g_m > 0`` on
     the ``start`` set and ``grad g_m . f_m' > 0`` on the step's a priori enclosure

@@ -42,7 +42,7 @@ from .contacts import (
     LEAVING,
     LEFT,
     WINDOW,
-    HopperTapes,
+    ContactTapes,
     enter_windows,
     stays_positive,
     unproven_legs,
@@ -53,6 +53,9 @@ from .flow import Enclosure, advance
 from .spec import BoxImage, Settings
 
 __all__ = ["HopperRegion", "enclose_hopper_box", "HopperTapes"]
+
+#: the hopper's tapes are a contact system's (the name importers know)
+HopperTapes = ContactTapes
 
 SECTION_COORDS = ("z", "theta", "phi", "thetadot", "phidot")
 
@@ -114,11 +117,12 @@ def hopper_tapes(spec: HopperRegion) -> tuple[HopperTapes, Section]:
     the contact structure; every function of the closed loop is the loop's)."""
     from flint import arb
 
-    from symhop.hopper.model import LEGS, HopperModel
+    from symhop.models.hopper_region import physics
 
-    model = HopperModel(spec.loop.kinematics)
-    tapes = HopperTapes(model.x, model.p, model, spec.loop,
-                        [arb(float(v)) for v in spec.loop.params], LEGS)
+    phys = physics(spec.loop.kinematics)
+    model = phys.model
+    tapes = ContactTapes(phys.x, phys.p, model, spec.loop,
+                         [arb(float(v)) for v in spec.loop.params], phys.contacts, phys.jump)
     flight = tapes.flow_expr(frozenset())
     apex = section("apex", model.x, model.p, model.s("zdot"), flight)
     return tapes, apex

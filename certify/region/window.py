@@ -1,4 +1,4 @@
-"""One contact-window step of the hopper's enclosure (see :mod:`.hopper_map`).
+"""One contact-window step of a return map's enclosure (the hopper's: :mod:`.hopper_map`).
 
 In a step where a leg may change contact the flow is any possible mode's flow; the set
 and its Jacobian advance by the first-order inclusion ``x' in hull f_m``,
@@ -15,7 +15,7 @@ from .contacts import (
     LEFT,
     TOUCHING,
     WINDOW,
-    HopperTapes,
+    ContactTapes,
     enter_windows,
     possible_modes,
     stays_positive,
@@ -45,7 +45,7 @@ def _hull_mat(mats: Sequence[Any]) -> Any:
     return out
 
 
-def window_step(tp: HopperTapes, enc: Enclosure, status: dict[str, str],
+def window_step(tp: ContactTapes, enc: Enclosure, status: dict[str, str],
                 h: float, fresh: frozenset = frozenset()) -> tuple[Enclosure, dict[str, str]]:
     """One window step (module docstring); returns the new enclosure and statuses.
 
@@ -136,7 +136,7 @@ def _jacobian_apriori(jac: Any, amat: Any, jumps: Sequence[Any], span: Any) -> A
     raise CrossingError("no a priori enclosure of the Jacobian in a contact window")
 
 
-def _check_transversal(tp: HopperTapes, status: dict[str, str], modes: Sequence[frozenset],
+def _check_transversal(tp: ContactTapes, status: dict[str, str], modes: Sequence[frozenset],
                        bx: Sequence[Any]) -> None:
     """Every possible mode crosses each window leg's guard the right way on ``bx``
     (touchdown: falling in the air, compressing in contact; lift-off: the reverse)."""
@@ -153,7 +153,7 @@ def _check_transversal(tp: HopperTapes, status: dict[str, str], modes: Sequence[
                                     f"in mode {sorted(m) or 'flight'}")
 
 
-def _across(tp: HopperTapes, status: dict[str, str], modes: Sequence[frozenset],
+def _across(tp: ContactTapes, status: dict[str, str], modes: Sequence[frozenset],
             box: Sequence[Any]) -> dict[str, str]:
     """The statuses after the step: a leg leaves its window when every point is across
     (no point can be on the other side) and strictly inside its new domain under every
@@ -173,7 +173,7 @@ def _disjoint() -> Any:
     raise CrossingError("disjoint enclosures in a contact window: arithmetic error")
 
 
-def _saltations(tp: HopperTapes, status: dict[str, str], modes: Sequence[frozenset],
+def _saltations(tp: ContactTapes, status: dict[str, str], modes: Sequence[frozenset],
                 box: Sequence[Any]) -> list[Any]:
     """``S_i - I`` enclosures, one hull per leg in a window, over all mode pairs that
     differ by that leg (``f_after - f_before`` over the box)."""
