@@ -164,3 +164,150 @@ def parameter_values(values: Sequence[float]) -> list[Fraction] | None:
     if not all(math.isfinite(float(v)) for v in values):
         return None
     return [Fraction(float(v)) for v in values]
+
+
+#: How far a parameter-only value through a non-polynomial operation may differ from
+#: CasADi's double (relative): a correctly rounded library is within a few ulps.
+FLOAT_AGREEMENT = 1e-9
+
+_POLY_UNARY = ("OP_NEG", "OP_SQ", "OP_TWICE", "OP_ASSIGN")
+_POLY_BINARY = ("OP_ADD", "OP_SUB", "OP_MUL")
+
+
+def _sign(v: float) -> int:
+    return (v > 0) - (v < 0)
+
+
+def _exact_sign(v: Any) -> int | None:
+    if isinstance(v, Fraction):
+        return (v > 0) - (v < 0)
+    if v.is_zero:
+        return 0
+    if v.is_positive:
+        return 1
+    if v.is_negative:
+        return -1
+    return None
+
+
+def check_parameter_values(expr: Any, x: Any, p: Any, param_values: Sequence[float],
+                           what: str) -> None:
+    """Raise ``ValueError`` naming ``what`` if a value computed from parameters and
+    constants only is not, read exactly, what CasADi's doubles give.
+
+    The extraction reads every parameter and constant as the exact rational of its
+    double (:data:`NUMBERS`) and evaluates non-polynomial operations on them with
+    sympy's real/complex semantics.  Those can differ from IEEE doubles: ``log(-1)`` is
+    ``i pi`` in sympy and NaN in CasADi, ``copysign(1, -0.0)`` is ``-1`` in doubles and
+    ``+1`` once ``-0.0`` is the rational 0, and rounding can move a sum across zero
+    (``(1e16 + 1) - 1e16 - 1/2``).  A polynomial extracted through such a value would be
+    another function than the one the model computes, so it is refused: every
+    parameter-only node is evaluated both ways (CasADi's own operation on doubles, and
+    exactly) and must give a finite double, a real exact value of the same sign, and,
+    after a non-polynomial operation, agree to :data:`FLOAT_AGREEMENT`.  A ``-0.0``
+    read by ``copysign`` or ``atan2`` is refused outright.
+    """
+    import math
+
+    import casadi as ca
+    import sympy
+
+    from ...symbolic.tape import ConversionError, OpTable, Tape, op_name
+    from ...symbolic.translate import SYMPY_OPS
+
+    exact_in = parameter_values(param_values)
+    if exact_in is None:
+        return  # a non-finite parameter: the extraction raises its own named error
+    poly_unary = {getattr(ca, n) for n in _POLY_UNARY}
+    poly_binary = {getattr(ca, n) for n in _POLY_BINARY}
+    sign_read = {ca.OP_COPYSIGN: (1,), ca.OP_ATAN2: (0, 1)}
+    state = None  # the value of a node that depends on the state
+
+    def refuse(op: int, why: str) -> ValueError:
+        return ValueError(f"{what}: {op_name(op)} of parameters/constants {why} (refused: "
+                          "the certificate would be about another function than the "
+                          "model's floating-point one)")
+
+    def fraction_op(op: int, args: Sequence[Fraction]) -> Fraction | None:
+        try:
+            if op == ca.OP_NEG:
+                return -args[0]
+            if op == ca.OP_SQ:
+                return args[0] * args[0]
+            if op == ca.OP_TWICE:
+                return args[0] + args[0]
+            if op == ca.OP_ASSIGN:
+                return args[0]
+            if op == ca.OP_ADD:
+                return args[0] + args[1]
+            if op == ca.OP_SUB:
+                return args[0] - args[1]
+            if op == ca.OP_MUL:
+                return args[0] * args[1]
+            if op == ca.OP_DIV and args[1] != 0:
+                return args[0] / args[1]
+            if op == ca.OP_INV and args[0] != 0:
+                return 1 / args[0]
+            if (op in (ca.OP_POW, ca.OP_CONSTPOW) and args[1].denominator == 1
+                    and 0 <= args[1] <= 64):
+                return args[0] ** int(args[1])
+        except (ZeroDivisionError, OverflowError):
+            return None
+        return None
+
+    def node(op: int, args: Sequence[Any]) -> Any:
+        if any(a is state for a in args):
+            return state
+        if any(a[1] is None for a in args):
+            raise refuse(op, "uses a non-finite constant")
+        doubles = [a[0] for a in args]
+        for k in sign_read.get(op, ()):
+            if doubles[k] == 0 and math.copysign(1.0, doubles[k]) < 0:
+                raise refuse(op, "reads the sign of -0.0, which the exact reading (the "
+                                 "rational 0) does not have")
+        dm = (ca.DM.unary(op, ca.DM(doubles[0])) if len(args) == 1 else
+              ca.DM.binary(op, ca.DM(doubles[0]), ca.DM(doubles[1])))
+        d = float(dm)
+        exacts = [a[1] for a in args]
+        e: Any = None
+        if all(isinstance(v, Fraction) for v in exacts):
+            e = fraction_op(op, exacts)
+        polynomial = e is not None and (op in poly_unary or op in poly_binary
+                                        or op in (ca.OP_DIV, ca.OP_INV, ca.OP_POW,
+                                                  ca.OP_CONSTPOW))
+        if e is None:
+            sargs = [sympy.Rational(v.numerator, v.denominator) if isinstance(v, Fraction)
+                     else v for v in exacts]
+            fn = SYMPY_OPS.unary[op] if len(args) == 1 else SYMPY_OPS.binary[op]
+            e = sympy.sympify(fn(*sargs))
+            if e.is_Rational:
+                e = Fraction(int(e.p), int(e.q))
+        shown = e if isinstance(e, Fraction) else e.evalf(17)
+        if not math.isfinite(d):
+            raise refuse(op, f"is {d} in CasADi's doubles (exactly: {shown})")
+        if not isinstance(e, Fraction):
+            if e.is_real is False or e.is_finite is False or e.has(sympy.nan, sympy.zoo):
+                raise refuse(op, f"is {shown} exactly, not a finite real (doubles: {d!r})")
+            num = complex(e.evalf(30))
+            if num.imag != 0:
+                raise refuse(op, f"is {shown} exactly, not real (doubles: {d!r})")
+        s = _exact_sign(e)
+        if s is None or s != _sign(d):
+            raise refuse(op, f"has another sign in doubles ({d!r}) than exactly ({shown})")
+        if not polynomial:
+            ref = float(e) if isinstance(e, Fraction) else float(complex(e.evalf(30)).real)
+            if abs(d - ref) > FLOAT_AGREEMENT * max(abs(d), abs(ref)):
+                raise refuse(op, f"is {d!r} in doubles and {shown} exactly")
+        return (d, e)
+
+    unary = {op: (lambda a, op=op: node(op, [a])) for op in SYMPY_OPS.unary}
+    binary = {op: (lambda a, b, op=op: node(op, [a, b])) for op in SYMPY_OPS.binary}
+    expr = ca.SX(expr) if not isinstance(expr, ca.SX) else expr
+    try:
+        tape = Tape.of(ca.Function("param_values", [x, p], [expr]),
+                       OpTable("parameter values", unary, binary))
+    except (ConversionError, RuntimeError):
+        return  # an operation no route evaluates: the extraction names it
+    tape.run(lambda c: (float(c), Fraction(c)) if math.isfinite(c) else (float(c), None),
+             lambda i, j: state if i == 0 else (float(param_values[j]), exact_in[j]),
+             lambda i, j, v: None)

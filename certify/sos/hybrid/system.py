@@ -21,7 +21,13 @@ if TYPE_CHECKING:
     import sympy
 
 from ..poly.polynomial import Poly
-from .casadi_poly import NotPolynomial, casadi_to_polys, check_state_ops, parameter_values
+from .casadi_poly import (
+    NotPolynomial,
+    casadi_to_polys,
+    check_parameter_values,
+    check_state_ops,
+    parameter_values,
+)
 
 
 @dataclass(frozen=True)
@@ -185,6 +191,7 @@ class _Converter:
         self.values = parameter_values(param_values)
 
     def __call__(self, expr: object, what: str) -> list[Poly]:
+        check_parameter_values(expr, self.x, self.p, self.param_values, what)
         if self.values is not None:
             try:  # the tape replayed on exact polynomials, without sympy (casadi_poly.py)
                 return casadi_to_polys(expr, self.x, self.p, self.values)
@@ -310,12 +317,14 @@ def _sympy_values(symbols: Sequence[Any], values: Sequence[float]) -> dict[Any, 
     return {s: sympy.Rational(q.numerator, q.denominator) for s, q in zip(symbols, exact)}
 
 
-def poly_of_casadi(expr: Any, x: Any, p: Any, param_values: Sequence[float]) -> Poly:
+def poly_of_casadi(expr: Any, x: Any, p: Any, param_values: Sequence[float],
+                   what: str = "the expression") -> Poly:
     """An ``(x, p)`` CasADi scalar expression as an exact polynomial in ``x``."""
     import casadi as ca
 
     from ...symbolic import to_sympy
 
+    check_parameter_values(expr, x, p, param_values, what)
     values = parameter_values(param_values)
     if values is not None:
         try:
@@ -329,6 +338,6 @@ def poly_of_casadi(expr: Any, x: Any, p: Any, param_values: Sequence[float]) -> 
     xs = sympy.symbols(f"x0:{int(ca.SX(x).numel())}")
     ps = sympy.symbols(f"p0:{len(param_values)}")
     subs = _sympy_values(ps, param_values)
-    check_state_ops(expr, x, p, "the expression")
+    check_state_ops(expr, x, p, what)
     e = to_sympy(expr, [x, p], [xs, ps])[0]
     return poly_from_sympy(sympy.expand(e.xreplace(subs)), xs)

@@ -81,7 +81,8 @@ def claims_polysystem(model: object, modes: Sequence[str] | None = None, jobs: i
         for m in ps.modes:
             f = by_mode[m.name]
             if id(f) not in done:
-                done[id(f)] = poly_of_casadi(f(x, p), x, p, values)
+                done[id(f)] = poly_of_casadi(f(x, p), x, p, values,
+                                             f"function {name!r} of mode {m.name!r}")
             functions.setdefault(name, {})[m.name] = done[id(f)]
     return ps, functions
 
