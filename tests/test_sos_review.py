@@ -4,8 +4,11 @@ bomb is rejected by the cheap identity before any expensive cone test."""
 
 from __future__ import annotations
 
+import json
 import textwrap
+import time
 from fractions import Fraction
+from pathlib import Path
 
 import casadi as ca
 import pytest
@@ -13,6 +16,8 @@ from cli_run import run
 
 from certify.sos.hybrid.system import poly_of_casadi
 from certify.sos.poly.polynomial import Poly
+
+ROOT = Path(__file__).resolve().parents[1]
 
 X, P = ca.SX.sym("x", 2), ca.SX.sym("p", 3)
 SQUARES = X[0] ** 2 + X[1] ** 2
@@ -90,3 +95,42 @@ def test_certify_refuses_a_copysign_of_minus_zero_with_one_line(capsys, tmp_path
     assert code == 2 and "certified" not in out
     assert "OP_COPYSIGN" in err and len(err.strip().splitlines()) == 1
     assert not out_file.exists()
+
+
+def test_the_psd_work_bound_leaves_room_for_the_paper_certificate_and_stops_a_bomb():
+    from certify.sos.exact.gram import MAX_PSD_WORK, psd_work
+    from certify.sos.poly.polynomial import to_fraction
+
+    paper = json.loads((ROOT / "reports" / "certificate_paper_sos.json").read_text())
+    grams = [r["proof"]["sos"]["gram"] for r in paper["conditions"]
+             if isinstance(r.get("proof"), dict) and r["proof"].get("sos", {}).get("gram")]
+    largest = max(psd_work([[to_fraction(v) for v in row] for row in g], MAX_PSD_WORK)
+                  for g in grams)
+    assert 0 < largest * 1000 < MAX_PSD_WORK
+    bomb = [[Fraction(10**300 + i + j) for j in range(300)] for i in range(300)]
+    assert psd_work(bomb, MAX_PSD_WORK) > MAX_PSD_WORK
+    # distinct denominators multiply once FLINT clears them: 40 x 40 of 10 digits is costly
+    spread = [[Fraction(1, 10**9 + 40 * i + j) for j in range(40)] for i in range(40)]
+    assert psd_work(spread, MAX_PSD_WORK) > MAX_PSD_WORK
+
+
+def test_a_gram_bomb_is_rejected_by_the_identity_before_any_cone_test(capsys, tmp_path):
+    target = _model(tmp_path, "2.0", "1.0")
+    cert = tmp_path / "cert.json"
+    code, out, _ = run(capsys, "certify", "--model", target, "--no-cache", "--jobs", "1",
+                       "--out", str(cert))
+    assert code == 0 and "positivity:E:m: certified" in out
+    data = json.loads(cert.read_text())
+    rec = next(r for r in data["conditions"] if r["status"] == "certified"
+               and r["proof"]["sos"]["basis"])
+    n = 300  # a 300 x 300 Gram of 300-digit integers: the PSD test alone would take hours
+    basis = [[i, s - i] for s in range(40) for i in range(s + 1)][:n]
+    big = 10**300
+    rec["proof"]["sos"] = {"basis": basis, "gram": [[str(n * big if i == j else big + i + j)
+                                                     for j in range(n)] for i in range(n)]}
+    bomb = tmp_path / "bomb.json"
+    bomb.write_text(json.dumps(data))
+    start = time.process_time()
+    code, out, _ = run(capsys, "verify", "--standalone", str(bomb))
+    assert code == 1 and "identity fails" in out
+    assert time.process_time() - start < 60  # seconds, not the hours of the PSD test

@@ -8,9 +8,9 @@ certifier (:mod:`.run`) applies to each verdict before it reports it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
-from ..exact.gram import CONES, gram_poly, in_cone
+from ..exact.gram import CONES, MAX_PSD_WORK, gram_poly, in_cone, psd_work
 from ..hybrid.system import PolySystem
 from ..poly.affine import Affine
 from ..poly.polynomial import Monomial, Poly, to_fraction
@@ -59,14 +59,26 @@ def _basis(data: object, nvars: int, what: str) -> list[Monomial]:
     return out
 
 
-def _sos_poly(entry: Mapping[str, Any], nvars: int, cone: str, what: str) -> Poly:
+def _sos_poly(entry: Mapping[str, Any], nvars: int, cone: str, what: str,
+              cone_checks: list[Callable[[], None]]) -> Poly:
+    """``z^T Q z`` of a stored Gram block; its cone test is appended to ``cone_checks``
+    (run after the cheap exact identity, so a forged matrix never reaches it)."""
     basis = _basis(entry.get("basis"), nvars, what)
     q = _matrix(entry.get("gram"), len(basis), what)
     scaling = entry.get("scaling")
     scale = None if scaling is None else [to_fraction(str(v)) for v in scaling]
-    ok, why = in_cone(q, cone, scale)
-    if not ok:
-        raise BadRecord(f"{what}: Gram matrix not in the {cone.upper()} cone: {why}")
+
+    def check() -> None:
+        if cone == "sos":
+            work = psd_work(q, MAX_PSD_WORK)
+            if work > MAX_PSD_WORK:
+                raise BadRecord(f"{what}: a {len(q)} x {len(q)} Gram matrix with entries this "
+                                f"long is too large to test (side^3 x digits above "
+                                f"{MAX_PSD_WORK:.0e})")
+        ok, why = in_cone(q, cone, scale)
+        if not ok:
+            raise BadRecord(f"{what}: Gram matrix not in the {cone.upper()} cone: {why}")
+    cone_checks.append(check)
     return gram_poly(basis, q, nvars)
 
 
@@ -115,23 +127,26 @@ def check_proof(rec: Mapping[str, object], cond: Condition, system: PolySystem,
         raise BadRecord(f"multipliers {sorted(map(str, by_name))} are not the condition's "
                    f"{sorted(wanted)}")
     expr = base
+    cone_checks: list[Callable[[], None]] = []
     for slot in slots:  # matched by name: their order in the file carries no meaning
         entry = by_name[slot.name]
         if entry.get("kind") != slot.kind:
             raise BadRecord(f"multiplier {slot.name!r} must be of kind {slot.kind!r}")
         if slot.kind == "sos":
-            m = _sos_poly(entry, n, str(cone), f"multiplier {slot.name}")
+            m = _sos_poly(entry, n, str(cone), f"multiplier {slot.name}", cone_checks)
         else:
             m = Poly.from_json(n, entry.get("poly", []))
         expr = expr - m * slot.times
     if not isinstance(sos, dict):
         raise BadRecord("no main SOS block")
-    s = _sos_poly(sos, n, str(cone), "main Gram matrix")
+    s = _sos_poly(sos, n, str(cone), "main Gram matrix", cone_checks)
     if s != expr:
         diff = expr - s
         mono = diff.support()[0]
         raise BadRecord(f"identity fails: coefficient of monomial {mono} differs by "
                    f"{diff.coeff(mono)}")
+    for check in cone_checks:  # only now the costlier exact cone tests
+        check()
 
 
 def check_counterexample(rec: Mapping[str, object], cond: Condition, system: PolySystem,

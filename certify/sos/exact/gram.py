@@ -56,6 +56,33 @@ def gram_poly(basis: Sequence[Monomial], q: Matrix, nvars: int) -> Poly:
     return Poly(nvars, terms)
 
 
+#: The largest work of one exact PSD test a certificate may ask for, ``side^3 x digits``
+#: (:func:`psd_work`): FLINT's characteristic polynomial takes about 1 s at 1e8 on one
+#: core; the paper certificate's largest Gram needs about 1e4.
+MAX_PSD_WORK = 10**8
+
+
+def psd_work(q: Matrix, limit: int) -> int:
+    """The work of :func:`ldl_psd` on ``q``: ``side^3 x digits``, digits the longest
+    numerator plus the common denominator's (FLINT clears denominators, so distinct
+    ones multiply).  Stops counting once above ``limit`` (returns a value above it)."""
+    import math
+
+    n = len(q)
+    if n == 0:
+        return 0
+    cube = n ** 3
+    top, den = 1, 1
+    for row in q:
+        for v in row:
+            top = max(top, abs(v.numerator).bit_length())
+            if den % v.denominator:
+                den = den // math.gcd(den, v.denominator) * v.denominator
+                if cube * (top + den.bit_length()) * 0.302 > limit:
+                    return limit + 1
+    return int(cube * (top + den.bit_length()) * 0.302)  # bits -> decimal digits
+
+
 def is_symmetric(q: Matrix) -> tuple[bool, str]:
     n = len(q)
     for i, row in enumerate(q):
