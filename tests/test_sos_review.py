@@ -14,6 +14,7 @@ import casadi as ca
 import pytest
 from cli_run import run
 
+from certify.sos.hybrid.casadi_poly import NUMBERS_READING
 from certify.sos.hybrid.system import poly_of_casadi
 from certify.sos.poly.polynomial import Poly
 
@@ -119,7 +120,7 @@ def test_a_gram_bomb_is_rejected_by_the_identity_before_any_cone_test(capsys, tm
     cert = tmp_path / "cert.json"
     code, out, _ = run(capsys, "certify", "--model", target, "--no-cache", "--jobs", "1",
                        "--out", str(cert))
-    assert code == 0 and "positivity:E:m: certified" in out
+    assert code == 0 and "positivity:E:m: certified" in out and NUMBERS_READING in out
     data = json.loads(cert.read_text())
     rec = next(r for r in data["conditions"] if r["status"] == "certified"
                and r["proof"]["sos"]["basis"])
@@ -133,4 +134,5 @@ def test_a_gram_bomb_is_rejected_by_the_identity_before_any_cone_test(capsys, tm
     start = time.process_time()
     code, out, _ = run(capsys, "verify", "--standalone", str(bomb))
     assert code == 1 and "identity fails" in out
+    assert out.strip().splitlines()[-1].endswith(f"; {NUMBERS_READING}]")
     assert time.process_time() - start < 60  # seconds, not the hours of the PSD test

@@ -174,6 +174,9 @@ def closing_lines(args: argparse.Namespace, run: "Run", cache: "ClaimCache | Non
     """The cache's lines and where the certificate went, after the table; exit code 0."""
     for line in cache_line(run.results, cache):
         print(line)
+    from certify.sos.hybrid.casadi_poly import NUMBERS_READING
+
+    print(NUMBERS_READING)
     if args.out:
         from certify.sos.models.claims import outside_registry
 

@@ -70,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
     counts = ", ".join(f"{k} {v}" for k, v in sorted(result.counts().items()))
     scope = (STANDALONE_WARNING if args.standalone else "bound to its model (re-extracted)"
              if result.rebuilt else "not bound: the model it names was not rebuilt")
+    from certify.sos.hybrid.casadi_poly import NUMBERS_READING
+
     print(("verified: " if result.ok else "rejected: ") + (counts or "no conditions")
-          + f" [{scope}]")
+          + f" [{scope}; {NUMBERS_READING}]")
     return 0 if result.ok else 1

@@ -154,6 +154,9 @@ def check_state_ops(expr: Any, x: Any, p: Any, what: str) -> None:
 #: ``3602879701896397/36028797018963968``, not ``1/10``); the arithmetic on them is then
 #: exact.  A claim's own numbers (margins, levels, balls) are the rationals it states.
 NUMBERS = "binary64 exact"
+#: :data:`NUMBERS` in a few words, for the summary lines of ``certify`` and ``verify``
+NUMBERS_READING = ("numbers: exact real arithmetic on the model's doubles, not their "
+                   "floating-point evaluation")
 
 
 def parameter_values(values: Sequence[float]) -> list[Fraction] | None:
