@@ -30,8 +30,8 @@ from .flow import Advance, Enclosure, Vectorfield, advance, eye, mat_vec, remain
 from .tape import Tape
 from .taylor import StepError
 
-__all__ = ["Section", "section", "Crossing", "CrossingError", "cross", "flow_to",
-           "positive_over"]
+__all__ = ["Section", "section", "Crossing", "CrossingError", "cross", "crossing_in",
+           "flow_to", "positive_over"]
 
 
 class CrossingError(RuntimeError):
@@ -197,11 +197,8 @@ def cross(field: Vectorfield, sec: Section, enc: Enclosure, params: Sequence[Any
 
     ``stay``: functions proven positive on every step's enclosure up to the crossing
     (the domain of the mode whose flow this is: a leg that must stay in the air)."""
-    from flint import arb_mat
-
     if not _pos(_g(sec, enc.box, params)):
         raise CrossingError("the set does not start strictly on the positive side of the section")
-    n = field.n
     for steps in range(max_steps):
         try:
             adv = advance(field, enc, params, h, order)
@@ -228,21 +225,31 @@ def cross(field: Vectorfield, sec: Section, enc: Enclosure, params: Sequence[Any
             adv = advance(field, enc, params, s_lo, order)  # stop just before the section
             enc = adv.end()
             continue
-        s = _interval(s_lo, s_hi)
-        y, jac = adv.at(s)
-        lie = sec.lie(y, params)[0][0]
-        if not _neg(lie):  # proven on a superset by _bracket; y is tighter
-            raise CrossingError(f"transversality not proven: grad g . f = {lie.str(3)}")
-        fy = field.f.__call__(y, params)[0]
-        gy = sec.grad(y, params)[0]
-        proj = eye(n) - arb_mat(n, 1, fy) * arb_mat(1, n, gy) / lie
-        dp = proj * jac
-        sc = _newton_center(adv, sec, params, s)
-        pc = adv.center_at(sc)
-        mv = [a + b for a, b in zip(pc, mat_vec(dp, enc.deviation))]
-        image = tuple(a.intersection(b) if a.overlaps(b) else _fail() for a, b in zip(mv, y))
-        return Crossing(enc.t + s, enc.t + sc, tuple(pc), image, dp, steps + 1)
+        return crossing_in(field, sec, adv, params, s_lo, s_hi, steps + 1)
     raise CrossingError(f"no crossing within {max_steps} steps")
+
+
+def crossing_in(field: Vectorfield, sec: Section, adv: Advance, params: Sequence[Any],
+                s_lo: float, s_hi: float, steps: int = 1) -> Crossing:
+    """The crossing inside the step ``adv`` once :func:`_bracket` has proven that every
+    point crosses once in ``[s_lo, s_hi]`` (module docstring: time, image, DP)."""
+    from flint import arb_mat
+
+    n, enc = field.n, adv.before
+    s = _interval(s_lo, s_hi)
+    y, jac = adv.at(s)
+    lie = sec.lie(y, params)[0][0]
+    if not _neg(lie):  # proven on a superset by _bracket; y is tighter
+        raise CrossingError(f"transversality not proven: grad g . f = {lie.str(3)}")
+    fy = field.f.__call__(y, params)[0]
+    gy = sec.grad(y, params)[0]
+    proj = eye(n) - arb_mat(n, 1, fy) * arb_mat(1, n, gy) / lie
+    dp = proj * jac
+    sc = _newton_center(adv, sec, params, s)
+    pc = adv.center_at(sc)
+    mv = [a + b for a, b in zip(pc, mat_vec(dp, enc.deviation))]
+    image = tuple(a.intersection(b) if a.overlaps(b) else _fail() for a, b in zip(mv, y))
+    return Crossing(enc.t + s, enc.t + sc, tuple(pc), image, dp, steps)
 
 
 def _fail() -> Any:

@@ -1,0 +1,333 @@
+"""A rigorous return map of any hybrid system with a Poincare section (events as sections).
+
+The problem is a :class:`HybridRegion`: a model (:class:`symhop.models.ModelSpec`, whose
+:class:`~symhop.models.spec.ReturnSection` is ``x_j = value`` crossed in a direction,
+counted in some modes), a centre ``y*`` and a basis ``L`` of the section's chart ``y``
+(the states but ``x_j``).  Its coordinates are ``z`` with ``y = y* + L z``, so a box
+of ``z`` is the parallelepiped ``{y : |T (y - y*)|_inf <= r}``, ``T = L^-1``, and the
+infinity norm of ``z`` is the ``T``-norm: invariance and contraction of
+:mod:`.certificate` proven in ``z`` are proven in that norm.
+
+:func:`enclose_hybrid_box` encloses ``P`` over a box of ``z``: the box is lifted to the
+section (``x_j = value`` exactly), the start mode is proven by the modes' domains (the
+first mode whose domain holds every point, as :meth:`symhop.hybrid.HybridSystem.mode_of`),
+and the set is carried event by event (:mod:`.events`: each guard a transversal section
+of its own, the reset and its Jacobian applied, saltation from differentiating the
+crossing time) until the Poincare section fires.  Every flow, guard, reset, domain and
+the closed-loop law are the model's own CasADi functions replayed in ``arb`` balls with
+the model's double parameters (the numbers CasADi computes with), nothing re-derived.
+
+The map is C^1 on a box on which the sequence of events is proven constant (each box
+of a tiling is decided on its own); over a union of boxes it is piecewise C^1, and the
+interval ``DP`` of a box contains Clarke's generalized Jacobian of ``P`` there.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from typing import Any, Sequence
+
+import casadi as ca
+import numpy as np
+
+from .crossing import Crossing, CrossingError, section
+from .events import EventTapes, ModeTapes, after_event, lohner_start, to_next_event
+from .flow import mat_vec, vectorfield
+from .spec import BoxImage, Settings
+from .tape import Tape
+
+__all__ = ["HybridLoop", "HybridRegion", "SystemTapes", "enclose_hybrid_box", "hybrid_loop",
+           "system_tapes", "region_chart", "SECTION_EVENT"]
+
+SECTION_EVENT = "<poincare section>"  # not a valid guard name of any model in the zoo
+
+
+@dataclass(frozen=True)
+class HybridLoop:
+    """The closed loop a region proof is about, extracted from the user's own model
+    object: per mode its closed-loop flow ``F(x, p) = f(x, k(x, p), p)`` (every gain of
+    the law is inside it) and domain functions, per guard its function and reset (each
+    keyed by source and target mode), the section, all as CasADi serialisations; and
+    the parameter doubles.  :attr:`digest` names it exactly."""
+
+    functions: tuple[tuple[str, str], ...]  # (key, serialisation), in the system's order
+    modes: tuple[str, ...]
+    guards: tuple[tuple[str, str, str], ...]  # (name, source, target)
+    domains: tuple[int, ...]  # domain functions per mode
+    section: tuple[int, float, str, tuple[str, ...] | None]  # state, value, direction, modes
+    params: tuple[float, ...]
+    state_names: tuple[str, ...]
+
+    TAG = "symhop.region.hybrid-loop/1"
+
+    @property
+    def digest(self) -> str:
+        from .binding import digest
+
+        state, value, direction, modes = self.section
+        meta = json.dumps({"modes": self.modes, "guards": self.guards,
+                           "domains": self.domains, "states": self.state_names,
+                           "section": [state, float(value).hex(), direction,
+                                       None if modes is None else list(modes)]})
+        return digest(f"{self.TAG} {meta}", self.functions, self.params)
+
+    def function(self, key: str) -> ca.Function:
+        return ca.Function.deserialize(dict(self.functions)[key])
+
+
+def hybrid_loop(model: Any) -> HybridLoop:
+    """The :class:`HybridLoop` of the model spec ``model`` (its system's own functions);
+    ``ValueError`` when it has no state section the proof can use."""
+    system, sec = model.system, model.section
+    if sec is None:
+        raise ValueError(f"model {model.name!r} defines no return-map section")
+    if sec.eliminate not in (None, sec.state):
+        raise ValueError(f"model {model.name!r}: the chart must eliminate the section's "
+                         f"state {sec.state!r}, not {sec.eliminate!r}")
+    funcs: list[tuple[str, str]] = []
+    for m in system.modes:
+        funcs.append((f"flow:{m.name}", system.closed_loop_flow(m).serialize()))
+        funcs += [(f"domain:{m.name}:{i}", h.serialize()) for i, h in enumerate(m.domain)]
+    for g in system.guards:
+        funcs.append((f"guard:{g.name}", g.function.serialize()))
+        if g.reset is not None:
+            funcs.append((f"reset:{g.name}", g.reset.serialize()))
+    return HybridLoop(tuple(funcs), tuple(m.name for m in system.modes),
+                      tuple((g.name, g.source, g.target) for g in system.guards),
+                      tuple(len(m.domain) for m in system.modes),
+                      (system.state_names.index(sec.state), float(sec.value), sec.direction,
+                       None if sec.modes is None else tuple(sec.modes)),
+                      tuple(float(v) for v in system.params), tuple(system.state_names))
+
+
+@dataclass(frozen=True)
+class HybridRegion:
+    """A region problem for any model with a return section (module docstring).
+
+    ``loop`` is what is proven (:func:`hybrid_loop`), ``origin`` where it came from
+    (:func:`.binding.origin_of`, for verify to rebuild it).  ``centre`` (``y*``) and
+    ``basis`` (``L``, row-major, ``k x k`` with ``k = nx - 1``) are exact doubles;
+    ``max_events`` bounds the events of one passage."""
+
+    loop: HybridLoop
+    origin: str
+    centre: tuple[float, ...]
+    basis: tuple[tuple[float, ...], ...]
+    settings: Settings = Settings(order=12, h0=0.05, tol=1e-14)
+    max_events: int = 40
+    kind: str = "hybrid"
+
+    def __post_init__(self) -> None:
+        k = len(self.loop.state_names) - 1
+        if len(self.centre) != k or len(self.basis) != k or any(
+                len(r) != k for r in self.basis):
+            raise ValueError(f"centre and basis must have the chart's {k} coordinates")
+        vals = list(self.centre) + [v for r in self.basis for v in r]
+        if not all(isinstance(v, float) and math.isfinite(v) for v in vals):
+            raise ValueError("centre and basis must be finite floats")
+        if abs(np.linalg.det(np.array(self.basis))) == 0.0:
+            raise ValueError("the basis must be invertible")
+
+    @classmethod
+    def of(cls, model: Any, centre: Sequence[float], basis: Any, **kw: Any) -> "HybridRegion":
+        """The problem of the model spec ``model`` around ``centre`` in ``basis``."""
+        from .binding import origin_of
+
+        b = np.asarray(basis, dtype=float)
+        return cls(hybrid_loop(model), origin_of(model), tuple(float(v) for v in centre),
+                   tuple(tuple(float(v) for v in row) for row in b), **kw)
+
+    @property
+    def digest(self) -> str:
+        return self.loop.digest
+
+    @property
+    def chart(self) -> tuple[str, ...]:
+        """The section's chart coordinates ``y`` (state names)."""
+        j = self.loop.section[0]
+        return tuple(n for i, n in enumerate(self.loop.state_names) if i != j)
+
+    @property
+    def coordinates(self) -> tuple[str, ...]:
+        return tuple(f"z{i + 1}" for i in range(len(self.centre)))
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "origin": json.loads(self.origin), "digest": self.digest,
+                "chart": list(self.chart), "centre": [v.hex() for v in self.centre],
+                "basis": [[v.hex() for v in r] for r in self.basis],
+                "order": self.settings.order, "h0": self.settings.h0,
+                "tol": self.settings.tol, "max_events": self.max_events}
+
+
+@dataclass(frozen=True)
+class SystemTapes:
+    """Ball-arithmetic tapes of a hybrid loop and its section."""
+
+    modes: dict[str, ModeTapes]
+    domains: tuple[tuple[str, tuple[Tape, ...]], ...]  # in the system's mode order
+    state: int  # the section's state x_j
+    value: float
+    params: tuple[Any, ...]  # arb of the model's double parameters (exact)
+
+
+@lru_cache(maxsize=16)
+def system_tapes(loop: HybridLoop) -> SystemTapes:
+    """The tapes of ``loop``, built once per process."""
+    from flint import arb
+
+    nx, npar = len(loop.state_names), len(loop.params)
+    j, value, direction, sec_modes = loop.section
+    x, p = ca.SX.sym("x", nx), ca.SX.sym("p", npar)
+    sign = 1.0 if direction == "falling" else -1.0
+    sigma = sign * (x[j] - value)
+    modes: dict[str, ModeTapes] = {}
+    domains = []
+    for m, ndom in zip(loop.modes, loop.domains):
+        f = loop.function(f"flow:{m}")(x, p)
+        tag = m
+        events = []
+        for name, source, target in loop.guards:
+            if source != m:
+                continue
+            sg = section(f"{tag}_{name}", x, p, loop.function(f"guard:{name}")(x, p), f)
+            reset = dreset = None
+            if any(k == f"reset:{name}" for k, _ in loop.functions):
+                r = ca.densify(loop.function(f"reset:{name}")(x, p))
+                reset = Tape(ca.Function(f"{tag}_{name}_R", [x, p], [r]))
+                dreset = Tape(ca.Function(f"{tag}_{name}_DR", [x, p],
+                                          [ca.vec(ca.densify(ca.jacobian(r, x)))]))
+            events.append(EventTapes(name, sg, target, reset, dreset))
+        if sec_modes is None or m in sec_modes:
+            events.append(EventTapes(SECTION_EVENT, section(f"{tag}_section", x, p, sigma, f),
+                                     "", is_section=True))
+        modes[m] = ModeTapes(m, vectorfield(tag, x, p, f), tuple(events))
+        domains.append((m, tuple(
+            Tape(ca.Function(f"{tag}_dom{i}", [x, p], [loop.function(f"domain:{m}:{i}")(x, p)]))
+            for i in range(ndom))))
+    return SystemTapes(modes, tuple(domains), j, float(value),
+                       tuple(arb(float(v)) for v in loop.params))
+
+
+def start_mode(tp: SystemTapes, box: Sequence[Any]) -> str:
+    """The first mode whose domain holds every point of ``box``, every earlier mode's
+    domain proven to exclude every point (the float engine's ``mode_of``)."""
+    for name, hs in tp.domains:
+        vals = [h(list(box), tp.params)[0][0] for h in hs]
+        if all(v > 0 for v in vals):
+            return name
+        if not any(v < 0 for v in vals):
+            raise CrossingError(f"the set straddles the domain of mode {name!r}")
+    raise CrossingError("the set lies in no mode's domain")
+
+
+def passage(tp: SystemTapes, enc: Any, mode: str, s: Settings, max_events: int
+            ) -> tuple[Crossing, Any, list[str]]:
+    """Carry the Lohner set ``enc`` from ``mode`` through its events to the Poincare
+    section: ``(crossing at the section, return time, event names)``."""
+    from flint import arb
+
+    total, h, seq = arb(0), s.h0, []
+    for _ in range(max_events + 1):
+        ev, c, h = to_next_event(tp.modes[mode], enc, tp.params, s, h)
+        total = total + c.time
+        seq.append(ev.name)
+        if ev.is_section:
+            return c, total, seq
+        enc = after_event(ev, c, enc.deviation, tp.params)
+        mode = ev.target
+    raise CrossingError(f"more than {max_events} events before the section")
+
+
+def _lift(spec: HybridRegion, tp: SystemTapes, box: Sequence[Any]) -> tuple[Any, ...]:
+    """``(x_c, V0, deviation, L, y*)`` of the parallelepiped ``y* + L box`` on the section."""
+    from flint import arb, arb_mat
+
+    k, j = len(spec.centre), tp.state
+    n = k + 1
+    lm = arb_mat([list(r) for r in spec.basis])
+    ystar = [arb(v) for v in spec.centre]
+    zc = [arb(b.mid()) for b in box]
+    dev = [arb(0, b.rad()) for b in box]
+    yc = [a + b for a, b in zip(ystar, mat_vec(lm, zc))]
+    xc = yc[:j] + [arb(tp.value)] + yc[j:]
+    v0 = arb_mat(n, n)
+    rows = [i for i in range(n) if i != j]
+    for c in range(k):
+        for r, i in enumerate(rows):
+            v0[i, c] = lm[r, c]
+    v0[j, k] = arb(1)
+    return xc, v0, dev + [arb(0)], lm, ystar
+
+
+def enclose_hybrid_box(spec: HybridRegion, box: Sequence[Any],
+                       derivative: bool = True) -> BoxImage:
+    """Enclose ``P`` over the box ``box`` of ``z`` (module docstring): the image in
+    ``z``, ``DP`` in ``z`` (``L^-1 C DP_x L``) and the return time."""
+    from flint import arb_mat
+
+    tp = system_tapes(spec.loop)
+    k, j = len(spec.centre), tp.state
+    if len(box) != k:
+        raise ValueError(f"a box of {k} coordinates, got {len(box)}")
+    xc, v0, dev, lm, ystar = _lift(spec, tp, box)
+    enc = lohner_start(xc, v0, dev)
+    mode = start_mode(tp, enc.box)
+    c, total, _ = passage(tp, enc, mode, spec.settings, spec.max_events)
+    keep = [i for i in range(k + 1) if i != j]
+    linv = lm.inv()
+    dpx = arb_mat([[c.dp[i, col] for col in range(k)] for i in keep])
+    dpz = linv * dpx
+    yc = [c.center_image[i] - ystar[r] for r, i in enumerate(keep)]
+    yi = [c.image[i] - ystar[r] for r, i in enumerate(keep)]
+    zc = mat_vec(linv, yc)
+    mv = [a + b for a, b in zip(zc, mat_vec(dpz, dev[:k]))]
+    direct = mat_vec(linv, yi)
+    image = tuple(a.intersection(b) if a.overlaps(b) else _fail() for a, b in zip(mv, direct))
+    return BoxImage(image, dpz if derivative else None, total)
+
+
+def _fail() -> Any:
+    raise CrossingError("disjoint enclosures of P(box): arithmetic error")
+
+
+def region_chart(jacobian: np.ndarray) -> np.ndarray:
+    """A basis ``L`` (columns) in which the float ``DP`` is near block-diagonal: the real
+    Jordan basis (a real eigenvector, or the real and imaginary parts of a complex one,
+    the pair scaled together so that its block stays a scaled rotation), each vector or
+    pair of unit length; the identity when ``DP`` has no well-conditioned eigenbasis.
+    ``|L^-1 DP L|_inf`` is then near the spectral radius."""
+    a = np.asarray(jacobian, dtype=float)
+    k = a.shape[0]
+    try:
+        lam, vec = np.linalg.eig(a)
+    except np.linalg.LinAlgError:
+        return np.eye(k)
+    cols: list[np.ndarray] = []
+    done: set[int] = set()
+    for i, zl in enumerate(lam):
+        if i in done:
+            continue
+        done.add(i)
+        v = vec[:, i]
+        if abs(zl.imag) <= 1e-12 * max(1.0, abs(zl)):
+            re = v.real if np.linalg.norm(v.real) >= np.linalg.norm(v.imag) else v.imag
+            cols.append(re / np.linalg.norm(re))
+            continue
+        mate = [q for q in range(k) if q not in done and abs(lam[q] - zl.conjugate()) < 1e-9]
+        if not mate:
+            return np.eye(k)
+        done.add(mate[0])
+        # v e^{i t}: the phase making re and im orthogonal keeps the block a rotation
+        # scaled by |lambda| in a nearly orthonormal pair
+        t = 0.5 * np.arctan2(-2 * np.dot(v.real, v.imag),
+                             np.dot(v.real, v.real) - np.dot(v.imag, v.imag))
+        w = v * np.exp(1j * t)
+        scale = np.sqrt(0.5 * (np.dot(w.real, w.real) + np.dot(w.imag, w.imag)))
+        cols += [w.real / scale, w.imag / scale]
+    basis = np.array(cols).T
+    if not np.all(np.isfinite(basis)) or np.linalg.cond(basis) > 1e8:
+        return np.eye(k)
+    return basis

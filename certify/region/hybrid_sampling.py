@@ -1,0 +1,76 @@
+"""Plain-simulation check of a hybrid region's enclosures (a check, not part of the proof).
+
+Random points of a box of ``z`` (:class:`.hybrid_map.HybridRegion`) are mapped with the
+float return map of the model (:func:`certify.orbit.model.return_map`, the engine with
+its variational equations); each must land inside the stated enclosures: the image in
+``z``, the return time and ``DP`` in ``z``, up to ``slack`` (the float map's own error).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+__all__ = ["EnclosureCheck", "sample_enclosures"]
+
+
+@dataclass(frozen=True)
+class EnclosureCheck:
+    """``n`` float samples of a box; ``inside`` of them in every stated enclosure;
+    ``worst`` the largest excess over an enclosure (``<= 0``: inside), ``failed`` the
+    samples whose float map stopped (none on a box with a proven passage)."""
+
+    n: int
+    inside: int
+    worst: float
+    failed: int
+
+
+def _excess(value: float, ball: Sequence[str]) -> float:
+    lo, hi = float.fromhex(ball[0]), float.fromhex(ball[1])
+    return max(lo - value, value - hi)
+
+
+def sample_enclosures(model: Any, centre: Sequence[float], basis: Any,
+                      stored: dict[str, Any], *, n: int = 1000, seed: int = 22,
+                      slack: float = 1e-9, step: float | None = None) -> EnclosureCheck:
+    """Check the stored enclosures of one box (a certificate's ``{"box", "image",
+    "dp", "time"}`` entry, ``dp`` optional) against ``n`` float samples of it."""
+    from certify.orbit.model import return_map
+    from certify.orbit.returnmap import ReturnMapError
+
+    rm = return_map(model, step=step)
+    lm = np.asarray(basis, dtype=float)
+    t = np.linalg.inv(lm)
+    ys = np.asarray(centre, dtype=float)
+    box = [(float.fromhex(a), float.fromhex(b)) if isinstance(a, str) else (a, b)
+           for a, b in stored["box"]]
+    lo, hi = np.array([a for a, _ in box]), np.array([b for _, b in box])
+    rng = np.random.default_rng(seed)
+    inside = failed = 0
+    worst = -np.inf
+    sec = model.section
+    j = model.system.state_names.index(sec.state)
+    x_star = np.insert(ys, j, sec.value)
+    rm.coords(x_star)  # choose the chart: eliminate the section's state
+    for _ in range(n):
+        z = rng.uniform(lo, hi)
+        y = ys + lm @ z
+        try:
+            mp = rm.evaluate(y, jacobian="dp" in stored, guess=sec.value)
+        except ReturnMapError:
+            failed += 1
+            continue
+        z1 = t @ (mp.y1 - ys)
+        ex = [_excess(float(v), b) for v, b in zip(z1, stored["image"])]
+        ex.append(_excess(mp.passage.time, stored["time"]))
+        if "dp" in stored and mp.jacobian is not None:
+            dz = t @ mp.jacobian @ lm
+            ex += [_excess(float(dz[a, b]), stored["dp"][a][b])
+                   for a in range(dz.shape[0]) for b in range(dz.shape[1])]
+        e = max(ex)
+        worst = max(worst, e)
+        inside += e <= slack
+    return EnclosureCheck(n, inside, float(worst), failed)
