@@ -94,6 +94,10 @@ def enclose_box(spec: Any, box: Sequence[Any]) -> BoxImage:
     """Enclose the return map of ``spec`` over ``box`` (arb balls, section coordinates)."""
     if isinstance(spec, VanDerPol):
         return _vdp_box(spec, box)
+    from .hybrid_map import HybridRegion, enclose_hybrid_box
+
+    if isinstance(spec, HybridRegion):
+        return enclose_hybrid_box(spec, box)
     from .hopper_map import HopperRegion, enclose_hopper_box
 
     if isinstance(spec, HopperRegion):
@@ -107,6 +111,10 @@ def enclose_image(spec: Any, box: Sequence[Any]) -> tuple[Any, ...]:
     contact window, which is tighter; :func:`.hopper_map.enclose_hopper_box`)."""
     if isinstance(spec, VanDerPol):
         return _vdp_box(spec, box).image
+    from .hybrid_map import HybridRegion, enclose_hybrid_box
+
+    if isinstance(spec, HybridRegion):
+        return enclose_hybrid_box(spec, box, derivative=False).image
     from .hopper_map import HopperRegion, enclose_hopper_box
 
     if isinstance(spec, HopperRegion):

@@ -1,0 +1,143 @@
+"""Rigorous regions of attraction of any hybrid cycle: events as sections.
+
+Known answers: the rimless wheel's closed-form stride map (its fixed point and
+multiplier ``cos(2 alpha)^2``), Van der Pol's multiplier, the compass gait's float
+fixed point.  Every certified box is also checked by float simulation: random starts
+land inside its stated image, return-time and DP enclosures.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+flint = pytest.importorskip("flint")
+
+from certify.orbit.model import analyse_model  # noqa: E402
+from certify.region import certify_region  # noqa: E402
+from certify.region.crossing import CrossingError  # noqa: E402
+from certify.region.hybrid_map import (  # noqa: E402
+    HybridRegion,
+    enclose_hybrid_box,
+    region_chart,
+)
+from certify.region.hybrid_sampling import sample_enclosures  # noqa: E402
+from certify.region.intervals import ball_of, dump_ball  # noqa: E402
+from symhop.models import load_model  # noqa: E402
+from symhop.models.rimless_wheel import closed_form  # noqa: E402
+
+
+def _problem(name: str, basis: np.ndarray | None = None, **overrides: float):
+    model = load_model(name, overrides=overrides or None)
+    fp = analyse_model(model, check_fd=False, check_step=False, certify=False).full
+    assert fp.converged
+    b = region_chart(fp.jacobian) if basis is None else basis
+    return model, fp, HybridRegion.of(model, fp.y, b)
+
+
+def _stored(box, res) -> dict:
+    k = len(box)
+    return {"box": box, "image": [dump_ball(v) for v in res.image],
+            "time": dump_ball(res.time),
+            "dp": [[dump_ball(res.dp[i, j]) for j in range(k)] for i in range(k)]}
+
+
+@pytest.fixture(scope="module")
+def wheel():
+    return _problem("rimless_wheel")
+
+
+def test_rimless_wheel_multiplier_is_the_closed_form(wheel):
+    model, fp, spec = wheel
+    cf = closed_form(math.pi / 8, 0.08, 9.81, 1.0)
+    res = enclose_hybrid_box(spec, [ball_of(-1e-6, 1e-6)])
+    # the chart is the mid-stance speed v; the map in v has the multiplier
+    # cos(2 alpha)^2 at the fixed point (the stride map's, conjugated by v(w))
+    assert res.dp[0, 0].contains(flint.arb(cf["multiplier"]))
+    assert float(res.dp[0, 0].rad()) < 1e-3
+    assert abs(spec.centre[0] - cf["midstance_speed"]) < 1e-9
+    assert res.image[0].contains(flint.arb(cf["midstance_speed"] - spec.centre[0]))
+
+
+def test_rimless_wheel_core_certified_and_sampled(wheel):
+    model, fp, spec = wheel
+    res = certify_region(spec, [-0.01], [0.01], [10], np.eye(1), workers=1, progress=False)
+    assert res.certified, res.reason
+    assert res.contraction < 0.7  # the true multiplier is 0.5
+    inside = 0
+    for b in res.boxes:
+        chk = sample_enclosures(model, spec.centre, spec.basis, b, n=100)
+        assert chk.failed == 0
+        inside += chk.inside
+    assert inside == 100 * len(res.boxes)
+
+
+def test_compass_gait_core_certified_in_the_jordan_norm():
+    model, fp, spec = _problem("compass_gait")
+    box = [(-1e-6, 1e-6)] * 3
+    res = enclose_hybrid_box(spec, [ball_of(a, b) for a, b in box])
+    from certify.region.certificate import norm_bound
+
+    q = norm_bound(res.dp, np.eye(3))
+    # the float DP's spectral radius is 0.58; its real Jordan block has norm 0.74
+    assert q < 1
+    assert all(abs(v) < 1e-6 for v in res.image)
+    chk = sample_enclosures(model, spec.centre, spec.basis, _stored(box, res), n=300)
+    assert chk.failed == 0 and chk.inside == chk.n
+
+
+def test_compass_gait_axis_box_is_not_a_contraction():
+    """In the axis norm the compass gait's DP has norm 2.9 (> 1): the T-norm is needed."""
+    model, fp, spec = _problem("compass_gait", basis=np.eye(3))
+    assert np.abs(fp.jacobian).sum(axis=1).max() > 1
+    res = certify_region(spec, [-1e-6] * 3, [1e-6] * 3, [1, 1, 1], np.eye(3), workers=1,
+                         progress=False)
+    assert not res.certified
+
+
+def test_van_der_pol_generic_path_multiplier():
+    model, fp, spec = _problem("van_der_pol")
+    res = enclose_hybrid_box(spec, [ball_of(-1e-8, 1e-8)])
+    assert res.dp[0, 0].contains(flint.arb(8.597e-4)) or abs(
+        float(res.dp[0, 0].mid()) - 8.597e-4) < 1e-6
+    assert float(res.dp[0, 0].rad()) < 1e-4
+    assert res.time.contains(flint.arb(6.663286859323))
+
+
+def test_van_der_pol_unstable_cycle_never_certified():
+    """mu = -1 (the time-reversed oscillator): the cycle repels, P expands (~1/8.6e-4)."""
+    from dataclasses import replace
+
+    model, fp, spec = _problem("van_der_pol")
+    params = tuple(-1.0 for _ in spec.loop.params)
+    loop = replace(spec.loop, params=params)
+    # the reversed cycle crosses x = 0 upwards at y = -y*(mu = 1) reflected: reuse the
+    # symmetric point (x, y) -> (-x, -y) of the mu = 1 cycle, in time reversal
+    bad = replace(spec, loop=loop, centre=(-spec.centre[0],))
+    try:
+        res = certify_region(bad, [-1e-4], [1e-4], [1], np.eye(1), workers=1,
+                             progress=False)
+    except CrossingError:
+        return
+    assert not res.certified
+
+
+def test_a_box_across_the_sections_tangency_is_refused(wheel):
+    """Mid-stance speeds around 0: part of the box starts backwards, the section's
+    crossing direction is undecided there; the map is not claimed."""
+    model, fp, spec = wheel
+    v = spec.centre[0]
+    with pytest.raises(CrossingError, match="section|straddles|undecided|neither"):
+        enclose_hybrid_box(spec, [ball_of(-v - 1e-3, -v + 1e-3)])
+
+
+def test_region_chart_blocks_near_the_spectral_radius():
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        a = rng.normal(size=(3, 3)) * 0.4
+        lm = region_chart(a)
+        b = np.linalg.inv(lm) @ a @ lm
+        rho = max(abs(np.linalg.eigvals(a)))
+        assert np.abs(b).sum(axis=1).max() <= math.sqrt(2) * rho * (1 + 1e-9)
