@@ -249,16 +249,26 @@ def _intersect(a: Any, b: Any) -> Any:
 
 def advance(field: Vectorfield, enc: Enclosure, params: Sequence[Any], h: float,
             order: int) -> Advance:
-    """A validated step of length at most ``h`` (the shorter of the two a priori
-    enclosures decides; both steps then use the same length)."""
+    """A validated step of length at most ``h``: both Taylor steps (the centre's and
+    the set's variational one) end with the same length, or :class:`StepError`.
+
+    The variational step starts from the box joined with the centre's ball: the
+    mean-value term ``J A E_p`` of the centre needs ``J`` on the segment from the exact
+    point ``C[:, 0]`` to the true centre, which lies in that ball but not necessarily in
+    the box (the box is intersected with the direct Taylor enclosure of the set)."""
     n = field.n
     m = [enc.base[i, 0] for i in range(n)]
-    box_step = validated_step(field.ext, list(enc.box) + _identity(n), params, h, order)
-    center_step = validated_step(field.f, m, params, float(box_step.h.mid()), order)
-    if center_step.h != box_step.h:
-        box_step = validated_step(field.ext, list(enc.box) + _identity(n), params,
+    start = [b if b.contains(c) else b.union(c) for b, c in zip(enc.box, enc.center)]
+    box_step = validated_step(field.ext, start + _identity(n), params, h, order)
+    for _ in range(64):  # each retry can only shorten (halvings of h): it terminates
+        center_step = validated_step(field.f, m, params, float(box_step.h.mid()), order)
+        if center_step.h == box_step.h:
+            return Advance(enc, center_step, box_step)
+        box_step = validated_step(field.ext, start + _identity(n), params,
                                   float(center_step.h.mid()), order)
-    return Advance(enc, center_step, box_step)
+        if center_step.h == box_step.h:
+            return Advance(enc, center_step, box_step)
+    raise StepError(f"{field.name}: the centre's and the set's steps found no common length")
 
 
 def remainder_size(adv: Advance) -> float:

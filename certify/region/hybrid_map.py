@@ -43,6 +43,7 @@ __all__ = ["HybridLoop", "HybridRegion", "SystemTapes", "enclose_hybrid_box", "h
            "system_tapes", "region_chart", "SECTION_EVENT"]
 
 SECTION_EVENT = "<poincare section>"  # not a valid guard name of any model in the zoo
+MAX_EVENTS = 1000  # events of one passage a certificate may ask for
 
 
 @dataclass(frozen=True)
@@ -139,6 +140,23 @@ class HybridRegion:
         b = np.asarray(basis, dtype=float)
         return cls(hybrid_loop(model), origin_of(model), tuple(float(v) for v in centre),
                    tuple(tuple(float(v) for v in row) for row in b), **kw)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any], model: Any, settings: Settings) -> "HybridRegion":
+        """The problem a certificate's ``problem`` states, for the rebuilt ``model``
+        (shapes and ranges checked; the caller compares the digest)."""
+        k = model.system.nx - 1
+        centre, basis, me = d.get("centre"), d.get("basis"), d.get("max_events")
+        if not (isinstance(centre, list) and len(centre) == k and isinstance(basis, list)
+                and len(basis) == k and all(isinstance(r, list) and len(r) == k
+                                            for r in basis)):
+            raise ValueError(f"problem.centre needs {k} and problem.basis {k} x {k} hex doubles")
+        if isinstance(me, bool) or not isinstance(me, int) or not 1 <= me <= MAX_EVENTS:
+            raise ValueError(f"problem.max_events must be an integer in [1, {MAX_EVENTS}], "
+                             f"got {me!r}")
+        return cls.of(model, [float.fromhex(v) for v in centre],
+                      [[float.fromhex(v) for v in r] for r in basis], settings=settings,
+                      max_events=me)
 
     @property
     def digest(self) -> str:
@@ -262,10 +280,59 @@ def _lift(spec: HybridRegion, tp: SystemTapes, box: Sequence[Any]) -> tuple[Any,
     return xc, v0, dev + [arb(0)], lm, ystar
 
 
-def enclose_hybrid_box(spec: HybridRegion, box: Sequence[Any],
-                       derivative: bool = True) -> BoxImage:
+def enclose_hybrid_box(spec: HybridRegion, box: Sequence[Any], derivative: bool = True,
+                       split: int = 4) -> BoxImage:
     """Enclose ``P`` over the box ``box`` of ``z`` (module docstring): the image in
-    ``z``, ``DP`` in ``z`` (``L^-1 C DP_x L``) and the return time."""
+    ``z``, ``DP`` in ``z`` (``L^-1 C DP_x L``) and the return time.
+
+    Where a proof step fails on the box (two events in an undecided order, a crossing
+    spread over more than one step) or, for a C^0 enclosure (``derivative=False``), the
+    image is not narrower than the box, the box is halved along its widest side and
+    each half is decided on its own, at most ``split`` times: the image and the time are
+    hulls over the pieces.  ``DP`` is their hull only if every piece has the same
+    sequence of events (then ``P`` is one composition of C^1 section maps on the whole
+    box); otherwise the box is refused for a C^1 enclosure."""
+    res, seqs = _enclose_split(spec, list(box), derivative, split)
+    if derivative and len(set(seqs)) > 1:
+        raise CrossingError(f"the box's pieces have {len(set(seqs))} different sequences of "
+                            "events: P is only piecewise C^1 there (a smaller box)")
+    return res
+
+
+def _enclose_split(spec: HybridRegion, box: list[Any], derivative: bool, split: int
+                   ) -> tuple[BoxImage, list[tuple[str, ...]]]:
+    try:
+        res, seq = _enclose_one(spec, box)
+        wide = max(float(v.rad()) for v in res.image) > max(
+            float(b.rad()) for b in box)
+        if derivative or split <= 0 or not wide:
+            return res, [seq]
+    except CrossingError as exc:
+        if split <= 0 or "split the set" not in str(exc):
+            raise
+    halves = [_enclose_split(spec, half, derivative, split - 1) for half in _halves(box)]
+    (a, sa), (b, sb) = halves
+    image = tuple(u.union(v) for u, v in zip(a.image, b.image))
+    dp = None
+    if derivative and a.dp is not None and b.dp is not None:
+        from flint import arb_mat
+
+        dp = arb_mat([[a.dp[r, col].union(b.dp[r, col]) for col in range(a.dp.ncols())]
+                      for r in range(a.dp.nrows())])
+    return BoxImage(image, dp, a.time.union(b.time)), sa + sb
+
+
+def _halves(box: Sequence[Any]) -> list[list[Any]]:
+    """``box`` halved along its widest side (the halves share the exact midpoint)."""
+    from flint import arb
+
+    w = max(range(len(box)), key=lambda i: float(box[i].rad()))
+    lo, hi, mid = arb(box[w].lower()), arb(box[w].upper()), arb(box[w].mid())
+    return [list(box[:w]) + [lo.union(mid)] + list(box[w + 1:]),
+            list(box[:w]) + [mid.union(hi)] + list(box[w + 1:])]
+
+
+def _enclose_one(spec: HybridRegion, box: Sequence[Any]) -> tuple[BoxImage, tuple[str, ...]]:
     from flint import arb_mat
 
     tp = system_tapes(spec.loop)
@@ -275,7 +342,7 @@ def enclose_hybrid_box(spec: HybridRegion, box: Sequence[Any],
     xc, v0, dev, lm, ystar = _lift(spec, tp, box)
     enc = lohner_start(xc, v0, dev)
     mode = start_mode(tp, enc.box)
-    c, total, _ = passage(tp, enc, mode, spec.settings, spec.max_events)
+    c, total, seq = passage(tp, enc, mode, spec.settings, spec.max_events)
     keep = [i for i in range(k + 1) if i != j]
     linv = lm.inv()
     dpx = arb_mat([[c.dp[i, col] for col in range(k)] for i in keep])
@@ -286,7 +353,7 @@ def enclose_hybrid_box(spec: HybridRegion, box: Sequence[Any],
     mv = [a + b for a, b in zip(zc, mat_vec(dpz, dev[:k]))]
     direct = mat_vec(linv, yi)
     image = tuple(a.intersection(b) if a.overlaps(b) else _fail() for a, b in zip(mv, direct))
-    return BoxImage(image, dpz if derivative else None, total)
+    return BoxImage(image, dpz, total), (mode, *seq)
 
 
 def _fail() -> Any:

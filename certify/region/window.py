@@ -49,9 +49,10 @@ def window_step(tp: HopperTapes, enc: Enclosure, status: dict[str, str],
                 h: float, fresh: frozenset = frozenset()) -> tuple[Enclosure, dict[str, str]]:
     """One window step (module docstring); returns the new enclosure and statuses.
 
-    ``fresh``: legs whose window starts with this step (no point has crossed yet).  If
-    such a leg's window also ends with this step, every point crossed exactly once
-    inside it, so its jump enters with the factor 1 instead of ``[0, 1]``."""
+    ``fresh``: legs whose window starts with this step.  If every point of the box is
+    proven on the starting side of such a leg's guard and its window also ends with this
+    step, every point crossed exactly once inside it, so its jump enters with the factor
+    1 instead of ``[0, 1]``; otherwise with ``[0, 1]``."""
     from flint import arb, arb_mat
 
     from .flow import _split, eye, to_mat
@@ -91,6 +92,10 @@ def window_step(tp: HopperTapes, enc: Enclosure, status: dict[str, str],
     window_legs = [leg for leg in tp.legs if status[leg] in WINDOW]
     v_new, box = assemble([unit] * len(window_legs))
     new_status = _across(tp, status, modes, box)
+    # a fresh leg's jump enters once (factor 1) only if no point of the box had crossed
+    # its guard at the start: proven here on this box, not inherited from the step
+    # before (the box may have been re-wrapped wider since)
+    fresh = frozenset(leg for leg in fresh if _before_guard(tp, status, modes, enc.box, leg))
     once = [leg in fresh and new_status[leg] in (CONTACT, LEFT) for leg in window_legs]
     if any(once):  # the statuses were proven from the [0, 1] box, valid either way
         v_new, box = assemble([arb(1) if o else unit for o in once])
@@ -167,6 +172,15 @@ def _across(tp: HopperTapes, status: dict[str, str], modes: Sequence[frozenset],
         elif status[leg] == LEAVING and gair > 0 and all(g < 0 for g in gcon):
             out[leg] = LEFT
     return out
+
+
+def _before_guard(tp: HopperTapes, status: dict[str, str], modes: Sequence[frozenset],
+                  box: Sequence[Any], leg: str) -> bool:
+    """Every point of ``box`` is on the starting side of ``leg``'s guard: above the
+    ground for a touchdown, compressed under every possible law for a lift-off."""
+    if status[leg] == TOUCHING:
+        return bool(value(tp.guard(frozenset(), leg)[0], box, tp.params) > 0)
+    return all(value(tp.guard(m, leg)[0], box, tp.params) > 0 for m in modes if leg in m)
 
 
 def _disjoint() -> Any:

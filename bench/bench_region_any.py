@@ -1,0 +1,144 @@
+"""Benchmark: rigorous regions of attraction of any hybrid cycle (events as sections).
+
+* Rimless wheel, closed form: at the zoo defaults and two other (alpha, gamma), the core
+  ``S = v* +- --core`` (mid-stance speed, ``--core-tiles`` tiles, by contraction) and the
+  set of mid-stance speeds of every post-impact speed in ``[1.02 w_min, 3 w*]``
+  (``w_min^2 = 2 (g/l)(1 - cos(alpha - gamma))``: the start passes the vertical) chained
+  into it (``--tiles`` tiles, C^0 enclosures).  It prints whether the certified set
+  covers ``[1.02 w_min, 3 w*]`` and lies in ``w > w_min`` (converted exactly by energy:
+  ``v^2 = w^2 - w_min^2``), with the float baseline a user would write (the stride map
+  iterated from 1000 starts: proves nothing).
+* Van der Pol, mu = 1, through the generic path: ``y* +- --vdp`` on the zoo's section
+  ``x = 0`` rising, ``--vdp-tiles`` tiles.
+* Compass gait: the core ``+- --cg`` in the real Jordan coordinates ``z``.
+
+Run: ``.venv/bin/python bench/bench_region_any.py [--quick] [--workers 2] [--verify]``.
+Wall and CPU seconds (this process and its workers) are printed with the load average.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import resource
+import time
+
+import numpy as np
+
+WHEELS = ((math.pi / 8, 0.08), (0.3, 0.1), (0.35, 0.06))  # (alpha, gamma) [rad]
+
+
+def _cpu() -> float:
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def wheel_sets(alpha: float, gamma: float, g_l: float = 9.81) -> dict[str, float]:
+    """The closed form: ``w*``, ``w_min`` and the mid-stance speeds of ``1.02 w_min`` and
+    ``3 w*``."""
+    ws = math.sqrt(4 * g_l * math.sin(alpha) * math.sin(gamma)) / math.tan(2 * alpha)
+    wmin = math.sqrt(2 * g_l * (1 - math.cos(alpha - gamma)))
+
+    def v(w: float) -> float:
+        return math.sqrt(w * w - wmin * wmin)
+
+    return {"w_star": ws, "w_min": wmin, "v_star": v(ws), "v_lo": v(1.02 * wmin),
+            "v_hi": v(3 * ws)}
+
+
+def run_wheel(alpha: float, gamma: float, args: argparse.Namespace) -> dict[str, object]:
+    from certify.orbit.model import analyse_model
+    from certify.region import certify_region, verify_region
+    from certify.region.chain import ChainPlan
+    from certify.region.hybrid_map import HybridRegion
+    from symhop.models import load_model
+
+    ref = wheel_sets(alpha, gamma)
+    model = load_model("rimless_wheel", overrides={"alpha": alpha, "gamma": gamma})
+    fp = analyse_model(model, check_fd=False, check_step=False, certify=False).full
+    spec = HybridRegion.of(model, fp.y, [[1.0]])
+    vs = spec.centre[0]
+    # the set D in z = v - v*, padded outwards by 1e-3 of its width (covers the target)
+    lo, hi = ref["v_lo"] - vs, ref["v_hi"] - vs
+    pad = 1e-3 * (hi - lo)
+    plan = ChainPlan((lo - pad,), (hi + pad,), (args.tiles,), max_links=24,
+                     min_side=1.0 / (args.tiles * 4), shrink=0.95)
+    t0, c0 = time.perf_counter(), _cpu()
+    res = certify_region(spec, [-args.core], [args.core], [args.core_tiles], np.eye(1),
+                         workers=args.workers, progress=False, drops=plan)
+    wall, cpu = time.perf_counter() - t0, _cpu() - c0
+    proven = res.proven_tiles
+    covered = res.drops_ok
+    v_min_proven = vs + min((c["box"][0][0] for c in proven), default=math.nan)
+    out = {"alpha": alpha, "gamma": gamma, **ref, "v_star_float": vs,
+           "core_certified": res.certified, "core_bound": res.contraction,
+           "tiles": len(res.chains), "tiles_proven": len(proven), "covers_target": covered,
+           "inside_w_gt_w_min": bool(v_min_proven > 0),
+           "max_links": max((len(c["links"]) for c in proven), default=0),
+           "wall_s": round(wall, 1), "cpu_s": round(cpu, 1)}
+    if args.verify and res.certified:
+        t0, c0 = time.perf_counter(), _cpu()
+        ok, why = verify_region(res.as_dict(), workers=args.workers, progress=False)
+        out.update(verified=ok, verify_reason=why, verify_wall_s=round(time.perf_counter() - t0, 1),
+                   verify_cpu_s=round(_cpu() - c0, 1))
+    t0 = time.perf_counter()
+    c2 = math.cos(2 * alpha) ** 2
+    k = 4 * 9.81 * math.sin(alpha) * math.sin(gamma)
+    for w in np.linspace(1.02 * ref["w_min"], 3 * ref["w_star"], 1000):
+        for _ in range(40):
+            w = math.sqrt(c2 * (w * w + k))
+    out["float_baseline_s"] = round(time.perf_counter() - t0, 4)
+    return out
+
+
+def run_core(name: str, half: float, tiles: int, args: argparse.Namespace) -> dict[str, object]:
+    from certify.orbit.model import analyse_model
+    from certify.region import certify_region, verify_region
+    from certify.region.hybrid_map import HybridRegion, region_chart
+    from symhop.models import load_model
+
+    model = load_model(name)
+    fp = analyse_model(model, check_fd=False, check_step=False, certify=False).full
+    spec = HybridRegion.of(model, fp.y, region_chart(fp.jacobian))
+    k = len(fp.y)
+    t0, c0 = time.perf_counter(), _cpu()
+    res = certify_region(spec, [-half] * k, [half] * k, [tiles] * k, np.eye(k),
+                         workers=args.workers, progress=False)
+    out = {"model": name, "half_width_z": half, "tiles_per_side": tiles,
+           "certified": res.certified, "reason": res.reason, "bound": res.contraction,
+           "spectral_radius": fp.spectral_radius,
+           "wall_s": round(time.perf_counter() - t0, 1), "cpu_s": round(_cpu() - c0, 1)}
+    if args.verify and res.certified:
+        ok, why = verify_region(res.as_dict(), workers=args.workers, progress=False)
+        out.update(verified=ok)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="the zoo wheel only, 8 tiles")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--verify", action="store_true")
+    ap.add_argument("--core", type=float, default=0.05)
+    ap.add_argument("--core-tiles", type=int, default=100)
+    ap.add_argument("--tiles", type=int, default=32)
+    ap.add_argument("--vdp", type=float, default=0.04)
+    ap.add_argument("--vdp-tiles", type=int, default=10)
+    ap.add_argument("--cg", type=float, default=1e-6)
+    args = ap.parse_args()
+    print(f"load average before: {os.getloadavg()}")
+    wheels = WHEELS[:1] if args.quick else WHEELS
+    if args.quick:
+        args.tiles = 8
+    for alpha, gamma in wheels:
+        print("rimless_wheel", run_wheel(alpha, gamma, args), flush=True)
+    print("van_der_pol", run_core("van_der_pol", args.vdp, args.vdp_tiles, args), flush=True)
+    if not args.quick:
+        print("compass_gait", run_core("compass_gait", args.cg, 1, args), flush=True)
+    print(f"load average after: {os.getloadavg()}")
+
+
+if __name__ == "__main__":
+    main()
