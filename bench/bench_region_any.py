@@ -72,11 +72,13 @@ def run_wheel(alpha: float, gamma: float, args: argparse.Namespace) -> dict[str,
     proven = res.proven_tiles
     covered = res.drops_ok
     v_min_proven = vs + min((c["box"][0][0] for c in proven), default=math.nan)
-    out = {"alpha": alpha, "gamma": gamma, **ref, "v_star_float": vs,
+    out: dict[str, object] = {"alpha": alpha, "gamma": gamma, **ref, "v_star_float": vs,
            "core_certified": res.certified, "core_bound": res.contraction,
            "tiles": len(res.chains), "tiles_proven": len(proven), "covers_target": covered,
            "inside_w_gt_w_min": bool(v_min_proven > 0),
            "max_links": max((len(c["links"]) for c in proven), default=0),
+           "first_failure": next(((c["box"], c["error"]) for c in res.chains
+                                  if "error" in c), None),
            "wall_s": round(wall, 1), "cpu_s": round(cpu, 1)}
     if args.verify and res.certified:
         t0, c0 = time.perf_counter(), _cpu()
@@ -106,7 +108,7 @@ def run_core(name: str, half: float, tiles: int, args: argparse.Namespace) -> di
     t0, c0 = time.perf_counter(), _cpu()
     res = certify_region(spec, [-half] * k, [half] * k, [tiles] * k, np.eye(k),
                          workers=args.workers, progress=False)
-    out = {"model": name, "half_width_z": half, "tiles_per_side": tiles,
+    out: dict[str, object] = {"model": name, "half_width_z": half, "tiles_per_side": tiles,
            "certified": res.certified, "reason": res.reason, "bound": res.contraction,
            "spectral_radius": fp.spectral_radius,
            "wall_s": round(time.perf_counter() - t0, 1), "cpu_s": round(_cpu() - c0, 1)}

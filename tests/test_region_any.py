@@ -141,3 +141,47 @@ def test_region_chart_blocks_near_the_spectral_radius():
         b = np.linalg.inv(lm) @ a @ lm
         rho = max(abs(np.linalg.eigvals(a)))
         assert np.abs(b).sum(axis=1).max() <= math.sqrt(2) * rho * (1 + 1e-9)
+
+
+def _wheel_sets(alpha: float, gamma: float) -> tuple[float, float, float]:
+    """``(w*, w_min, v(w))``-ready numbers of the closed form (g/l = 9.81)."""
+    ws = math.sqrt(4 * 9.81 * math.sin(alpha) * math.sin(gamma)) / math.tan(2 * alpha)
+    wmin = math.sqrt(2 * 9.81 * (1 - math.cos(alpha - gamma)))
+    return ws, wmin, math.sqrt(max(ws * ws - wmin * wmin, 0.0))
+
+
+def test_rimless_wheel_fast_starts_chain_into_the_core(wheel):
+    """Post-impact speeds up to 3 w* (the fast end of the closed-form basin) are proven
+    to enter the certified core by chains of C^0 enclosures."""
+    from certify.region.chain import ChainPlan
+
+    model, fp, spec = wheel
+    ws, wmin, _ = _wheel_sets(math.pi / 8, 0.08)
+    v_hi = math.sqrt(9 * ws * ws - wmin * wmin) - spec.centre[0]
+    plan = ChainPlan((v_hi - 0.05,), (v_hi + 1e-3,), (1,), max_links=24, min_side=0.5,
+                     shrink=0.95)
+    res = certify_region(spec, [-0.05], [0.05], [50], np.eye(1), workers=1, progress=False,
+                         drops=plan)
+    assert res.certified, res.reason
+    assert res.drops_ok, [c.get("error") for c in res.chains]
+
+
+@pytest.mark.slow  # bench/bench_region_any.py runs it (about 5 min of CPU)
+@pytest.mark.parametrize("alpha,gamma", [(math.pi / 8, 0.08), (0.3, 0.1), (0.35, 0.06)])
+def test_rimless_wheel_closed_form_basin_is_certified(alpha, gamma):
+    """Every post-impact speed in [1.02 w_min, 3 w*] is proven to converge, and the
+    certified set lies in w > w_min (it passes the vertical)."""
+    from certify.region.chain import ChainPlan
+
+    model, fp, spec = _problem("rimless_wheel", alpha=alpha, gamma=gamma)
+    ws, wmin, vs = _wheel_sets(alpha, gamma)
+    assert abs(spec.centre[0] - vs) < 1e-9
+    lo = math.sqrt((1.02 * wmin) ** 2 - wmin * wmin) - spec.centre[0]
+    hi = math.sqrt(9 * ws * ws - wmin * wmin) - spec.centre[0]
+    pad = 1e-3 * (hi - lo)
+    plan = ChainPlan((lo - pad,), (hi + pad,), (32,), max_links=24, min_side=1 / 128,
+                     shrink=0.95)
+    res = certify_region(spec, [-0.05], [0.05], [100], np.eye(1), workers=2,
+                         progress=False, drops=plan)
+    assert res.certified and res.drops_ok
+    assert spec.centre[0] + plan.lower[0] > 0  # v > 0: w > w_min

@@ -133,7 +133,7 @@ class HybridRegion:
             raise ValueError("the basis must be invertible")
 
     @classmethod
-    def of(cls, model: Any, centre: Sequence[float], basis: Any, **kw: Any) -> "HybridRegion":
+    def of(cls, model: Any, centre: Any, basis: Any, **kw: Any) -> "HybridRegion":
         """The problem of the model spec ``model`` around ``centre`` in ``basis``."""
         from .binding import origin_of
 

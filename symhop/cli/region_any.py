@@ -1,0 +1,97 @@
+"""``--certify-region`` for any model with a return section (certify.region.hybrid_map).
+
+The core ``S`` is a box of the coordinates ``z`` with ``y = y* + L z`` (``y`` the
+section's chart, ``y*`` the float fixed point, ``L`` the real Jordan basis of the float
+Jacobian): a parallelepiped in ``y``, proven to contract in the norm ``|z|_inf``.  A
+further box ``D`` of ``z`` (``--region-outer``) is pursued into ``S`` by chains.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from typing import Any
+
+__all__ = ["add_hybrid_options", "check_hybrid_args", "hybrid_problem", "hybrid_samples",
+           "parse_outer"]
+
+
+def add_hybrid_options(g: Any, positive: Any) -> None:
+    g.add_argument("--region-half", type=positive, default=1e-4, metavar="R",
+                   help="any model but the hopper: half-width of S in the coordinates z, "
+                        "y = y* + L z (y the section's chart, L the real Jordan basis of the "
+                        "float Jacobian; S is a parallelepiped in y; default 1e-4)")
+    g.add_argument("--region-outer", default=None, metavar="LO:HI[,LO:HI...]",
+                   help="any model but the hopper: a further box D of z (one LO:HI for "
+                        "every coordinate, or one for all) whose tiles are chained into S "
+                        "(--region-drop-tiles tiles per side, --region-split, "
+                        "--region-shrink)")
+
+
+def parse_outer(text: str | None, k: int) -> list[tuple[float, float]] | None:
+    """The ``--region-outer`` box (``k`` sides), or ``None``; ``ValueError`` naming the
+    option on bad input."""
+    if text is None:
+        return None
+    parts = text.split(",")
+    if len(parts) not in (1, k):
+        raise ValueError(f"--region-outer needs one LO:HI or {k} (one per coordinate of z), "
+                         f"got {text!r}")
+    out = []
+    for part in parts:
+        try:
+            lo, hi = (float(v) for v in part.split(":"))
+        except ValueError:
+            raise ValueError(f"--region-outer: {part!r} is not LO:HI (two numbers)") from None
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"--region-outer: {part!r} must be finite with LO < HI")
+        out.append((lo, hi))
+    return out * k if len(out) == 1 else out
+
+
+def check_hybrid_args(args: argparse.Namespace, spec: Any) -> None:
+    """The model's closed loop and section extracted now (refused before the float
+    analysis if the proof cannot take them)."""
+    from certify.region.hybrid_map import hybrid_loop
+
+    try:
+        hybrid_loop(spec)
+    except ValueError as exc:
+        raise ValueError(f"--certify-region: {exc}") from None
+    parse_outer(args.region_outer, spec.system.nx - 1)
+
+
+def hybrid_problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[Any, ...]:
+    """``(problem, centre, half-widths, counts, T, drops)`` in the coordinates ``z``."""
+    import numpy as np
+
+    from certify.region.chain import ChainPlan
+    from certify.region.hybrid_map import HybridRegion, region_chart
+
+    fp = result.full
+    problem = HybridRegion.of(spec, fp.y, region_chart(np.asarray(fp.jacobian, dtype=float)))
+    k = len(problem.centre)
+    outer = parse_outer(args.region_outer, k)
+    drops = None
+    if outer is not None:
+        nt = args.region_drop_tiles
+        drops = ChainPlan(tuple(a for a, _ in outer), tuple(b for _, b in outer), (nt,) * k,
+                          max_links=24, min_side=1.0 / (nt * 2 ** args.region_split),
+                          shrink=args.region_shrink)
+    return (problem, np.zeros(k), np.full(k, args.region_half), [args.region_boxes] * k,
+            np.eye(k), drops)
+
+
+def hybrid_samples(spec: Any, problem: Any, res: Any, n: int) -> dict[str, Any]:
+    """Float samples of every certified box (``n`` in all, at least one per box) checked
+    against its stored enclosures (:mod:`certify.region.hybrid_sampling`)."""
+    from certify.region.hybrid_sampling import sample_enclosures
+
+    per = max(1, n // max(1, len(res.boxes)))
+    total = inside = failed = 0
+    worst = -math.inf
+    for b in res.boxes:
+        chk = sample_enclosures(spec, problem.centre, problem.basis, b, n=per)
+        total, inside, failed = total + chk.n, inside + chk.inside, failed + chk.failed
+        worst = max(worst, chk.worst)
+    return {"samples": total, "inside": inside, "failed": failed, "worst_excess": worst}

@@ -1,0 +1,71 @@
+"""``symhop orbit --model NAME --certify-region`` for any model with a return section."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+pytest.importorskip("flint")
+
+from symhop.cli import main  # noqa: E402
+
+
+def _run(model: str, cert, *extra: str) -> tuple[int, dict]:
+    import io
+    import sys
+    from contextlib import redirect_stdout
+
+    buf = io.StringIO()
+    with redirect_stdout(buf):
+        code = main(["orbit", "--model", model, "--no-fd", "--certify-region", "--workers",
+                     "1", "--certificate", str(cert), "--json", "--region-samples", "200",
+                     *extra])
+    sys.stdout.write(buf.getvalue())
+    return code, json.loads(buf.getvalue().strip().splitlines()[-1])
+
+
+@pytest.mark.parametrize("model, extra", [
+    ("rimless_wheel", ["--region-half", "0.01", "--region-boxes", "4"]),
+    ("compass_gait", ["--region-half", "1e-6"]),
+    ("van_der_pol", ["--region-half", "0.01", "--region-boxes", "3"]),
+])
+def test_any_model_certifies_samples_and_verifies(model, extra, tmp_path, capsys):
+    cert = tmp_path / f"{model}.json"
+    code, out = _run(model, cert, *extra)
+    assert code == 0 and out["certified"], out
+    assert out["samples"]["inside"] == out["samples"]["samples"] > 0
+    doc = json.loads(cert.read_text())
+    assert doc["problem"]["kind"] == "hybrid" and doc["problem"]["origin"]["model"] == model
+    capsys.readouterr()
+    assert main(["verify", str(cert)]) == 0
+    assert capsys.readouterr().out.startswith("verified: ")
+
+
+def test_a_moved_centre_is_rejected_by_verify(tmp_path, capsys):
+    cert = tmp_path / "w.json"
+    code, _ = _run("rimless_wheel", cert, "--region-half", "0.01", "--region-boxes", "2")
+    assert code == 0
+    doc = json.loads(cert.read_text())
+    doc["problem"]["centre"] = [(float.fromhex(doc["problem"]["centre"][0]) + 0.3).hex()]
+    cert.write_text(json.dumps(doc))
+    capsys.readouterr()
+    assert main(["verify", str(cert)]) == 1
+    assert "rejected: " in capsys.readouterr().out
+
+
+def test_rimless_wheel_outer_set_chained(tmp_path):
+    cert = tmp_path / "w.json"
+    code, out = _run("rimless_wheel", cert, "--region-half", "0.05", "--region-boxes", "50",
+                     "--region-outer", "2.5:2.64")
+    assert code == 0 and out["drops_converge"], out
+
+
+@pytest.mark.parametrize("extra, message", [
+    (["--region-outer", "1:0"], "--region-outer"),
+    (["--region-outer", "a:b"], "--region-outer"),
+    (["--region-outer", "0:1,0:1"], "--region-outer needs one LO:HI or 1"),
+])
+def test_bad_outer_set_exits_2(extra, message, capsys):
+    assert main(["orbit", "--model", "rimless_wheel", "--certify-region", *extra]) == 2
+    assert message in capsys.readouterr().err
