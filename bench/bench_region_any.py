@@ -64,7 +64,7 @@ def run_wheel(alpha: float, gamma: float, args: argparse.Namespace) -> dict[str,
     lo, hi = ref["v_lo"] - vs, ref["v_hi"] - vs
     pad = 1e-3 * (hi - lo)
     plan = ChainPlan((lo - pad,), (hi + pad,), (args.tiles,), max_links=24,
-                     min_side=1.0 / (args.tiles * 4), shrink=0.95)
+                     min_side=1.0 / (args.tiles * 4), shrink=1.0)
     t0, c0 = time.perf_counter(), _cpu()
     res = certify_region(spec, [-args.core], [args.core], [args.core_tiles], np.eye(1),
                          workers=args.workers, progress=False, drops=plan)

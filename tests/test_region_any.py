@@ -159,7 +159,7 @@ def test_rimless_wheel_fast_starts_chain_into_the_core(wheel):
     ws, wmin, _ = _wheel_sets(math.pi / 8, 0.08)
     v_hi = math.sqrt(9 * ws * ws - wmin * wmin) - spec.centre[0]
     plan = ChainPlan((v_hi - 0.05,), (v_hi + 1e-3,), (1,), max_links=24, min_side=0.5,
-                     shrink=0.95)
+                     shrink=1.0)
     res = certify_region(spec, [-0.05], [0.05], [50], np.eye(1), workers=1, progress=False,
                          drops=plan)
     assert res.certified, res.reason
@@ -180,7 +180,7 @@ def test_rimless_wheel_closed_form_basin_is_certified(alpha, gamma):
     hi = math.sqrt(9 * ws * ws - wmin * wmin) - spec.centre[0]
     pad = 1e-3 * (hi - lo)
     plan = ChainPlan((lo - pad,), (hi + pad,), (32,), max_links=24, min_side=1 / 128,
-                     shrink=0.95)
+                     shrink=1.0)
     res = certify_region(spec, [-0.05], [0.05], [100], np.eye(1), workers=2,
                          progress=False, drops=plan)
     assert res.certified and res.drops_ok

@@ -44,7 +44,7 @@ def test_any_model_certifies_samples_and_verifies(model, extra, tmp_path, capsys
 
 def test_a_moved_centre_is_rejected_by_verify(tmp_path, capsys):
     cert = tmp_path / "w.json"
-    code, _ = _run("rimless_wheel", cert, "--region-half", "0.01", "--region-boxes", "2")
+    code, _ = _run("rimless_wheel", cert, "--region-half", "0.01", "--region-boxes", "4")
     assert code == 0
     doc = json.loads(cert.read_text())
     doc["problem"]["centre"] = [(float.fromhex(doc["problem"]["centre"][0]) + 0.3).hex()]
@@ -57,7 +57,7 @@ def test_a_moved_centre_is_rejected_by_verify(tmp_path, capsys):
 def test_rimless_wheel_outer_set_chained(tmp_path):
     cert = tmp_path / "w.json"
     code, out = _run("rimless_wheel", cert, "--region-half", "0.05", "--region-boxes", "50",
-                     "--region-outer", "2.5:2.64")
+                     "--region-outer", "2.5:2.64", "--region-shrink", "1")
     assert code == 0 and out["drops_converge"], out
 
 

@@ -150,7 +150,7 @@ def build():
 def vdp_cert(tmp_path_factory) -> Path:
     cert = tmp_path_factory.mktemp("vdp") / "vdp.json"
     assert main(["orbit", "--model", "van_der_pol", "--no-fd", "--certify-region",
-                 "--region-x", "2e-3", "--workers", "1", "--certificate", str(cert),
+                 "--region-half", "2e-3", "--workers", "1", "--certificate", str(cert),
                  "--json"]) == 0
     return cert
 
@@ -160,7 +160,7 @@ def test_a_van_der_pol_proof_moved_to_another_flow_is_rejected(vdp_cert, tmp_pat
     with the digest forged to the file's too, the recomputed enclosures (of the file's
     flow) are not inside the stored ones."""
     from certify.region import verify_region
-    from certify.region.problems import VanDerPol
+    from certify.region.hybrid_map import hybrid_loop
     from symhop.models import load_model
 
     other = tmp_path / "vdp_other.py"
@@ -170,7 +170,7 @@ def test_a_van_der_pol_proof_moved_to_another_flow_is_rejected(vdp_cert, tmp_pat
     doc["problem"]["origin"] = origin
     ok, why = verify_region(doc, workers=1, progress=False, trust_model=True)
     assert not ok and "is not the digest" in why
-    doc["problem"]["digest"] = VanDerPol.of(load_model(f"{other}:build")).digest
+    doc["problem"]["digest"] = hybrid_loop(load_model(f"{other}:build")).digest
     ok, why = verify_region(doc, workers=1, progress=False, trust_model=True)
     assert not ok and "does not contain the recomputed" in why, why
 

@@ -29,9 +29,9 @@ def test_non_positive_shrink_is_refused_by_the_parser(capsys):
     assert "--region-shrink: must be > 0" in capsys.readouterr().err
 
 
-def test_unsupported_model_is_named(capsys):
-    assert main(["orbit", "--model", "bouncing_ball", "--certify-region"]) == 2
-    assert "supports the hopper and van_der_pol, not 'bouncing_ball'" in capsys.readouterr().err
+def test_a_model_without_a_cycle_is_refused(capsys):
+    assert main(["orbit", "--model", "bouncing_ball", "--no-fd", "--certify-region"]) == 2
+    assert "needs the cycle's fixed point" in capsys.readouterr().err
 
 
 def test_a_hopper_law_with_switches_is_refused_before_any_work(tmp_path, capsys):
@@ -47,7 +47,7 @@ def test_a_hopper_law_with_switches_is_refused_before_any_work(tmp_path, capsys)
 def test_van_der_pol_region_certifies_writes_and_verifies(tmp_path, capsys):
     cert = tmp_path / "vdp.json"
     code = main(["orbit", "--model", "van_der_pol", "--no-fd", "--certify-region",
-                 "--region-x", "2e-3", "--workers", "1", "--certificate", str(cert), "--json"])
+                 "--region-half", "2e-3", "--workers", "1", "--certificate", str(cert), "--json"])
     out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert code == 0 and out["certified"], out
     doc = json.loads(cert.read_text())

@@ -287,7 +287,7 @@ def enclose_hybrid_box(spec: HybridRegion, box: Sequence[Any], derivative: bool 
 
     Where a proof step fails on the box (two events in an undecided order, a crossing
     spread over more than one step) or, for a C^0 enclosure (``derivative=False``), the
-    image is not narrower than the box, the box is halved along its widest side and
+    image is wider than 0.8 times the box, the box is halved along its widest side and
     each half is decided on its own, at most ``split`` times: the image and the time are
     hulls over the pieces.  ``DP`` is their hull only if every piece has the same
     sequence of events (then ``P`` is one composition of C^1 section maps on the whole
@@ -303,7 +303,7 @@ def _enclose_split(spec: HybridRegion, box: list[Any], derivative: bool, split: 
                    ) -> tuple[BoxImage, list[tuple[str, ...]]]:
     try:
         res, seq = _enclose_one(spec, box)
-        wide = max(float(v.rad()) for v in res.image) > max(
+        wide = max(float(v.rad()) for v in res.image) > 0.8 * max(
             float(b.rad()) for b in box)
         if derivative or split <= 0 or not wide:
             return res, [seq]

@@ -61,7 +61,7 @@ def spec_from_dict(d: dict[str, Any], trust_model: bool = False) -> Any:
     from .problems import Settings
 
     kind = d.get("kind")
-    if kind not in ("van_der_pol", "hopper"):
+    if kind not in ("van_der_pol", "hopper", "hybrid"):
         raise ValueError(f"unknown problem kind {kind!r}")
     settings = Settings(int(_number(d, "order", integer=True)), float(_number(d, "h0")),
                         float(_number(d, "tol")))
@@ -71,6 +71,10 @@ def spec_from_dict(d: dict[str, Any], trust_model: bool = False) -> Any:
     spec: Any
     if kind == "van_der_pol":
         spec = VanDerPol.of(model, t_min=float(_number(d, "t_min")), settings=settings)
+    elif kind == "hybrid":
+        from .hybrid_map import HybridRegion
+
+        spec = HybridRegion.from_dict(d, model, settings)
     else:
         from symhop.models.hopper import HopperSpec
 

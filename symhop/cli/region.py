@@ -28,8 +28,9 @@ def add_region_options(p: argparse.ArgumentParser, positive: Any) -> None:
                    help="hopper: half-width of S in the apex height [m] (default 1e-6)")
     g.add_argument("--region-rate", type=positive, default=1e-6,
                    help="hopper: half-width of S in thetadot and phidot [rad/s] (default 1e-6)")
-    g.add_argument("--region-x", type=positive, default=4e-3,
-                   help="van_der_pol: half-width of S in x on the section y = 0 (default 4e-3)")
+    from .region_any import add_hybrid_options
+
+    add_hybrid_options(g, positive)
     g.add_argument("--region-boxes", type=int, default=1,
                    help="sub-boxes per side of S (default 1; the hopper splits theta and phi)")
     g.add_argument("--certificate", default="region-certificate.json", metavar="FILE.json",
@@ -58,7 +59,7 @@ def add_region_options(p: argparse.ArgumentParser, positive: Any) -> None:
 
 def check_region_args(args: argparse.Namespace, spec: Any) -> None:
     """Reject bad region options before any computation (one-line errors, exit 2)."""
-    from certify.region.binding import hopper_loop, origin_of, vdp_loop
+    from certify.region.binding import hopper_loop, origin_of
     from certify.region.schema import MAX_BOXES, MAX_SHRINK, MAX_TILES
 
     from ..models.hopper import HopperSpec
@@ -83,8 +84,6 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
         raise ValueError(f"--region-samples must be >= 0, got {args.region_samples}")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    if not (isinstance(spec, HopperSpec) or spec.name == "van_der_pol"):
-        raise ValueError(f"--certify-region supports the hopper and van_der_pol, not {spec.name!r}")
     if isinstance(spec, HopperSpec) and any(len(m.branch) for m in spec.system.modes):
         # the enclosures give each contact set one smooth closed loop (certify/region/
         # contacts.py): a law whose switches split the contact modes has several
@@ -95,8 +94,10 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
     # (another contact physics, no loader origin) is refused before the float analysis
     if isinstance(spec, HopperSpec):
         hopper_loop(spec.the_hopper)
-    else:
-        vdp_loop(spec.system)
+    else:  # any other model: events as sections (certify/region/hybrid_map.py)
+        from .region_any import check_hybrid_args
+
+        check_hybrid_args(args, spec)
     origin_of(spec)
 
 
@@ -132,6 +133,11 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
         if res.drops_ok and drops is not None:
             drop_samples = sample_hopper_region(spec.the_hopper, y, np.array(drops.lower),
                                                 np.array(drops.upper), n=args.region_samples)
+    hybrid = None
+    if res.certified and not isinstance(spec, HopperSpec) and args.region_samples:
+        from .region_any import hybrid_samples
+
+        hybrid = hybrid_samples(spec, problem, res, args.region_samples)
     if args.json:
         json.dump({"certified": res.certified, "reason": res.reason,
                    "contraction_bound": res.contraction, "seconds": res.seconds,
@@ -140,12 +146,16 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
                    "drops_converge": res.drops_ok if drops else None,
                    "drop_tiles": len(res.chains), "drop_tiles_proven": len(res.proven_tiles),
                    "chain_seconds": res.chain_seconds,
-                   "samples": None if samples is None else samples.as_dict(),
+                   "samples": hybrid if samples is None else samples.as_dict(),
                    "drop_samples": None if drop_samples is None else drop_samples.as_dict()},
                   sys.stdout)
         sys.stdout.write("\n")
     else:
         _print(args, problem, res, samples, drop_samples)
+        if hybrid is not None:
+            print(f"  float return map of {hybrid['samples']} random starts in the certified "
+                  f"boxes (not part of the proof): {hybrid['inside']} inside every stated "
+                  "enclosure (image, return time, DP)")
     return 0 if res.certified else 1
 
 
@@ -173,21 +183,17 @@ def _problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[Any, ...
     """``(problem, centre, half-widths, counts, T, drops)`` of the hopper or Van der Pol."""
     import numpy as np
 
-    from certify.region import VanDerPol
     from certify.region.chain import ChainPlan
     from certify.region.hopper_map import HopperRegion
-    from certify.region.problems import vdp_crossing_guess
 
     from ..models.hopper import HopperSpec
 
     n = args.region_boxes
     # the proof's functions are those of the spec itself (certify.region.binding)
-    if spec.name == "van_der_pol":
-        vdp = VanDerPol.of(spec)
-        y = np.array([vdp_crossing_guess(vdp.mu)])
-        return vdp, y, np.array([args.region_x]), [n], np.eye(1), None
-    if not isinstance(spec, HopperSpec):  # check_region_args admitted only the two
-        raise ValueError(f"--certify-region does not support {spec.name!r}")
+    if not isinstance(spec, HopperSpec):
+        from .region_any import hybrid_problem
+
+        return hybrid_problem(args, spec, result)
     problem = HopperRegion.of(spec)
     y = np.asarray(result.full.y, dtype=float)  # chart z, theta, phi, thetadot, phidot
     half = np.array([args.region_z, args.region_tilt, args.region_tilt,
@@ -213,10 +219,22 @@ def _print(args: argparse.Namespace, problem: Any, res: Any, samples: Any,
     print("  S = " + " x ".join(f"[{a:.10g}, {b:.10g}]" for a, b in res.region)
           + f" ({problem.coordinates}); {len(res.boxes)} boxes, {res.seconds:.0f} s; "
           f"certificate {args.certificate}")
+    if getattr(problem, "kind", "") == "hybrid":
+        print(f"  z: y = y* + L z, y = ({', '.join(problem.chart)}) on the section, y* = "
+              f"({', '.join(f'{v:.10g}' for v in problem.centre)}), L the real Jordan "
+              "basis of the float Jacobian (in the certificate)")
     if res.contraction == res.contraction:
         print(f"  norm of DP on S <= {res.contraction:.4g} (|T x|_inf, T from the float "
               "Jacobian; the bound itself is rigorous)")
     drops = res.drops
+    if drops is not None and getattr(problem, "kind", "") == "hybrid":
+        word = "PROVEN" if res.drops_ok else "NOT proven"
+        links = max((len(c["links"]) for c in res.proven_tiles), default=0)
+        print("  every state of D = " + " x ".join(
+            f"[{a:.6g}, {b:.6g}]" for a, b in zip(drops.lower, drops.upper))
+            + f" (z) converges: {word} ({len(res.proven_tiles)} of {len(res.chains)} tiles "
+            f"chained into S in <= {links} returns, {res.chain_seconds:.0f} s)")
+        drops = None
     if drops is not None:
         word = "PROVEN" if res.drops_ok else "NOT proven"
         links = max((len(c["links"]) for c in res.proven_tiles), default=0)
