@@ -129,8 +129,8 @@ def test_a_box_across_the_sections_tangency_is_refused(wheel):
     crossing direction is undecided there; the map is not claimed."""
     model, fp, spec = wheel
     v = spec.centre[0]
-    with pytest.raises(CrossingError, match="section|straddles|undecided|neither"):
-        enclose_hybrid_box(spec, [ball_of(-v - 1e-3, -v + 1e-3)])
+    with pytest.raises(CrossingError, match="undecided|neither"):
+        enclose_hybrid_box(spec, [ball_of(-v - 1e-3, -v + 1e-3)], split=0)
 
 
 def test_region_chart_blocks_near_the_spectral_radius():
