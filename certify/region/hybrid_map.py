@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import Any, Sequence
 
@@ -111,7 +111,12 @@ class HybridRegion:
     ``loop`` is what is proven (:func:`hybrid_loop`), ``origin`` where it came from
     (:func:`.binding.origin_of`, for verify to rebuild it).  ``centre`` (``y*``) and
     ``basis`` (``L``, row-major, ``k x k`` with ``k = nx - 1``) are exact doubles;
-    ``max_events`` bounds the events of one passage."""
+    ``max_events`` bounds the events of one passage.  ``events`` is the cycle's
+    sequence (start mode, then each event fired up to the section): a C^1 enclosure of a
+    box with another sequence is refused, so every box of a certified ``S`` has this one
+    and ``P`` is one composition of C^1 section maps on all of ``S`` (the mean-value
+    inequality of the contraction claim needs ``P`` C^1 on the convex ``S``).  Empty
+    (:meth:`of` without it): the sequence of a tiny box around ``y*``."""
 
     loop: HybridLoop
     origin: str
@@ -119,6 +124,7 @@ class HybridRegion:
     basis: tuple[tuple[float, ...], ...]
     settings: Settings = Settings(order=12, h0=0.05, tol=1e-14)
     max_events: int = 40
+    events: tuple[str, ...] = ()
     kind: str = "hybrid"
 
     def __post_init__(self) -> None:
@@ -138,8 +144,14 @@ class HybridRegion:
         from .binding import origin_of
 
         b = np.asarray(basis, dtype=float)
-        return cls(hybrid_loop(model), origin_of(model), tuple(float(v) for v in centre),
-                   tuple(tuple(float(v) for v in row) for row in b), **kw)
+        out = cls(hybrid_loop(model), origin_of(model), tuple(float(v) for v in centre),
+                  tuple(tuple(float(v) for v in row) for row in b), **kw)
+        if out.events:
+            return out
+        from flint import arb
+
+        _, seq = _enclose_one(out, [arb(0, 1e-12)] * len(out.centre))
+        return replace(out, events=seq)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any], model: Any, settings: Settings) -> "HybridRegion":
@@ -147,6 +159,10 @@ class HybridRegion:
         (shapes and ranges checked; the caller compares the digest)."""
         k = model.system.nx - 1
         centre, basis, me = d.get("centre"), d.get("basis"), d.get("max_events")
+        events = d.get("events")
+        if not (isinstance(events, list) and 2 <= len(events) <= MAX_EVENTS + 2
+                and all(isinstance(e, str) for e in events)):
+            raise ValueError("problem.events must be a list of mode and event names")
         if not (isinstance(centre, list) and len(centre) == k and isinstance(basis, list)
                 and len(basis) == k and all(isinstance(r, list) and len(r) == k
                                             for r in basis)):
@@ -156,7 +172,7 @@ class HybridRegion:
                              f"got {me!r}")
         return cls.of(model, [float.fromhex(v) for v in centre],
                       [[float.fromhex(v) for v in r] for r in basis], settings=settings,
-                      max_events=me)
+                      max_events=me, events=tuple(events))
 
     @property
     def digest(self) -> str:
@@ -177,7 +193,8 @@ class HybridRegion:
                 "chart": list(self.chart), "centre": [v.hex() for v in self.centre],
                 "basis": [[v.hex() for v in r] for r in self.basis],
                 "order": self.settings.order, "h0": self.settings.h0,
-                "tol": self.settings.tol, "max_events": self.max_events}
+                "tol": self.settings.tol, "max_events": self.max_events,
+                "events": list(self.events)}
 
 
 @dataclass(frozen=True)
@@ -293,6 +310,11 @@ def enclose_hybrid_box(spec: HybridRegion, box: Sequence[Any], derivative: bool 
     sequence of events (then ``P`` is one composition of C^1 section maps on the whole
     box); otherwise the box is refused for a C^1 enclosure."""
     res, seqs = _enclose_split(spec, list(box), derivative, split)
+    if derivative and spec.events and any(q != spec.events for q in seqs):
+        other = next(q for q in seqs if q != spec.events)
+        raise CrossingError(f"the box takes the events {' -> '.join(other)}, not the "
+                            f"cycle's {' -> '.join(spec.events)}: P is only piecewise C^1 "
+                            "across them")
     if derivative and len(set(seqs)) > 1:
         raise CrossingError(f"the box's pieces have {len(set(seqs))} different sequences of "
                             "events: P is only piecewise C^1 there (a smaller box)")
