@@ -17,6 +17,7 @@ __all__ = ["add_hybrid_options", "check_hybrid_args", "hybrid_problem", "hybrid_
 
 
 def add_hybrid_options(g: Any, positive: Any) -> None:
+    """The options of the generic path, added to the region option group ``g``."""
     g.add_argument("--region-half", type=positive, default=1e-4, metavar="R",
                    help="any model but the hopper: half-width of S in the coordinates z, "
                         "y = y* + L z (y the section's chart, L the real Jordan basis of the "
