@@ -64,9 +64,12 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
 
     from ..models.hopper import HopperSpec
 
-    if not 1 <= args.region_boxes ** 2 <= MAX_BOXES:
+    # the hopper tiles theta and phi; any other model every coordinate of its chart
+    sides = 2 if isinstance(spec, HopperSpec) else max(1, spec.system.nx - 1)
+    if not (args.region_boxes >= 1 and args.region_boxes ** sides <= MAX_BOXES):
         raise ValueError(f"--region-boxes must be >= 1 with at most {MAX_BOXES} boxes in all "
-                         f"(<= {int(MAX_BOXES ** 0.5)} per side), got {args.region_boxes}")
+                         f"(<= {int(MAX_BOXES ** (1 / sides) + 1e-9)} per side here), got "
+                         f"{args.region_boxes}")
     if not args.certificate.endswith(".json"):
         raise ValueError(f"--certificate must name a .json file, got {args.certificate!r}")
     if args.region_drop_tiles < 1:
