@@ -77,9 +77,9 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
     if args.region_split < 0:
         raise ValueError(f"--region-split must be >= 0, got {args.region_split}")
     side = args.region_drop_tiles * 2 ** min(args.region_split, 64)
-    if side ** 2 > MAX_TILES:
-        raise ValueError(f"--region-drop-tiles N and --region-split K make up to (N 2^K)^2 "
-                         f"drop tiles, at most {MAX_TILES} are allowed; got N = "
+    if side ** sides > MAX_TILES:
+        raise ValueError(f"--region-drop-tiles N and --region-split K make up to "
+                         f"(N 2^K)^{sides} tiles, at most {MAX_TILES} are allowed; got N = "
                          f"{args.region_drop_tiles}, K = {args.region_split}")
     if args.region_shrink > MAX_SHRINK:
         raise ValueError(f"--region-shrink must be <= {MAX_SHRINK:g}, got {args.region_shrink}")
