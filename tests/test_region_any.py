@@ -150,22 +150,6 @@ def _wheel_sets(alpha: float, gamma: float) -> tuple[float, float, float]:
     return ws, wmin, math.sqrt(max(ws * ws - wmin * wmin, 0.0))
 
 
-def test_rimless_wheel_fast_starts_chain_into_the_core(wheel):
-    """Post-impact speeds up to 3 w* (the fast end of the closed-form basin) are proven
-    to enter the certified core by chains of C^0 enclosures."""
-    from certify.region.chain import ChainPlan
-
-    model, fp, spec = wheel
-    ws, wmin, _ = _wheel_sets(math.pi / 8, 0.08)
-    v_hi = math.sqrt(9 * ws * ws - wmin * wmin) - spec.centre[0]
-    plan = ChainPlan((v_hi - 0.05,), (v_hi + 1e-3,), (1,), max_links=24, min_side=0.5,
-                     shrink=1.0)
-    res = certify_region(spec, [-0.05], [0.05], [50], np.eye(1), workers=1, progress=False,
-                         drops=plan)
-    assert res.certified, res.reason
-    assert res.drops_ok, [c.get("error") for c in res.chains]
-
-
 @pytest.mark.slow  # bench/bench_region_any.py runs it (about 5 min of CPU)
 @pytest.mark.parametrize("alpha,gamma", [(math.pi / 8, 0.08), (0.3, 0.1), (0.35, 0.06)])
 def test_rimless_wheel_closed_form_basin_is_certified(alpha, gamma):

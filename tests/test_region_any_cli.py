@@ -55,6 +55,7 @@ def test_a_moved_centre_is_rejected_by_verify(tmp_path, capsys):
 
 
 def test_rimless_wheel_outer_set_chained(tmp_path):
+    """The fastest starts of the closed-form basin (v up to v(3 w*)) chained into S."""
     cert = tmp_path / "w.json"
     code, out = _run("rimless_wheel", cert, "--region-half", "0.05", "--region-boxes", "50",
                      "--region-outer", "2.5:2.64", "--region-shrink", "1")
