@@ -8,11 +8,15 @@ import sys
 
 from .common import (
     add_model_options,
+    atol,
+    check_outputs,
     check_suffix,
     finite,
+    listing,
     model_from_args,
     param_overrides,
     positive,
+    rtol,
     step_and_end,
 )
 
@@ -23,6 +27,7 @@ HOPPER_START = ("height", "theta0", "phi0", "zdot0")
 
 def register(sub: argparse._SubParsersAction) -> None:
     from ..engine import DEFAULT
+    from ..validate import ATOL_RANGE, RTOL_RANGE
 
     p = sub.add_parser("simulate", help=HELP,
                        description="Simulate a model from its initial state: the hopper "
@@ -46,13 +51,19 @@ def register(sub: argparse._SubParsersAction) -> None:
                         f"stays bounded for any value: at most {DEFAULT.max_samples} samples "
                         "are kept (every other one dropped when full), and a run stops after "
                         f"{DEFAULT.max_events} events or {DEFAULT.max_steps} steps")
-    p.add_argument("--rtol", type=positive, default=DEFAULT.rtol,
-                   help=f"relative error target of each step (default {DEFAULT.rtol:g})")
-    p.add_argument("--atol", type=positive, default=DEFAULT.atol,
-                   help=f"absolute error target of each step (default {DEFAULT.atol:g})")
+    p.add_argument("--rtol", type=rtol, default=None,
+                   help=f"relative error target of each adaptive step, in [{RTOL_RANGE[0]:g}, "
+                        f"{RTOL_RANGE[1]:g}] (default {DEFAULT.rtol:g}); an error with a fixed "
+                        "step")
+    p.add_argument("--atol", type=atol, default=None,
+                   help=f"absolute error target of each adaptive step, in [{ATOL_RANGE[0]:g}, "
+                        f"{ATOL_RANGE[1]:g}] (default {DEFAULT.atol:g}); an error with a fixed "
+                        "step")
     p.add_argument("--step", type=positive, default=None,
-                   help="a fixed step [s] with no error control, only if you want one "
-                        "(default: adaptive DOP853 at --rtol/--atol)")
+                   help="a fixed step [s] with no error control, only if you want one, "
+                        f"in [--t-end / {DEFAULT.max_steps:,}, --t-end] "
+                        "(default: adaptive DOP853 at --rtol/--atol; a model that sets its own "
+                        "fixed step says so in the output, and refuses --rtol/--atol)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--out", metavar="FILE", help="save the trajectory (.npz or .csv)")
     p.add_argument("--plot", metavar="FILE.png", help="plot height, angles and mode")
@@ -60,17 +71,25 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from .. import progress
     from ..engine import GRID_1MS
-    from ..io import atomic_path
+    from ..io import atomic_paths
     from ..models.analysis import summarize
     from ..models.hopper import HopperSpec
     from ..simulate import simulate
 
     check_suffix("--out", args.out, (".npz", ".csv"))
     check_suffix("--plot", args.plot, (".png",))
+    check_outputs(files={"--out": args.out, "--plot": args.plot})  # before any work
     spec = model_from_args(args)
     t_end = spec.t_end if args.t_end is None else args.t_end
     step = step_and_end(args.step, t_end, spec.step)
+    if step is not None and (args.rtol is not None or args.atol is not None):
+        which = "--rtol" if args.rtol is not None else "--atol"
+        why = ("--step gives a fixed step" if args.step is not None else
+               f"model {spec.name!r} runs with its own fixed step {spec.step:g} s")
+        raise ValueError(f"{which} sets the adaptive engine's error target, but {why} (no "
+                         "error control): drop one of them")
     values = param_overrides(args, "init")
     for name in HOPPER_START:
         if getattr(args, name) is not None:
@@ -82,16 +101,20 @@ def run(args: argparse.Namespace) -> int:
     # saved or drawn runs get a 1 ms grid of the dense output (one sample per adaptive
     # step would draw a flight as straight segments); the JSON summary is the same run
     config = GRID_1MS if (args.out or args.plot) else None
-    traj = simulate(spec.system, x0, t_end, step=step, rtol=args.rtol, atol=args.atol,
-                    config=config)
+    with progress.engine_time(t_end, f"symhop simulate --t-end {t_end:g}"):
+        traj = simulate(spec.system, x0, t_end, step=step, rtol=args.rtol, atol=args.atol,
+                        config=config, observers=spec.observers())
     summary = summarize(spec, traj)
-    if args.out:
-        with atomic_path(args.out) as tmp:  # the user's umask; errors name args.out
-            traj.save(tmp)
-    if args.plot and isinstance(spec, HopperSpec):
-        from ..plots import plot_trajectory
+    outputs = [(name, path) for name, path in (("out", args.out), ("plot", args.plot)) if path]
+    # every output written beside its place, then all renamed (errors name the user's path)
+    with atomic_paths([path for _, path in outputs]) as tmps:
+        for (name, _), tmp in zip(outputs, tmps):
+            if name == "out":
+                traj.save(tmp)
+            elif isinstance(spec, HopperSpec):
+                from ..plots import plot_trajectory
 
-        plot_trajectory(spec.the_hopper, traj, args.plot)
+                plot_trajectory(spec.the_hopper, traj, tmp)
     if args.json:
         json.dump(summary, sys.stdout)
         sys.stdout.write("\n")
@@ -101,9 +124,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"status: {summary['status']} ({summary['message']}){flag}")
         visited = ", ".join(summary["modes_visited"])
         print(f"events: {summary['n_events']}, modes visited: {visited}")
+        if step is not None:
+            whose = "--step" if args.step is not None else "the model's fixed step"
+            print(f"steps: fixed {step:g} s ({whose}; no error control)")
         if "apex_heights" in summary:
-            apexes = ", ".join(f"{a:.4f}" for a in summary["apex_heights"]) or "none"
-            print(f"apex heights [m]: {apexes}")
+            print(f"apex heights [m]: {listing(summary['apex_heights'], '.4f')}")
         final = ", ".join(f"{k}={v:.6g}" for k, v in summary["final_state"].items())
         print(f"final state at t={summary['t_final']:.6g} s: {final}")
         last = summary.get("last_event")
@@ -111,6 +136,11 @@ def run(args: argparse.Namespace) -> int:
             after = ", ".join(f"{k}={v:.10g}" for k, v in last["state_after"].items())
             print(f"after the last event (t={last['time']:.10g} s, "
                   f"{', '.join(last['guards'])}): {after}")
+        section = summary.get("section")
+        if section and section["last"]:
+            at = ", ".join(f"{k}={v:.6g}" for k, v in section["last"]["state"].items())
+            print(f"section {section['name']}: {section['crossings']} crossings, the last at "
+                  f"t={section['last']['time']:.10g} s: {at}")
         drift = summary["energy_drift"]
         what = "mechanical energy" if isinstance(spec, HopperSpec) else "the energy"
         print(f"relative drift of {what}: " + ("no energy defined" if drift is None

@@ -33,12 +33,18 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..io import read_text_bounded
+
+    # read once, bounded, before anything else: a FIFO, a device or a huge file is one
+    # line (exit 2) at once, never a wait or a MemoryError (the readers below re-read a
+    # file that passed)
+    read_text_bounded(args.certificate, "certificate")
     from .region import region_file, run_verify
 
     region = region_file(args.certificate)
     if region is not None:  # a region of attraction (certify.region), not an SOS file
         return run_verify(args, region)
-    from certify.sos.verify import STANDALONE_WARNING, verify_file
+    from certify.sos.files.verify import STANDALONE_WARNING, verify_file
 
     result = verify_file(args.certificate, standalone=args.standalone,
                          trust_model=args.trust_model)
@@ -47,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"symhop verify: {STANDALONE_WARNING}", file=sys.stderr)
     if args.json:
         json.dump({"ok": result.ok, "standalone": result.standalone,
-                   "bound_to_model": not result.standalone, "errors": result.errors,
+                   "bound_to_model": result.rebuilt, "errors": result.errors,
                    "notes": result.notes, "counts": result.counts(),
                    "failed": [{"id": c.id, "status": c.status, "reason": c.reason}
                               for c in failed]}, sys.stdout)
@@ -62,7 +68,8 @@ def run(args: argparse.Namespace) -> int:
     for note in result.notes:
         print(f"note: {note}")
     counts = ", ".join(f"{k} {v}" for k, v in sorted(result.counts().items()))
-    scope = STANDALONE_WARNING if args.standalone else "bound to its model (re-extracted)"
+    scope = (STANDALONE_WARNING if args.standalone else "bound to its model (re-extracted)"
+             if result.rebuilt else "not bound: the model it names was not rebuilt")
     print(("verified: " if result.ok else "rejected: ") + (counts or "no conditions")
           + f" [{scope}]")
     return 0 if result.ok else 1

@@ -1,0 +1,73 @@
+"""C^1 Lohner steps with compiled Taylor steps: :func:`certify.region.flow.advance`'s
+contract, its two validated steps made in C.
+
+:class:`CompiledVectorfield` holds the compiled ``f`` and variational ``ext`` of a
+:class:`certify.region.flow.Vectorfield` (the same CasADi graphs).  :func:`advance`
+checks that the set's centre point lies in its box (the mean-value form uses the box
+step's Jacobian on the segments from it), makes the box step and the centre step with
+one length (the shorter accepted length; the box step is redone at it when the centre
+step was shortened, and equal lengths are checked) and returns the
+:class:`certify.region.flow.Advance` of the two, each wrapped as a
+:class:`~certify.region.compiled.field.BallStep` (the interface of
+:class:`certify.region.taylor.Step`, its sums evaluated in C).  The Lohner algebra
+(QR frame, mean-value form) stays in arb.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Sequence
+
+import numpy as np
+
+from .field import CompiledField, StepFailed, compile_vectorfield, intervals_of
+
+__all__ = ["CompiledVectorfield", "compile_flow", "advance"]
+
+
+@dataclass(frozen=True)
+class CompiledVectorfield:
+    """The compiled ``f`` and ``ext`` of a vector field of dimension ``n``."""
+
+    name: str
+    n: int
+    f: CompiledField
+    ext: CompiledField
+
+
+def compile_flow(field: Any) -> CompiledVectorfield:
+    """Compile a :class:`certify.region.flow.Vectorfield` (cached on disk)."""
+    f, ext = compile_vectorfield(field)
+    return CompiledVectorfield(field.name, field.n, f, ext)
+
+
+def advance(field: CompiledVectorfield, enc: Any, params: Sequence[Any], h: float,
+            order: int, min_h: float = 1e-9, max_width: float = math.inf) -> Any:
+    """A :class:`certify.region.flow.Advance` of length at most ``h``: the step of the
+    variational system over ``enc.box`` and of the centre ``C[:, 0]``, in C.  Raises
+    :class:`~certify.region.taylor.StepError` where no step exists down to ``min_h``."""
+    from certify.region.flow import Advance
+    from certify.region.taylor import StepError
+
+    n = field.n
+    # the mean-value form needs the box step's Jacobian on the segments from the centre
+    # point C[:, 0] to the set: the point must lie in the box (proven, not assumed)
+    if not all(b.contains(enc.base[i, 0]) for i, b in enumerate(enc.box)):
+        raise StepError(f"{field.name}: the centre point of the set is not inside its box")
+    p = intervals_of(params)
+    box = intervals_of(list(enc.box))
+    eye = np.eye(n).ravel(order="F")
+    vbox = np.concatenate([box, np.stack([eye, eye], axis=1)])
+    centre = intervals_of([enc.base[i, 0] for i in range(n)])
+    try:
+        bs = field.ext.step(vbox, p, h, order, min_h=min_h, max_width=max_width)
+        cs = field.f.step(centre, p, bs.h, order, min_h=min_h, max_width=max_width)
+        if cs.h != bs.h:
+            bs = field.ext.step(vbox, p, cs.h, order, min_h=min_h, max_width=max_width)
+    except StepFailed as exc:
+        raise StepError(str(exc)) from None
+    if cs.h != bs.h:
+        raise StepError(f"{field.name}: the centre and box steps ended with different "
+                        f"lengths ({cs.h!r}, {bs.h!r})")
+    return Advance(enc, cs.ball_step(), bs.ball_step())  # type: ignore[arg-type]
