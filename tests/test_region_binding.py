@@ -189,6 +189,8 @@ def _no_enclosures(monkeypatch) -> None:
      "in [1, 40], got 1000000"),
     (lambda d: d["problem"].__setitem__("h0", float("inf")), "problem.h0 must be a number"),
     (lambda d: d["problem"].__setitem__("tol", -1.0), "problem.tol must be a number"),
+    # a remainder target of 1e-300 shrinks every step to its floor: hours of work per box
+    (lambda d: d["problem"].__setitem__("tol", 1e-300), "problem.tol must be a number"),
     (lambda d: d["boxes"].extend([d["boxes"][0]] * 5000), "at most 4096 boxes"),
     (lambda d: d["problem"]["origin"].__setitem__("target", "os:system"),
      "outside the model registry"),
@@ -327,3 +329,40 @@ def test_parameter_overrides_are_bound_and_read_back_exactly():
     d["origin"]["overrides"] = {"Kd_phi": 0.006000000000000001}  # the next double up
     with pytest.raises(ValueError, match="is not the digest"):
         spec_from_dict(d)
+
+
+#: the ``symhop`` hopper plus a flight guard whose reset kicks thetadot by 5 rad/s once
+#: theta rises through 5e-7 rad: silent on the level cycle, active on part of a core box
+KICK = '''
+from dataclasses import replace
+
+import casadi as ca
+
+from symhop.hybrid import Guard
+from symhop.models import hopper
+
+
+def build():
+    spec = hopper.build(controller="symhop")
+    system = spec.system
+    flight = next(m for m in system.modes if not m.contact)
+    x, p = ca.SX.sym("x", system.nx), ca.SX.sym("p", system.npar)
+    g = ca.Function("kick_g", [x, p], [5e-7 - x[1]])
+    r = ca.Function("kick_r", [x, p], [x + ca.DM([0, 0, 0, 0, 5.0, 0])])
+    kick = Guard("kick", flight.name, flight.name, g, "kick", r)
+    new = replace(system, guards=tuple(system.guards) + (kick,))
+    return replace(spec, system=new, hopper=replace(spec.the_hopper, system=new))
+'''
+
+
+def test_a_guard_the_proof_does_not_follow_is_refused_not_left_out_of_the_digest(tmp_path):
+    """Every guard of the system is bound: an extra guard with a reset (here silent on the
+    cycle itself) is refused, where it used to leave the digest equal to the default's."""
+    from certify.region.binding import BindingError, hopper_loop
+    from symhop.models import load_model
+
+    path = tmp_path / "kick.py"
+    path.write_text(KICK)
+    spec = load_model(f"{path}:build")
+    with pytest.raises(BindingError, match="guards beyond its contacts.*kick"):
+        hopper_loop(spec.the_hopper)

@@ -128,6 +128,17 @@ def contact_loop(system: Any, physics: Any) -> ContactLoop:
                                    f"{event!r} into the mode with leg {leg} flipped and no "
                                    "reset")
             funcs[f"guard:{key}:{leg}"] = g.function.serialize()
+        bound = {physics.event(leg, leg in mode.contact) for leg in contacts}
+        extra = sorted(g.name for g in system.guards_from(mode.name) if g.event not in bound)
+        if extra:  # a guard the proof does not follow would change the map unseen
+            raise BindingError(f"--certify-region: mode {mode.name!r} has guards beyond its "
+                               f"contacts' touchdowns and lift-offs ({', '.join(extra)}); "
+                               "the proof covers only those")
+        # the rest of the mode is bound too, so the digest names the whole system
+        for i, h in enumerate(mode.domain):
+            funcs[f"domain:{key}:{i}"] = h.serialize()
+        for c in mode.constraints:
+            funcs[f"constraint:{key}:{c.name}"] = c.function.serialize()
     if len(system.modes) != 2 ** len(contacts):
         raise BindingError(f"--certify-region: the {name} needs one mode per contact set "
                            f"({2 ** len(contacts)}), it has {len(system.modes)}")

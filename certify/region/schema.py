@@ -18,8 +18,10 @@ __all__ = ["LIMITS", "MAX_BOXES", "MAX_LINKS", "MAX_SHRINK", "MAX_TILES", "plan_
            "plan_of", "spec_from_dict", "too_large"]
 
 #: Bounds of what a certificate may ask verify to compute, each checked before any
-#: enclosure (a file is data: it must not choose an unbounded amount of work).
-LIMITS = {"order": (1, 40), "h0": (1e-12, 10.0), "tol": (1e-300, 1.0),
+#: enclosure (a file is data: it must not choose an unbounded amount of work). A
+#: remainder target ``tol`` below 1e-20 drives every step to its length floor, so each
+#: flow runs to its step cap: that is where its lower bound comes from.
+LIMITS = {"order": (1, 40), "h0": (1e-12, 10.0), "tol": (1e-20, 1.0),
           "t_min": (0.0, 1000.0), "window_step": (1e-12, 1.0),
           "touchdown_section": (0.0, 1.0)}
 MAX_BOXES = 4096  # sub-boxes of S
