@@ -113,6 +113,18 @@ def test_a_model_that_exits_is_an_error_naming_the_file(capsys, tmp_path, body, 
     assert match in err and "exits.py" in err
 
 
+def test_certify_checks_its_certificate_path_before_any_work(capsys, tmp_path, monkeypatch):
+    """An unusable ``--out`` is refused before extraction or any solve starts."""
+    from certify.sos.decide import run as sos_run
+
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    monkeypatch.setattr(sos_run, "Run", None)  # any use of the solver path would fail
+    err = one_line_exit_2(capsys, "certify", "--model", "bouncing_ball",
+                          "--out", str(blocker / "c.json"))
+    assert "--out" in err and "is a file, not a folder" in err
+
+
 # -- absurd settings ------------------------------------------------------------------------
 
 @pytest.mark.parametrize("argv,match", [

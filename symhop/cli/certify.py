@@ -8,7 +8,13 @@ import json
 import sys
 from typing import TYPE_CHECKING, Sequence
 
-from .common import add_model_options, at_least, model_from_args, positive_fraction
+from .common import (
+    add_model_options,
+    at_least,
+    check_outputs,
+    model_from_args,
+    positive_fraction,
+)
 
 if TYPE_CHECKING:
     from fractions import Fraction
@@ -190,6 +196,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.out is not None and not args.out.lower().endswith(".json"):
         raise ValueError(f"--out must end in .json, got {args.out!r}")
+    check_outputs(files={"--out": args.out})  # before any work
     level = None if args.level is None else to_fraction(args.level)
     cache = claim_cache(args)
     spec = model_from_args(args)
