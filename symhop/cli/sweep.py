@@ -7,7 +7,16 @@ import json
 import sys
 from typing import TYPE_CHECKING
 
-from .common import add_model_options, at_least, model_from_args, params_record, positive
+from ..validate import ATOL_RANGE, RTOL_RANGE
+from .common import (
+    add_model_options,
+    at_least,
+    atol,
+    model_from_args,
+    params_record,
+    positive,
+    rtol,
+)
 
 if TYPE_CHECKING:
     import numpy as np
@@ -74,11 +83,14 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="half-width of the square of starts (default: the family's, 1 rad "
                         "of tilt for the hopper)")
     b.add_argument("--t-end", type=positive, default=12.0, help="simulated time [s] (default 12)")
-    b.add_argument("--rtol", type=positive, default=None,
-                   help="the engine's relative tolerance for every drop (default: the "
-                        "engine's, 1e-12; the apex test below needs far less)")
-    b.add_argument("--atol", type=positive, default=None,
-                   help="the engine's absolute tolerance (default: the engine's, 1e-14)")
+    b.add_argument("--rtol", type=rtol, default=None,
+                   help="the engine's relative tolerance for every drop, in "
+                        f"[{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}] "
+                        "(default: the engine's, 1e-12; the apex test below needs far less)")
+    b.add_argument("--atol", type=atol, default=None,
+                   help=f"the engine's absolute tolerance, in [{ATOL_RANGE[0]:g}, "
+                        f"{ATOL_RANGE[1]:g}] (default: the "
+                        "engine's, 1e-14)")
     b.add_argument("--tol", type=positive, default=1e-3,
                    help="distance to the fixed point that counts as converged (default 1e-3)")
     t.add_argument("--name", required=True, help="the parameter to sweep (e.g. Gamma2)")
