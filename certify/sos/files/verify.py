@@ -83,8 +83,6 @@ class Verification:
 def verify_data(data: object, standalone: bool = False, where: str = "certificate",
                 trust_model: bool = False) -> Verification:
     """Verify a parsed certificate (raises :class:`CertificateInputError` if it is none)."""
-    from ..decide.single import Settings
-
     check_format(data, where)
     out = Verification(standalone=standalone)
     out.errors = violations(data)
@@ -99,6 +97,9 @@ def verify_data(data: object, standalone: bool = False, where: str = "certificat
     functions = {f: {m: Poly.from_json(system.nx, p) for m, p in per.items()}
                  for f, per in data["functions"].items()}
     conds: dict[str, Condition] = {}
+    # only a file that passed the schema loads the searches (scipy): a refusal is quick
+    from ..decide.single import Settings
+
     rebuilt, why = (None, "") if standalone else rebuild(data.get("origin"), trust_model)
     st = Settings(box=None if rebuilt is None else rebuilt[3])  # the certifier's search box
     for rec in data["conditions"]:
