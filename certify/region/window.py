@@ -174,7 +174,7 @@ def _across(tp: ContactTapes, status: dict[str, str], modes: Sequence[frozenset]
     return out
 
 
-def _before_guard(tp: HopperTapes, status: dict[str, str], modes: Sequence[frozenset],
+def _before_guard(tp: ContactTapes, status: dict[str, str], modes: Sequence[frozenset],
                   box: Sequence[Any], leg: str) -> bool:
     """Every point of ``box`` is on the starting side of ``leg``'s guard: above the
     ground for a touchdown, compressed under every possible law for a lift-off."""
