@@ -339,9 +339,9 @@ def test_the_reason_of_an_undecided_claim_is_not_repeated(capsys, tmp_path, cert
     ("", "is empty"),
     ("certified 415, all good\n", "is not JSON"),
     ("TRUNCATE", "is not JSON"),
-    ("DIR", "is a folder, not a file"),
+    ("DIR", "is a directory, not a file"),
     ("[1, 2]", "is not a symhop certificate"),
-    (b"\xff\xfe\x00garbage", "is not UTF-8 text"),
+    (b"\xff\xfe\x00garbage", "not UTF-8 text"),
     ('{"format": "symhop-sos-certificate/3", "x": NaN}', "not a number a certificate may hold"),
 ])
 def test_unreadable_input_gets_one_line_and_exit_2(capsys, tmp_path, cert, content, match):
