@@ -61,8 +61,8 @@ def plot_basin(basin: BasinMap, path: str | os.PathLike[str], title: str | None 
                           "t_end", "tol", "cell_seconds_mean", "step", "rtol", "atol"))
     ax.set_title(title or (f"basin of the {basin.model} cycle ({basin.controller}), {n}x{n} "
                            f"starts{' at ' + fixed if fixed else ''}: "
-                           f"{100 * basin.fraction_converged:.1f}% converge "
-                           f"({basin.wall_time:.0f} s)"), fontsize=9)
+                           f"{100 * basin.fraction_converged:.1f}% converge"),
+                 fontsize=9)  # no run time: a figure regenerated from the same data is identical
     return save_figure(fig, path)
 
 
