@@ -134,5 +134,5 @@ def test_a_gram_bomb_is_rejected_by_the_identity_before_any_cone_test(capsys, tm
     start = time.process_time()
     code, out, _ = run(capsys, "verify", "--standalone", str(bomb))
     assert code == 1 and "identity fails" in out
-    assert out.strip().splitlines()[-1].endswith(f"; {NUMBERS_READING}]")
+    assert out.strip().splitlines()[-1].endswith(f"] ({NUMBERS_READING})")
     assert time.process_time() - start < 60  # seconds, not the hours of the PSD test

@@ -73,5 +73,5 @@ def run(args: argparse.Namespace) -> int:
     from certify.sos.hybrid.casadi_poly import NUMBERS_READING
 
     print(("verified: " if result.ok else "rejected: ") + (counts or "no conditions")
-          + f" [{scope}; {NUMBERS_READING}]")
+          + f" [{scope}] ({NUMBERS_READING})")
     return 0 if result.ok else 1

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping
 
-from ..exact.gram import CONES, MAX_PSD_WORK, gram_poly, in_cone, psd_work
+from ..exact.gram import CONES, MAX_PSD_WORK, gram_poly, in_cone, is_symmetric, psd_work
 from ..hybrid.system import PolySystem
 from ..poly.affine import Affine
 from ..poly.polynomial import Monomial, Poly, to_fraction
@@ -67,6 +67,9 @@ def _sos_poly(entry: Mapping[str, Any], nvars: int, cone: str, what: str,
     q = _matrix(entry.get("gram"), len(basis), what)
     scaling = entry.get("scaling")
     scale = None if scaling is None else [to_fraction(str(v)) for v in scaling]
+    ok, why = is_symmetric(q)
+    if not ok:
+        raise BadRecord(f"{what}: Gram matrix not in the {cone.upper()} cone: {why}")
 
     def check() -> None:
         if cone == "sos":
