@@ -105,6 +105,7 @@ class RegionResult:
     drops: ChainPlan | None = None  # the further set D pursued into S by chains
     chains: list[dict[str, Any]] = field(default_factory=list)  # one per tile of D
     chain_seconds: float = 0.0
+    shard: dict[str, int] | None = None  # {"index", "count"}: a shard of D (.shards)
 
     @property
     def drops_ok(self) -> bool:
@@ -118,20 +119,29 @@ class RegionResult:
         return [c for c in self.chains if "error" not in c] if self.certified else []
 
     def as_dict(self) -> dict[str, Any]:
-        return {"format": FORMAT, "problem": self.spec.as_dict(),
-                "coordinates": list(self.spec.coordinates),
-                "region": [[a.hex(), b.hex()] for a, b in self.region],
-                "norm_T": [[float(v).hex() for v in row] for row in self.norm],
-                "boxes": [_box_json(b) for b in self.boxes],
-                "drops": None if self.drops is None else _plan_json(self.drops),
-                "chains": [_box_json(c) for c in self.chains],
-                "drops_converge": self.drops_ok,
-                "certified": self.certified, "contraction_bound": self.contraction,
-                "reason": self.reason, "seconds": self.seconds,
-                "chain_seconds": self.chain_seconds}
+        out = {**head_json(self.spec, self.region, self.norm),
+               "boxes": [_box_json(b) for b in self.boxes],
+               "drops": None if self.drops is None else plan_json(self.drops),
+               "chains": [_box_json(c) for c in self.chains],
+               "drops_converge": self.drops_ok,
+               "certified": self.certified, "contraction_bound": self.contraction,
+               "reason": self.reason, "seconds": self.seconds,
+               "chain_seconds": self.chain_seconds}
+        if self.shard is not None:  # its chains tile the shard's tiles of D, not all D
+            out["shard"] = dict(self.shard)
+        return out
 
 
-def _plan_json(p: ChainPlan) -> dict[str, Any]:
+def head_json(spec: Any, region: Sequence[tuple[float, float]],
+              norm: Any) -> dict[str, Any]:
+    """The fields of a certificate that name its problem, its core and norm."""
+    return {"format": FORMAT, "problem": spec.as_dict(),
+            "coordinates": list(spec.coordinates),
+            "region": [[float(a).hex(), float(b).hex()] for a, b in region],
+            "norm_T": [[float(v).hex() for v in row] for row in np.asarray(norm, dtype=float)]}
+
+
+def plan_json(p: ChainPlan) -> dict[str, Any]:
     return {"lower": [v.hex() for v in p.lower], "upper": [v.hex() for v in p.upper],
             "counts": list(p.counts), "max_links": p.max_links, "min_side": p.min_side,
             "shrink": p.shrink}
@@ -202,16 +212,19 @@ def certify_region(spec: Any, lower: Sequence[float], upper: Sequence[float],
 
 
 def verify_region(doc: dict[str, Any], *, scheduler: Any = None, workers: int | None = None,
-                  progress: bool = True, trust_model: bool = False) -> tuple[bool, str]:
+                  progress: bool = True, trust_model: bool = False,
+                  core_checked: bool = False) -> tuple[bool, str]:
     """Re-check a certificate (module docstring): ``(verified, reason)``.  A malformed
     file (shapes, non-finite or singular numbers, values past :data:`LIMITS`) is not
     verified, with the reason; nor is one whose digest is not its origin's model's
-    (``trust_model``: an origin outside the registry may be imported)."""
+    (``trust_model``: an origin outside the registry may be imported).
+    ``core_checked``: the core's boxes, byte for byte with this problem, were already
+    recomputed (a merge of shards, :mod:`.shards`): they are judged, not recomputed."""
     from .binding import BindingError
 
     try:
         return _verify_region(doc, scheduler=scheduler, workers=workers, progress=progress,
-                              trust_model=trust_model)
+                              trust_model=trust_model, core_checked=core_checked)
     except BindingError as exc:
         return False, f"not bound to its model: {exc}"
     except (KeyError, TypeError, ValueError, ZeroDivisionError, OverflowError,
@@ -220,7 +233,7 @@ def verify_region(doc: dict[str, Any], *, scheduler: Any = None, workers: int | 
 
 
 def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
-                   progress: bool, trust_model: bool) -> tuple[bool, str]:
+                   progress: bool, trust_model: bool, core_checked: bool) -> tuple[bool, str]:
     from .binding import BindingError
 
     if doc.get("format") != FORMAT:
@@ -276,7 +289,8 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
 
     from .chain import recheck_task
 
-    why = _recomputed(spec, boxes, scheduler=scheduler, workers=workers, progress=progress)
+    why = None if core_checked else _recomputed(spec, boxes, scheduler=scheduler,
+                                                workers=workers, progress=progress)
     if why is not None:
         return False, why
     again = run_tasks(recheck_task, [(spec, c) for c in proven], scheduler=scheduler,
@@ -286,7 +300,8 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
             return False, f"chain {k}: {bad}"
     extra = ""
     if drops is not None:
-        extra = (f"; the set D: {len(proven)} of {len(chains)} tiles proven to enter S by "
+        part = "the set D" if "shard" not in doc else f"shard {_shard_name(doc)} of the set D"
+        extra = (f"; {part}: {len(proven)} of {len(chains)} tiles proven to enter S by "
                  f"chains of up to {max((len(c['links']) for c in proven), default=0)} "
                  "returns, every link recomputed")
     origin = json.loads(spec.origin)
@@ -330,8 +345,9 @@ def _fields(doc: dict[str, Any], spec: Any, boxes: list[dict[str, Any]],
     is the parsed one written back, and its timings are times: nothing a reader sees is
     left unchecked (review: added keys such as ``"claim"``, edited problems, negative
     seconds verified)."""
-    if set(doc) != TOP_KEYS:
-        extra, missing = sorted(set(doc) - TOP_KEYS), sorted(TOP_KEYS - set(doc))
+    keys = TOP_KEYS | {"shard"} if "shard" in doc else TOP_KEYS
+    if set(doc) != keys:
+        extra, missing = sorted(set(doc) - keys), sorted(keys - set(doc))
         return f"the file's fields differ from a certificate's: extra {extra}, missing {missing}"
     if doc["problem"] != spec.as_dict():
         return f"the file's problem {doc['problem']!r} is not its parsed form {spec.as_dict()!r}"
@@ -359,9 +375,20 @@ def _stored_chains(doc: dict[str, Any], drops: ChainPlan | None,
         if chains or doc.get("drops_converge"):
             return [], "chains are stored without the set D they cover"
         return [], None
-    why = chains_tile(chains, drops.lower, drops.upper)
-    if why is not None:
-        return [], f"the chains' tiles do not tile the set D: {why}"
+    if "shard" in doc:  # a shard's chains tile its own grid tiles of D (.shards)
+        from .shards import Shard, shard_covers
+
+        s = doc["shard"]
+        if not (isinstance(s, dict) and set(s) == {"index", "count"} and all(
+                type(s[k]) is int for k in s) and 0 <= s["index"] < s["count"]):
+            return [], "malformed certificate: shard must be {index, count}, 0 <= index < count"
+        why = shard_covers(chains, drops, Shard(s["index"], s["count"]))
+        if why is not None:
+            return [], f"the chains' tiles do not tile shard {_shard_name(doc)}: {why}"
+    else:
+        why = chains_tile(chains, drops.lower, drops.upper)
+        if why is not None:
+            return [], f"the chains' tiles do not tile the set D: {why}"
     full = [b - a for a, b in zip(drops.lower, drops.upper)]
     for k, c in enumerate(chains):
         if len(c["links"]) > drops.max_links:
@@ -379,3 +406,8 @@ def _stored_chains(doc: dict[str, Any], drops: ChainPlan | None,
     if doc.get("drops_converge") is not (len(proven) == len(chains) > 0):
         return [], "the file's 'drops_converge' field is not the re-derived verdict"
     return proven, None
+
+
+def _shard_name(doc: dict[str, Any]) -> str:
+    s = doc.get("shard") or {}
+    return f"{s.get('index')}/{s.get('count')}"

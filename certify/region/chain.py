@@ -23,7 +23,7 @@ in two along each non-degenerate side, down to ``min_side``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 
@@ -106,15 +106,21 @@ def split_tile(tile: Box) -> list[Box]:
 
 def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, float]], *,
                    scheduler: Any = None, workers: int | None = None,
-                   progress: bool = True) -> list[dict[str, Any]]:
-    """Pursue every tile of ``plan``; a failed tile is split (:func:`split_tile`) until
-    its sides reach ``plan.min_side`` of ``D``'s.  Returns one result per final tile
-    (those with ``"error"`` are not proven); the tiles always tile ``D``."""
+                   progress: bool = True, start: Sequence[Box] | None = None,
+                   report: Callable[[int, int, int, int, int], Any] | None = None
+                   ) -> list[dict[str, Any]]:
+    """Pursue every tile of ``plan`` (or of ``start``, some of its grid tiles: a shard,
+    :mod:`.shards`); a failed tile is split (:func:`split_tile`) until its sides reach
+    ``plan.min_side`` of ``D``'s; only failed tiles are split.  Returns one result per
+    final tile (those with ``"error"`` are not proven); the tiles always tile ``D`` (the
+    union of ``start``).  ``report(level, run, final, proven, split)`` after each
+    level: tiles run, of them final and proven, and split tiles queued next."""
     from certify.orbit.sweep import run_tasks
 
     reg: Box = [(float(a), float(b)) for a, b in region]
     full = [(b - a) for a, b in zip(plan.lower, plan.upper)]
-    pending = [list(t) for t in grid(plan.lower, plan.upper, plan.counts)]
+    first = grid(plan.lower, plan.upper, plan.counts) if start is None else start
+    pending = [list(t) for t in first]
     done: list[dict[str, Any]] = []
     level = 0
     while pending:
@@ -123,6 +129,7 @@ def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, flo
                             workers=workers, progress=progress,
                             desc=f"drop tiles (level {level})")
         pending = []
+        final = proven = 0
         for res in results:
             tile = res["box"]
             narrow = all(b - a < 2 * plan.min_side * f for (a, b), f in zip(tile, full)
@@ -131,6 +138,10 @@ def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, flo
                 pending += split_tile(tile)
             else:
                 done.append(res)
+                final += 1
+                proven += "error" not in res
+        if report is not None:
+            report(level, len(results), final, proven, len(pending))
         level += 1
     return done
 

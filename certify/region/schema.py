@@ -14,8 +14,8 @@ from typing import Any
 from .chain import ChainPlan
 from .problems import VanDerPol
 
-__all__ = ["LIMITS", "MAX_BOXES", "MAX_LINKS", "MAX_SHRINK", "MAX_TILES", "plan_checked",
-           "plan_of", "spec_from_dict", "too_large"]
+__all__ = ["LIMITS", "MAX_BOXES", "MAX_GRID", "MAX_LINKS", "MAX_SHRINK", "MAX_TILES",
+           "plan_checked", "plan_of", "spec_from_dict", "too_large"]
 
 #: Bounds of what a certificate may ask verify to compute, each checked before any
 #: enclosure (a file is data: it must not choose an unbounded amount of work).
@@ -23,7 +23,8 @@ LIMITS = {"order": (1, 40), "h0": (1e-12, 10.0), "tol": (1e-300, 1.0),
           "t_min": (0.0, 1000.0), "window_step": (1e-12, 1.0),
           "touchdown_section": (0.0, 1.0)}
 MAX_BOXES = 4096  # sub-boxes of S
-MAX_TILES = 4096  # tiles of the drop set D
+MAX_TILES = 4096  # tiles of the drop set D in one file (a shard's, or the whole set's)
+MAX_GRID = 65536  # first tiles of the drop set D (the plan's grid, divided into shards)
 MAX_LINKS = 32  # returns of one chain
 MAX_SHRINK = 1e3  # the chains' search rule: a link at most this many times the last
 
@@ -101,8 +102,9 @@ def plan_checked(d: Any, n: int) -> ChainPlan:
                for a, b in zip(plan.lower, plan.upper)):
         raise ValueError("drops: each side must be a finite interval lower <= upper")
     if any(isinstance(c, bool) or not isinstance(c, int) or c < 1 for c in d["counts"]) or (
-            math.prod(plan.counts) > MAX_TILES):
-        raise ValueError(f"drops.counts must be integers >= 1, at most {MAX_TILES} tiles")
+            math.prod(plan.counts) > MAX_GRID):
+        raise ValueError(f"drops.counts must be integers >= 1 making at most {MAX_GRID} first "
+                         f"tiles (divided into shards of at most {MAX_TILES} tiles per file)")
     ml = d["max_links"]
     if isinstance(ml, bool) or not isinstance(ml, int) or not 1 <= ml <= MAX_LINKS:
         raise ValueError(f"drops.max_links must be an integer in [1, {MAX_LINKS}], got {ml!r}")
@@ -114,7 +116,7 @@ def plan_checked(d: Any, n: int) -> ChainPlan:
 
 
 def plan_of(d: dict[str, Any]) -> ChainPlan:
-    """The drop plan as written (:func:`.certificate._plan_json`), unchecked."""
+    """The drop plan as written (:func:`.certificate.plan_json`), unchecked."""
     return ChainPlan(tuple(float.fromhex(v) for v in d["lower"]),
                      tuple(float.fromhex(v) for v in d["upper"]),
                      tuple(int(v) for v in d["counts"]), int(d["max_links"]),

@@ -47,6 +47,11 @@ def add_region_options(p: argparse.ArgumentParser, positive: Any) -> None:
                    help="hopper: a chain gives up when a link is more than F times the size "
                         "of the one before (default 0.7; a search rule, not part of the "
                         "proof: a link may grow once and the next one collapse)")
+    g.add_argument("--region-shard", default=None, metavar="I/N",
+                   help="hopper: prove shard I of N of the drop tiles (grid tiles k with k mod "
+                        "N = I; all/N: every shard in turn), each in its own certificate "
+                        "FILE.shard-I-of-N.json; a shard already written is skipped; "
+                        "`symhop verify --merge` checks that the shards tile the drop square")
     g.add_argument("--region-samples", type=int, default=1000,
                    help="hopper: random starts in a certified S checked by plain simulation "
                         "(default 1000; 0 skips)")
@@ -73,9 +78,20 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
     if args.region_split < 0:
         raise ValueError(f"--region-split must be >= 0, got {args.region_split}")
     side = args.region_drop_tiles * 2 ** min(args.region_split, 64)
-    if side ** 2 > MAX_TILES:
+    shards = 1
+    if args.region_shard is not None:
+        from certify.region.schema import MAX_GRID
+        from certify.region.shards import parse_shard
+
+        if args.region_drops is None:
+            raise ValueError("--region-shard needs --region-drops R (the set it divides)")
+        if args.region_drop_tiles ** 2 > MAX_GRID:
+            raise ValueError(f"--region-drop-tiles N makes N^2 first tiles, at most {MAX_GRID}"
+                             f" are allowed; got N = {args.region_drop_tiles}")
+        shards = parse_shard(args.region_shard, args.region_drop_tiles ** 2)[1]
+    if side ** 2 > MAX_TILES * shards:
         raise ValueError(f"--region-drop-tiles N and --region-split K make up to (N 2^K)^2 "
-                         f"drop tiles, at most {MAX_TILES} are allowed; got N = "
+                         f"drop tiles, at most {MAX_TILES} per shard are allowed; got N = "
                          f"{args.region_drop_tiles}, K = {args.region_split}")
     if args.region_shrink > MAX_SHRINK:
         raise ValueError(f"--region-shrink must be <= {MAX_SHRINK:g}, got {args.region_shrink}")
@@ -119,6 +135,8 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
             print(f"region of attraction: NOT CERTIFIED: {refused}")
         return 1
     problem, y, half, counts, t, drops = _problem(args, spec, result)
+    if args.region_shard is not None:
+        return _run_shards(args, problem, y, half, counts, t, drops)
     res = certify_region(problem, list(y - half), list(y + half), counts, t,
                          scheduler=args.scheduler, workers=args.workers,
                          progress=not args.json, drops=drops)
@@ -147,6 +165,40 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
     else:
         _print(args, problem, res, samples, drop_samples)
     return 0 if res.certified else 1
+
+
+def _run_shards(args: argparse.Namespace, problem: Any, y: Any, half: Any, counts: Any,
+                t: Any, drops: Any) -> int:
+    """``--region-shard``: prove the shards (certify.region.shards), one file each; exit
+    0 when the core is certified and every shard run here or found is written."""
+    from certify.region.shards import parse_shard, prove_shards
+
+    indices, count = parse_shard(args.region_shard, args.region_drop_tiles ** 2)
+    core, records = prove_shards(problem, list(y - half), list(y + half), counts, t, drops,
+                                 indices, count, args.certificate, scheduler=args.scheduler,
+                                 workers=args.workers, progress=not args.json)
+    certified = core is None or core.certified
+    if not certified:  # nothing follows from chains into an uncertified core: no shard file
+        write_text(args.certificate, json.dumps(core.as_dict(), indent=1) + "\n")
+    if args.json:
+        json.dump({"certified": certified, "reason": None if core is None else core.reason,
+                   "certificate": args.certificate if not certified else None,
+                   "shards": records}, sys.stdout)
+        sys.stdout.write("\n")
+        return 0 if certified else 1
+    if core is not None:
+        word = "CERTIFIED" if core.certified else "NOT CERTIFIED"
+        print(f"region of attraction: {word}: {core.reason} ({core.seconds:.0f} s)")
+    for r in records:
+        if r["skipped"]:
+            print(f"  shard {r['shard']}: already written, skipped: {r['path']}")
+        else:
+            print(f"  shard {r['shard']}: {r['proven']} of {r['tiles']} tiles chained into "
+                  f"S, {r['seconds']:.0f} s: {r['path']}")
+    if certified:
+        print("  check and merge: symhop verify --merge "
+              + " ".join(r["path"] for r in records))
+    return 0 if certified else 1
 
 
 def unstable_reason(result: Any) -> str | None:
@@ -280,6 +332,27 @@ def run_verify(args: argparse.Namespace, region: RegionFile) -> int:
     else:
         print(("verified: " if ok else "rejected: ") + why)
     return 0 if ok else 1
+
+
+def run_merge(args: argparse.Namespace) -> int:
+    """``symhop verify --merge``: every shard verified and the union checked exactly
+    (certify.region.shards); exit 0 verified, 1 rejected, 2 unreadable file."""
+    from certify.region.shards import load_shards, merge_shards
+
+    if args.standalone:
+        raise ValueError("--standalone does not apply to region shards: their check always "
+                         "recomputes every enclosure from the model they name")
+    docs = load_shards(args.merge)
+    with _signals_end_workers():
+        res = merge_shards(docs, progress=not args.json, trust_model=args.trust_model)
+    if args.json:
+        json.dump({"ok": res.ok, "reason": res.reason, "kind": "region-merge",
+                   "tiles": res.tiles, "proven": res.proven, "radius": res.radius,
+                   "whole": res.whole}, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        print(("verified: " if res.ok else "rejected: ") + res.reason)
+    return 0 if res.ok else 1
 
 
 @contextmanager

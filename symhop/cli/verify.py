@@ -20,7 +20,10 @@ cannot be read as a certificate."""
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("verify", help=HELP, description=DESCRIPTION)
-    p.add_argument("certificate", metavar="CERT.json")
+    p.add_argument("certificate", metavar="CERT.json", nargs="?")
+    p.add_argument("--merge", nargs="+", metavar="SHARD.json", default=None,
+                   help="region shards (symhop orbit --region-shard): verify each, then check "
+                   "exactly that together they tile the drop set with one core and one model")
     p.add_argument("--standalone", action="store_true",
                    help="check only the file's internal consistency, without rebuilding its "
                    "model (says nothing about which system it is about)")
@@ -33,7 +36,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .region import region_file, run_verify
+    from .region import region_file, run_merge, run_verify
+
+    if (args.certificate is None) == (args.merge is None):
+        raise ValueError("symhop verify needs CERT.json or --merge SHARD.json ..., not "
+                         + ("both" if args.merge else "neither"))
+    if args.merge is not None:
+        return run_merge(args)
 
     region = region_file(args.certificate)
     if region is not None:  # a region of attraction (certify.region), not an SOS file
