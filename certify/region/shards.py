@@ -209,61 +209,77 @@ class MergeResult:
 def merge_shards(docs: Sequence[tuple[str, dict[str, Any]]], *, progress: bool = True,
                  trust_model: bool = False, workers: int | None = None,
                  scheduler: Any = None) -> MergeResult:
-    """Verify every shard file and that together they tile ``D`` (module docstring)."""
+    """Verify every shard file and that together they tile ``D`` (module docstring).
+    What needs no model is checked of all files first; then each is verified."""
     from .certificate import verify_region
     from .schema import plan_checked
 
-    if not docs:
-        return MergeResult(False, "no shard files")
-    first_name, first = docs[0]
-    keys = ("problem", "region", "norm_T", "drops")
-    seen: dict[int, str] = {}
-    count = None
-    cores: set[str] = set()
-    chains: list[dict[str, Any]] = []
-    for name, doc in docs:
-        shard = doc.get("shard")
-        if not isinstance(shard, dict) or set(shard) != {"index", "count"}:
-            return MergeResult(False, f"{name}: not a shard certificate (no shard field)")
-        for key in keys:
-            if doc.get(key) != first.get(key):
-                return MergeResult(False, f"{name}: its {key!r} differs from {first_name}'s "
-                                          "(the shards must prove one set of one model)")
-        if count is None:
-            count = shard["count"]
-        if shard["count"] != count or shard["index"] in seen:
-            return MergeResult(False, f"{name}: shard {shard['index']}/{shard['count']} "
-                               f"repeats or mixes shard counts ({count})")
-        seen[shard["index"]] = name
-        digest = core_digest(doc)
-        ok, why = verify_region(doc, progress=progress, trust_model=trust_model,
-                                workers=workers, scheduler=scheduler,
-                                core_checked=digest in cores)
-        if not ok:
-            return MergeResult(False, f"{name}: rejected: {why}")
-        cores.add(digest)
-        chains += [dict(c, box=[(float.fromhex(a), float.fromhex(b)) for a, b in c["box"]])
-                   for c in doc["chains"]]
-    missing = sorted(set(range(count or 0)) - set(seen))
-    if missing:
-        return MergeResult(False, f"shards {missing} of {count} are missing")
-    plan = plan_checked(first["drops"], len(first["region"]))
+    why = _consistent(docs)
+    if why is not None:
+        return MergeResult(False, why)
+    first = docs[0][1]
+    try:
+        plan = plan_checked(first["drops"], len(first["region"]))
+    except (KeyError, TypeError, ValueError) as exc:
+        return MergeResult(False, f"{docs[0][0]}: malformed drop plan: {exc}")
     bad = grid_tiles_set(plan)
     if bad is not None:
         return MergeResult(False, f"the plan's grid does not tile the set D: {bad}")
+    cores: set[str] = set()
+    chains: list[dict[str, Any]] = []
+    for name, doc in docs:
+        digest = core_digest(doc)
+        ok, reason = verify_region(doc, progress=progress, trust_model=trust_model,
+                                   workers=workers, scheduler=scheduler,
+                                   core_checked=digest in cores)
+        if not ok:
+            return MergeResult(False, f"{name}: rejected: {reason}")
+        cores.add(digest)
+        chains += [dict(c, box=[(float.fromhex(a), float.fromhex(b)) for a, b in c["box"]])
+                   for c in doc["chains"]]
+    if len(cores) != 1:  # equal region, norm and problem, yet other core boxes
+        return MergeResult(False, f"the shards hold {len(cores)} different cores (boxes "
+                                  "and enclosures of S); a merge needs one")
     proven = sum(1 for c in chains if "error" not in c)
     rho = proven_radius(chains, plan)
     whole = proven == len(chains)
-    spec = first["problem"]
-    set_text = " x ".join(f"[{float.fromhex(a):.6g}, {float.fromhex(b):.6g}]"
-                          for a, b in zip(first["drops"]["lower"], first["drops"]["upper"]))
+    set_text = " x ".join(f"[{a:.6g}, {b:.6g}]" for a, b in zip(plan.lower, plan.upper))
     return MergeResult(True, (
-        f"{count} shards tile the set D = {set_text} exactly ({len(chains)} tiles, "
+        f"{len(docs)} shards tile the set D = {set_text} exactly ({len(chains)} tiles, "
         f"{proven} proven to enter the core S in chains); one core S (digest "
-        f"{sorted(cores)[0][:16]}), one loop digest {spec['digest'][:16]}; "
+        f"{next(iter(cores))[:16]}), one loop digest {first['problem']['digest'][:16]}; "
         + ("D is proven whole" if whole else "D is NOT proven whole")
         + f": every start within {float(rho):.6g} of D's centre (inf-norm over its free "
           "sides) converges"), len(chains), proven, _down(rho), whole)
+
+
+def _consistent(docs: Sequence[tuple[str, dict[str, Any]]]) -> str | None:
+    """``None`` if the files are shards ``0 .. N-1`` of one ``N``, each once, naming one
+    problem (loop digest), core region, norm and plan; else why not."""
+    if not docs:
+        return "no shard files"
+    first_name, first = docs[0]
+    seen: dict[int, str] = {}
+    count = None
+    for name, doc in docs:
+        shard = doc.get("shard")
+        if not (isinstance(shard, dict) and set(shard) == {"index", "count"}
+                and all(type(v) is int for v in shard.values())):
+            return f"{name}: not a shard certificate (no shard field {{index, count}})"
+        for key in ("format", "problem", "region", "norm_T", "drops"):
+            if doc.get(key) != first.get(key):
+                return (f"{name}: its {key!r} differs from {first_name}'s (the shards must "
+                        "prove one set of one model into one core)")
+        count = shard["count"] if count is None else count
+        if shard["count"] != count:
+            return f"{name}: shard {shard['index']}/{shard['count']}, {first_name} is of {count}"
+        if shard["index"] in seen:
+            return f"{name}: shard {shard['index']}/{count} is also {seen[shard['index']]}"
+        seen[shard["index"]] = name
+    missing = sorted(set(range(count or 0)) - set(seen))
+    if missing or len(seen) != count:
+        return f"shards {missing} of {count} are missing (or an index is out of range)"
+    return None
 
 
 def _down(q: Fraction) -> float:
