@@ -21,14 +21,22 @@ import pytest
 
 flint = pytest.importorskip("flint")
 
+from cli_run import run  # noqa: E402
+
 from certify.region import VanDerPol, verify_region  # noqa: E402
 from certify.region.chain import ChainPlan, split_tile  # noqa: E402
 from certify.region.problems import vdp_crossing_guess  # noqa: E402
-from certify.region.shards import (Progress, Shard, load_shards, merge_shards,  # noqa: E402
-                                   parse_shard, proven_radius, prove_shards, shard_covers,
-                                   shard_tiles)
-
-from cli_run import run  # noqa: E402
+from certify.region.shards import (  # noqa: E402
+    Progress,
+    Shard,
+    load_shards,
+    merge_shards,
+    parse_shard,
+    prove_shards,
+    proven_radius,
+    shard_covers,
+    shard_tiles,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 X = vdp_crossing_guess(1.0)
@@ -64,7 +72,7 @@ def test_shards_own_interleaved_grid_tiles_and_parse():
 
 def test_a_shard_is_covered_by_its_split_tiles_and_nothing_else():
     plan = ChainPlan((3.5, 0.0, 0.0), (3.5, 1.0, 1.0), (1, 2, 2))
-    s = Shard(1, 2)  # grid tiles 1 and 3: theta in [0, 0.5], phi in [0.5, 1]; theta in [0.5, 1], ...
+    s = Shard(1, 2)  # grid tiles 1 and 3: phi in [0.5, 1], theta in either half
     mine = shard_tiles(plan, s)
     split = [{"box": b, "links": []} for b in split_tile(mine[0]) + [mine[1]]]
     assert shard_covers(split, plan, s) is None
