@@ -6,8 +6,10 @@
   runs per tile, in this process): wall and CPU seconds and the outcome (proven, or the
   reason it failed).  From the measured cost the prediction for ``|theta0|, |phi0| <=
   0.3`` is printed: ``(0.3 / w)^2`` tiles of half-width ``w`` times the cost per tile, on
-  2 cores and on 40 workers (a prediction: it assumes every tile of that width passes
-  at the measured cost, which the failures below contradict).
+  2 cores and on 40 workers, at the dearest measured cost of each width and at the cost
+  of a tile proven near upright (``--proven-width``, ``--proven-cost``: the 6e-4 proof of
+  docs/certified-gait.md); a prediction, assuming every tile of that width is proven at
+  that cost, which the failures contradict far out.
 * ``square``: a whole drop square ``|theta0|, |phi0| <= --radius`` in ``--tiles`` x
   ``--tiles`` tiles with the core ``+-1e-4``, through ``symhop orbit --certify-region``
   in shards (``--shards``), then ``symhop verify --merge`` of the shard files.
@@ -41,7 +43,8 @@ def _cpu() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def tiles(centres: list[float], widths: list[float], links: int) -> None:
+def tiles(centres: list[float], widths: list[float], links: int, proven_width: float,
+          proven_cost: float) -> None:
     from certify.orbit.hopper import analyse_gait
     from certify.region.chain import chain_task
     from certify.region.hopper_map import HopperRegion
@@ -64,15 +67,24 @@ def tiles(centres: list[float], widths: list[float], links: int) -> None:
             print(f"tile centre ({c:g}, {c:g}) rad, half-width {w:g}: {wall:.1f} s wall, "
                   f"{cpu:.1f} s CPU, {len(res['links'])} returns enclosed; {outcome}; "
                   f"load {os.getloadavg()[0]:.1f}", flush=True)
+    failed = sum(1 for *_, ok in rows if not ok)
+    print(f"with the current method: {failed} of {len(rows)} tiles fail; a tile that fails "
+          "at every width measured is not proven by more tiles: r = 0.3 is not reached "
+          "by splitting")
     for w in widths:
         cost = max(cpu for _, ww, _, cpu, _ in rows if ww == w)
-        n = (GOAL / w) ** 2
-        print(f"prediction at half-width {w:g}: (0.3 / {w:g})^2 = {n:.2g} tiles x "
-              f"{cost:.1f} CPU-s (the dearest measured tile) = {n * cost:.2g} CPU-s: "
-              f"{n * cost / 2 / 3600:.3g} h on 2 cores, {n * cost / 40 / 3600:.3g} h on 40 "
-              "workers; assumes every such tile is proven at that cost (the failures "
-              f"above: {sum(1 for _, ww, _, _, ok in rows if ww == w and not ok)} of "
-              f"{len(centres)} tiles of this width are not)")
+        _predict(w, cost, "the dearest failure measured here: a lower bound")
+    _predict(proven_width, proven_cost, "a proven tile near upright (docs/certified-gait.md)")
+
+
+def _predict(w: float, cost: float, what: str) -> None:
+    """``(0.3 / w)^2`` tiles of half-width ``w`` x ``cost`` CPU-s, on 2 cores and 40."""
+    n = (GOAL / w) ** 2
+    total = n * cost
+    print(f"prediction, half-width {w:g}: (0.3 / {w:g})^2 = {n:.2g} tiles x {cost:.3g} "
+          f"CPU-s per tile ({what}) = {total:.2g} CPU-s: {total / 2 / 3600:.3g} h on 2 "
+          f"cores, {total / 40 / 3600:.3g} h on 40 workers (assumes every tile is proven "
+          "at that cost, perfect scaling, no splits)")
 
 
 def square(radius: float, n_tiles: int, shards: int, out: Path) -> None:
@@ -100,6 +112,9 @@ def main() -> None:
     t.add_argument("--centres", type=float, nargs="+", default=[0.1, 0.2, 0.3])
     t.add_argument("--widths", type=float, nargs="+", default=[1e-3, 1e-4])
     t.add_argument("--links", type=int, default=2)
+    # the 6e-4 proof: 4 tiles of half-width 3e-4, ~110 CPU-s each in 2 returns
+    t.add_argument("--proven-width", type=float, default=3e-4)
+    t.add_argument("--proven-cost", type=float, default=110.0)
     s = sub.add_parser("square")
     s.add_argument("--radius", type=float, default=3e-4)
     s.add_argument("--tiles", type=int, default=3)
@@ -108,7 +123,7 @@ def main() -> None:
     args = ap.parse_args()
     print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores)")
     if args.what == "tiles":
-        tiles(args.centres, args.widths, args.links)
+        tiles(args.centres, args.widths, args.links, args.proven_width, args.proven_cost)
     else:
         args.out.mkdir(parents=True, exist_ok=True)
         square(args.radius, args.tiles, args.shards, args.out)

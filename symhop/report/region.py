@@ -16,34 +16,45 @@ HOPPER_HALF = 1e-4  # the contracting core S: one 5-D box (docs/certified-gait.m
 DROPS_R = 3e-4  # level drops chained into S, one tile (docs: a larger r in a longer run)
 BASIN_N = 11
 GOAL_R = 0.3
+#: the tilt beyond which the flight section z = z0 + 0.01 m lies below the first leg's
+#: touchdown (l |theta| + d |phi| > 0.01 m): every tile there fails before the section
+SECTION_LIMIT = 0.04
 # docs/certified-gait.md: the largest r proven, and how
 LONG_RUN = ("6e-4 (2 x 2 tiles of half-width 3e-4 chained into the same core in 2 "
             "returns, 22 min wall at load ~10 on 2 cores; `symhop verify` 23 min)")
 
 
 def _plot(basin, hop, drops_r: float, drop_samples, path: Path) -> None:
-    """Left: the sampled basin over [-1, 1]^2 with the goal square; the certified drop
-    square is far smaller than a pixel there, so it is marked and drawn again in the
-    right panel, zoomed to it: every tile (green: chained into S, red: not proven) and
-    the plain-simulation drops (a check, not part of the proof)."""
+    """The proven set over the sampled basin.  Top left: the sampled basin over
+    [-1, 1]^2 with the goal square and the proven square (far smaller than a pixel
+    there: marked).  Top right: the proven square zoomed, every tile (green: chained into
+    S, red: not proven) and the plain-simulation drops (a check, not part of the proof).
+    Bottom: the radii on one log axis (proven, the flight section's limit, the goal, the
+    sampled basin), so the gap between them reads at a glance.  The title states the
+    proven radius: the distance from upright to the nearest unproven tile, exactly
+    (:func:`certify.region.shards.proven_radius`)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, (ax, az) = plt.subplots(1, 2, figsize=(11.5, 5.8))
+    proven = _proven_radius(hop)
+    sampled = basin.radius_estimate()
+    fig = plt.figure(figsize=(12, 7.6))
+    grid = fig.add_gridspec(2, 2, height_ratios=[5, 1.05], hspace=0.55)
+    ax, az, ar = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1]), \
+        fig.add_subplot(grid[1, :])
     ok = basin.outcome == "converged"
     tt, pp = np.meshgrid(basin.theta, basin.phi, indexing="xy")
     ax.scatter(tt[ok], pp[ok], s=30, c="tab:green", label="sampled: converges")
     ax.scatter(tt[~ok], pp[~ok], s=30, c="tab:gray", marker="x", label="sampled: does not")
     ax.add_patch(plt.Rectangle((-GOAL_R, -GOAL_R), 2 * GOAL_R, 2 * GOAL_R, fill=False,
                                ls="--", ec="tab:blue", label=f"goal |theta0|, |phi0| <= {GOAL_R}"))
-    word = "proven" if hop.drops_ok else "NOT proven"
-    ax.plot([0], [0], "r*", ms=12, label=f"certified drops |theta0|, |phi0| <= {drops_r:g} "
-                                          f"({word}; zoomed on the right)")
+    ax.plot([0], [0], "r*", ms=12, label=f"proven |theta0|, |phi0| <= {proven:.3g} "
+                                          "(zoomed on the right)")
     ax.set_xlabel("theta0 [rad]")
     ax.set_ylabel("phi0 [rad]")
-    ax.set_title("symhop gait: sampled basin (11 x 11 drops from 3.5 m)")
+    ax.set_title(f"sampled basin: {BASIN_N} x {BASIN_N} drops from 3.5 m (simulation)")
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), ncol=2, fontsize=8)
     for c in hop.chains:
         (t0, t1), (p0, p1) = c["box"][1], c["box"][2]
@@ -54,21 +65,52 @@ def _plot(basin, hop, drops_r: float, drop_samples, path: Path) -> None:
         starts = drop_samples.starts[:, 1:3]
         az.scatter(starts[:, 0], starts[:, 1], s=2, c="k",
                    label=f"{drop_samples.n} random drops simulated: {drop_samples.passed} "
-                         "converge")
+                         "converge (not part of the proof)")
         az.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=8)
     lim = 1.3 * drops_r
     az.set_xlim(-lim, lim)
     az.set_ylim(-lim, lim)
     az.set_aspect("equal")
     links = max((len(c["links"]) for c in hop.proven_tiles), default=0)
-    az.set_title(f"zoom: drop tiles chained into S (<= {links} hops)")
+    az.set_title(f"zoom: {len(hop.proven_tiles)} of {len(hop.chains)} drop tiles chained "
+                 f"into S (<= {links} returns)")
     az.set_xlabel("theta0 [rad]")
     az.set_ylabel("phi0 [rad]")
     # ticks of 1e-4 rad written out in full ran into each other
     az.ticklabel_format(style="sci", axis="both", scilimits=(0, 0))
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    marks = [(proven, "tab:green", f"proven {proven:.2g}"),
+             (SECTION_LIMIT, "tab:orange", f"flight section limit ~{SECTION_LIMIT:g}"),
+             (GOAL_R, "tab:blue", f"goal {GOAL_R:g}")]
+    if sampled is not None:
+        marks.append((sampled, "tab:gray", f"sampled basin {sampled:.2g}"))
+    for k, (r, colour, text) in enumerate(marks):
+        if r > 0:
+            ar.axvline(r, color=colour, lw=3)
+            ar.annotate(text, (r, 0.75 - 0.5 * (k % 2)), xytext=(5, 0),
+                        textcoords="offset points", color=colour, fontsize=9, va="center",
+                        bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1})
+    if proven > 0:
+        ar.axvspan(1e-5, proven, color="tab:green", alpha=0.25)
+    ar.set_xscale("log")
+    ar.set_xlim(1e-5, 2.0)
+    ar.set_yticks([])
+    ar.set_xlabel("max(|theta0|, |phi0|) [rad], log scale")
+    ar.set_title("radii: proven (ball arithmetic) against the goal and the sampled basin",
+                 fontsize=10)
+    word = "" if hop.certified else " (core NOT certified: nothing proven)"
+    fig.suptitle(f"symhop gait: every level drop from 3.5 m with |theta0|, |phi0| <= "
+                 f"{proven:.3g} rad proven to converge{word}", fontsize=13)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
+
+
+def _proven_radius(hop) -> float:
+    """The proven square's half-width about upright (0 when the core is not certified)."""
+    from certify.region.shards import proven_radius
+
+    if not hop.certified or hop.drops is None or not hop.chains:
+        return 0.0
+    return float(proven_radius(hop.chains, hop.drops))
 
 
 def sample_vdp(lo: float, hi: float, n: int = 1000, seed: int = 14) -> float:
@@ -201,7 +243,13 @@ def _hopper_text(hop, hop_ok: bool, hop_why: str, samples, drops) -> str:
         f"/ start distance ratio {samples.worst_ratio:.1g} and {drops.worst_ratio:.1g}). "
         f"The goal (every level drop with |theta0|, |phi0| <= {GOAL_R}) is NOT reached. "
         f"This page's run proves r = {DROPS_R:g} in minutes; a longer run proves "
-        f"r = {LONG_RUN} (the command is in `docs/certified-gait.md`). Session 4 made "
+        f"r = {LONG_RUN} (the command is in `docs/certified-gait.md`). A larger set "
+        "runs in shards (`symhop orbit --certify-region --region-shard I/N`, one "
+        "certificate each, resumable, on local processes or a Dask scheduler) that "
+        "`symhop verify --merge` checks and joins. Tiles beyond about "
+        f"{SECTION_LIMIT:g} rad fail at any width, in under a CPU-second each, before "
+        "the flight section (which lies below the first leg's touchdown there; "
+        "`bench/bench_region_drops.py tiles`). Session 4 made "
         "the enclosures tight where the map is: the set first crosses a flight section "
         "just above the ground, so a spread of apex heights is no longer a spread of "
         "phases through the stance (5-D box +-3e-6: image 1.15e-8, true 1.0e-8; before "
