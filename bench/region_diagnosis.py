@@ -1,6 +1,6 @@
 """Diagnosis: is the hopper region's enclosure wide because of the map or the method?
 
-Two measurements on the same boxes (``docs/certified-gait.md``, *Diagnosis*):
+Two measurements on the same boxes (``docs/certified-gait.md``, *What makes it tight*):
 
 * **The map itself** (float engine, rtol 1e-14, atol 1e-16, event_tol 1e-14; proves
   nothing, measures).  Around the fixed point and around level drops, for directions
@@ -17,7 +17,7 @@ Two measurements on the same boxes (``docs/certified-gait.md``, *Diagnosis*):
 
 Run: ``.venv/bin/python bench/region_diagnosis.py [--enclose] [--section 0]`` (the float
 part takes seconds; each enclosure ~40 s CPU; ``--section 0`` encloses without the
-touchdown section, as in session 3).  Timings on a shared machine are noisy.
+touchdown section).  Timings on a shared machine are noisy.
 """
 
 from __future__ import annotations
@@ -34,13 +34,16 @@ DIRECTIONS = {"theta": [0, 1, 0, 0, 0], "phi": [0, 0, 1, 0, 0], "tilt": [0, 1, 1
 
 
 def _setup():  # type: ignore[no-untyped-def]
-    from certify.orbit.hopper import analyse_gait, apex_map
+    from certify.orbit.model import analyse_model, return_map
     from symhop.engine import DEFAULT
     from symhop.hopper import build_hopper, make_controller
+    from symhop.models import load_model
 
     hopper = build_hopper(controller=make_controller("symhop"))
-    pm = apex_map(hopper, config=DEFAULT.with_(rtol=1e-14, atol=1e-16, event_tol=1e-14))
-    g = analyse_gait(hopper, check_fd=False, check_step=False, certify=False)
+    pm = return_map(load_model("hopper", {"controller": "symhop"}),
+                    config=DEFAULT.with_(rtol=1e-14, atol=1e-16, event_tol=1e-14))
+    g = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
+                      check_step=False, certify=False)
     pm.coords(hopper.initial_state(3.5))  # the chart: zdot eliminated
     return pm, np.asarray(g.full.y, dtype=float)
 
@@ -110,7 +113,7 @@ def main() -> None:
                     help="also the C^0 enclosures of the boxes up to 1e-4 (~40 s CPU each)")
     ap.add_argument("--section", type=float, default=HopperRegion().touchdown_section,
                     metavar="M", help="height of the touchdown section above z0 [m] "
-                    "(0: none, the enclosure of session 3)")
+                    "(0: none, the enclosure without the section)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     pm, y_star = _setup()

@@ -10,9 +10,9 @@ from fractions import Fraction as F
 import pytest
 from cli_run import run
 
-from certify.sos.conditions import Condition
-from certify.sos.hopper import hopper_polysystem
-from certify.sos.run import decide_conditions
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import decide_conditions
+from certify.sos.models.claims import claims_polysystem
 from symhop.cli import main
 from symhop.hopper import HopperParams, build_hopper, make_controller
 
@@ -45,19 +45,19 @@ def test_certify_json_reports_the_paper_claims_truthfully(capsys):
 def test_stance_equilibrium_is_the_analytic_one(cert_file):
     """With four legs eq 12 gives sum u_i = 2 u_LC, so the literal law doubles and
     reverses the springs: zddot = (4k (z - z0) - 2 k Gamma2 psi zdot)/M - g, at rest
-    z* = z0 + M g / (4 k); the domain (all compressions = z* - z0 > 0, V < V*) holds."""
+    z* = z0 + M g / (4 k); the domain (all compressions = z* - z0 > 0, V < V*) holds.
+    The parameters are the doubles the model computes with, each an exact rational."""
     data = json.loads(cert_file.read_text())
     rec = next(r for r in data["conditions"] if r["id"] == "leave:W:l1+l2+r1+r2|energy-")
     point = [F(v) for v in rec["counterexample"]["point"]]
     p = HopperParams()
-    z_star = F("0.5") + F(str(p.M)) * F(str(p.g)) / (4 * F(str(p.k)))
+    z_star = F(p.z0) + F(p.M) * F(p.g) / (4 * F(p.k))
     assert point == [z_star, 0, 0, 0, 0, 0]
 
 
 def test_flight_decrease_is_not_strict():
     hopper = build_hopper(HopperParams(), make_controller("paper", "sign"))
-    ps, funcs = hopper_polysystem(hopper, ["flight|energy-"])
-    functions = {f: {"flight|energy-": p} for f, p in funcs.items()}
+    ps, functions = claims_polysystem(hopper, ["flight|energy-"])
     strict = Condition("decrease", "V1", "flight|energy-", eps=F(1, 1000))
     box = [[0.6, 4.0], [-0.3, 0.3], [-0.3, 0.3], [-5, 5], [-3, 3], [-3, 3]]
     assert decide_conditions(ps, [strict], functions, box=box).results[0].status == "refuted"

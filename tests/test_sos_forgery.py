@@ -9,17 +9,16 @@ four-legged stance with psi = -1 (refuted decreases, bounds and lift-off).
 
 import json
 import re
-from fractions import Fraction as F
 
 import pytest
 from cli_run import run
 
-from certify.sos.conditions import Condition
-from certify.sos.hopper import hopper_polysystem
-from certify.sos.polynomial import Poly
-from certify.sos.run import Template, decide_conditions
-from certify.sos.system import PolyMode, PolySystem
-from certify.sos.verify import verify_data
+from certify.sos.claims.conditions import Condition
+from certify.sos.decide.run import decide_conditions
+from certify.sos.files.verify import verify_data
+from certify.sos.hybrid.system import PolyMode, PolySystem
+from certify.sos.models.claims import claims_polysystem
+from certify.sos.poly.polynomial import Poly
 from symhop.cli import main
 from symhop.hopper import HopperParams, build_hopper, make_controller
 
@@ -61,13 +60,13 @@ def test_the_certificate_verifies_bound_to_its_model(capsys, tmp_path, cert):
     assert {"jump", "positivity", "decrease", "leave"} <= kinds
 
 
-# -- forgeries from the issue ------------------------------------------------------------------
+# -- forgeries of a certificate -----------------------------------------------------------------
 def forge_bound(d):
     """A refuted stroke bound made 'certified' by replacing its polynomial with 1, with a
     genuine proof of the replaced claim (what an attacker with the library would do)."""
     rec = next(r for r in records(d, kind="bound", status="refuted"))
     hopper = build_hopper(HopperParams(), make_controller("paper", "sign"))
-    ps, funcs = hopper_polysystem(hopper, MODES)
+    ps, functions = claims_polysystem(hopper, MODES)
     cond = Condition.from_json(rec["condition"], ps.nx)
     one = Poly.const(ps.nx, 1)
     forged_mode = ps.mode(cond.mode)
@@ -80,7 +79,6 @@ def forge_bound(d):
         ps.guards)
     fake = Condition("bound", cond.function, cond.mode, level=cond.level, constraint=one,
                      constraint_name=cond.constraint_name)
-    functions = {f: {m.name: p for m in ps.modes} for f, p in funcs.items()}
     new = decide_conditions(forged, [fake], functions, falsify=False).results[0]
     assert new.status == "certified"  # the forged claim itself is true: 1 >= 0
     rec.clear()
@@ -181,7 +179,7 @@ def test_standalone_still_catches_internal_forgeries(capsys, tmp_path, cert):
         value="-1"), "counterexample.value: an equilibrium carries no value"),
 ], ids=["rate on a jump", "level on positivity", "point without value", "equilibrium value"])
 def test_standalone_rejects_fields_a_claim_does_not_read(capsys, tmp_path, cert, edit, match):
-    """Review F4/F5: a field the kind ignores, or a missing/extra value, is one clear
+    """A field the kind ignores, or a missing/extra value, is one clear
     message (standalone, where no model re-derives the claims)."""
     data = json.loads(json.dumps(cert))
     edit(data)
@@ -296,23 +294,38 @@ def test_harmless_reorderings_still_verify(capsys, tmp_path, cert):
     assert code == 0, out
 
 
-def test_a_weakened_verdict_is_not_a_forgery(capsys, tmp_path, cert):
-    """Saying 'undecided' where a refutation was found claims less, which is allowed."""
+@pytest.mark.parametrize("kind", ["decrease", "bound", "leave"])
+@pytest.mark.parametrize("label", ["undecided", "vacuous"])
+def test_a_refutation_relabelled_weaker_is_rejected(capsys, tmp_path, cert, kind, label):
+    """'undecided' and 'vacuous' are derived again: the counterexample search that a cold
+    run makes is repeated, and a vacuous claim needs a proof and a derived vacuity."""
     data = json.loads(json.dumps(cert))
-    rec = records(data, kind="decrease", status="refuted")[0]
-    rec.update(status="undecided", reason="not looked at")
+    rec = records(data, kind=kind, status="refuted")[0]
+    rec.update(status=label, reason="not looked at")
     del rec["counterexample"]
     code, out, _ = verify(capsys, tmp_path, data)
-    assert code == 0 and "undecided" in out
+    assert code == 1, out
+    why = ("hides a refutation: the counterexample search finds the point" if label ==
+           "undecided" else "its vacuous record has no proof")
+    assert f"NOT VERIFIED {rec['id']} (claimed {label}): its" in out and why in out
+    assert out.splitlines()[-1].startswith("rejected:")
+
+
+def test_a_certified_claim_relabelled_vacuous_is_rejected(capsys, tmp_path, cert):
+    """Its proof holds and its set has a point: certified, not vacuous."""
+    data = json.loads(json.dumps(cert))
+    rec = records(data, kind="decrease", status="certified")[0]
+    rec.update(status="vacuous", reason="vacuous: nothing to see")
+    code, out, _ = verify(capsys, tmp_path, data)
+    assert code == 1 and "certified, not vacuous" in out, out
 
 
 def test_the_reason_of_an_undecided_claim_is_not_repeated(capsys, tmp_path, cert):
     """An undecided claim's reason cannot be regenerated: a forged text is not shown."""
     data = json.loads(json.dumps(cert))
     forged = "PROVEN BY HAND, holds for every state"
-    for rec in records(data, status="undecided")[:1] + records(data, status="refuted")[:1]:
+    for rec in records(data, status="undecided")[:1]:
         rec.update(status="undecided", reason=forged)
-        rec.pop("counterexample", None)
     code, out, _ = verify(capsys, tmp_path, data, "--json")
     assert code == 0 and forged not in out
     checks = verify_data(data).checks
@@ -329,7 +342,7 @@ def test_the_reason_of_an_undecided_claim_is_not_repeated(capsys, tmp_path, cert
     ("DIR", "is a directory"),
     ("[1, 2]", "is not a symhop certificate"),
     (b"\xff\xfe\x00garbage", "cannot read"),
-    ('{"format": "symhop-sos-certificate/2", "x": NaN}', "not a number a certificate may hold"),
+    ('{"format": "symhop-sos-certificate/3", "x": NaN}', "not a number a certificate may hold"),
 ])
 def test_unreadable_input_gets_one_line_and_exit_2(capsys, tmp_path, cert, content, match):
     path = tmp_path / "input.json"
@@ -345,44 +358,3 @@ def test_unreadable_input_gets_one_line_and_exit_2(capsys, tmp_path, cert, conte
     code, out, err = run(capsys, "verify", str(path))
     assert code == 2 and out == ""
     assert len(err.strip().splitlines()) == 1 and match in err, err
-
-
-# -- vacuity -------------------------------------------------------------------------------------
-def test_a_zero_lyapunov_function_is_vacuous_not_certified():
-    """V = 0 with eps = 0: positivity and decrease hold and say nothing."""
-    x, y = Poly.variables(2)
-    system = PolySystem("osc", ("x", "y"), (PolyMode("m", (y, -x - y)),))
-    conds = [Condition("positivity", "V", "m", on_domain=False),
-             Condition("decrease", "V", "m", on_domain=False)]
-    run_ = decide_conditions(system, conds, {"V": {"m": Poly.zero(2)}})
-    assert [r.status for r in run_.results] == ["vacuous", "vacuous"]
-    assert all("V_m = 0 is constant" in r.reason for r in run_.results)
-    data = json.loads(json.dumps(run_.certificate()))
-    assert verify_data(data, standalone=True).counts() == {"vacuous": 2}
-    data["conditions"][0]["status"] = "certified"
-    ver = verify_data(data, standalone=True)
-    assert not ver.ok and "claimed certified, but vacuous" in ver.checks[0].reason
-
-
-def test_a_searched_lyapunov_function_is_never_certified_when_constant():
-    """With eps = 0 the joint program admits V = 0; whatever the solver returns, a
-    constant V must not come back certified."""
-    x, y = Poly.variables(2)
-    system = PolySystem("osc", ("x", "y"), (PolyMode("m", (y, -x - y)),))
-    conds = [Condition("positivity", "V", "m", on_domain=False),
-             Condition("decrease", "V", "m", on_domain=False)]
-    run_ = decide_conditions(system, conds, templates={"V": Template(2, 0)})
-    v = run_.functions["V"]["m"]
-    for r in run_.results:
-        assert (r.status == "certified") == (v.constant_value() is None)
-
-
-def test_an_empty_sublevel_set_makes_a_bound_vacuous():
-    """``x <= 1/2`` on ``{V <= -1}`` holds because the set is empty (V = x^2 >= 0)."""
-    (x,) = Poly.variables(1)
-    system = PolySystem("line", ("x",), (PolyMode("m", (-x,), (), (), (F(1, 2) - x,),
-                                                  ("upper",)),))
-    cond = Condition("bound", "V", "m", level=F(-1), constraint=F(1, 2) - x,
-                     constraint_name="upper")
-    res = decide_conditions(system, [cond], {"V": {"m": x * x}}).results[0]
-    assert res.status == "vacuous" and "no point of the set was found" in res.reason

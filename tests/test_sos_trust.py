@@ -1,5 +1,5 @@
-"""`symhop verify` never imports code that a certificate names (found by review: an
-origin target "os:system" ran a shell command during verification)."""
+"""`symhop verify` never imports code that a certificate names (the attack: an
+origin target "os:system" would run a shell command during verification)."""
 
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ def test_verify_does_not_run_code_named_by_the_file(tmp_path, capsys):
 
 
 def test_a_huge_rational_is_a_reason_not_a_crash(tmp_path, capsys):
-    """Found by review: a 5000-digit denominator hit Python's int-parsing limit and
+    """Regression: a 5000-digit denominator hit Python's int-parsing limit and
     exited 2 ("cannot read") instead of 1 with the place named."""
     cert = tmp_path / "bb.json"
     assert main(["certify", "--model", "bouncing_ball", "--out", str(cert)]) == 0
@@ -56,3 +56,32 @@ def test_a_huge_rational_is_a_reason_not_a_crash(tmp_path, capsys):
     code = main(["verify", str(bad)])
     out = capsys.readouterr().out
     assert code == 1 and "more than 4000 digits" in out
+
+
+def test_a_user_model_gets_the_verify_command_that_works(tmp_path, capsys):
+    """certify on a model file prints `symhop verify --trust-model ...`; without the
+    option, verify says the model was not rebuilt (never "re-extracted")."""
+    from test_sos_numbers import MODEL
+
+    model = tmp_path / "cancel.py"
+    model.write_text(MODEL)
+    cert = tmp_path / "c.json"
+    assert main(["certify", "--model", f"{model}:build", "--no-cache",
+                 "--out", str(cert)]) == 0
+    out = capsys.readouterr().out
+    assert f"check it with `symhop verify --trust-model {cert}`" in out
+    assert main(["verify", str(cert)]) == 1
+    out = capsys.readouterr().out
+    assert "re-extracted" not in out and "[not bound: the model it names was not rebuilt]" in out
+    assert main(["verify", "--trust-model", str(cert)]) == 0
+
+
+def test_a_byte_order_mark_is_accepted(tmp_path, capsys):
+    cert = tmp_path / "bb.json"
+    assert main(["certify", "--model", "bouncing_ball", "--no-cache", "--out", str(cert)]) == 0
+    out = capsys.readouterr().out
+    assert f"check it with `symhop verify {cert}`" in out
+    marked = tmp_path / "bom.json"
+    marked.write_bytes(b"\xef\xbb\xbf" + cert.read_bytes())
+    assert main(["verify", str(marked)]) == 0
+    assert "verified:" in capsys.readouterr().out

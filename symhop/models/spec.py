@@ -6,6 +6,14 @@ contact sets and labels as typed fields), its parameters with units and accepted
 ranges, an initial-state builder, the named controllers the model offers, the
 Poincare section of its return map, and the engine settings workers need.
 
+What the analyses ask of a model, they ask here, the same for the hopper and a user's
+model: the section (:meth:`ModelSpec.the_section`, with the chart's eliminated state and
+its name, the hopper's ``apex``) and its observer (:meth:`ModelSpec.section_observer`),
+Newton's seed (:meth:`ModelSpec.seed`), the invariant subsystems whose cycles are
+analysed too (:class:`Subsystem`), the families of starting states a basin samples or a
+region proof chains into its core (:class:`StartFamily`), and what a simulation
+watches (:meth:`ModelSpec.observers`: the section, and the hopper's validity limits).
+
 Pickling.  A spec pickles *by value* (its CasADi functions serialise), unless it was
 loaded through :func:`symhop.models.load_model`, which records its
 :class:`ModelSource` (where the builder is, its options and parameter overrides): then
@@ -20,18 +28,40 @@ from __future__ import annotations
 import math
 import pickle
 from dataclasses import dataclass, field, fields, replace
-from typing import TYPE_CHECKING, Any, Callable, Mapping, Protocol
+from typing import Any, Callable, Mapping, Protocol
 
 import numpy as np
 
+from ..engine.observers import Observer, state_observer
 from ..hybrid import HybridSystem
+from .parts import ReturnSection, StartFamily, Subsystem
 
-if TYPE_CHECKING:  # the loader records it; the spec only hands it to pickle
-    from .registry import ModelSource
+__all__ = ["InitialState", "ModelError", "ModelSpec", "Parameter", "ReturnSection", "Source",
+           "StartFamily", "StateDefaults", "Subsystem"]
 
 
 class ModelError(ValueError):
     """A model cannot be loaded or its spec is inconsistent; the message names the culprit."""
+
+
+class Source(Protocol):
+    """Where a spec came from (the loader's :class:`~symhop.models.registry.ModelSource`):
+    it rebuilds the spec in a worker and records the builder, its options and the
+    parameter overrides.  The spec needs only these, so this module does not import
+    the loader (no import circle)."""
+
+    @property
+    def target(self) -> str: ...  # the builder: package.module:build or file.py:build
+
+    @property
+    def options(self) -> tuple[tuple[str, Any], ...]: ...
+
+    @property
+    def overrides(self) -> tuple[tuple[str, float], ...]: ...
+
+    def rebuild(self) -> "ModelSpec": ...
+
+    def with_overrides(self, overrides: Mapping[str, float]) -> "Source": ...
 
 
 @dataclass(frozen=True)
@@ -100,22 +130,6 @@ class StateDefaults:
 
 
 @dataclass(frozen=True)
-class ReturnSection:
-    """The Poincare section of a model's return map: ``x[state] = value`` crossed in
-    ``direction`` ("falling" or "rising") in ``modes`` (``None``: all), with ``guess``
-    a state near the periodic orbit (Newton's start) and ``eliminate`` the state the
-    chart recovers from the section equation (default: ``state``)."""
-
-    state: str
-    guess: tuple[float, ...]
-    value: float = 0.0
-    direction: str = "falling"
-    modes: tuple[str, ...] | None = None
-    eliminate: str | None = None
-    t_max: float = 60.0
-
-
-@dataclass(frozen=True)
 class ModelSpec:
     """A model, as the generic commands see it (see the module docstring).
 
@@ -140,13 +154,19 @@ class ModelSpec:
     polynomial : bool
         The closed loop, guards, resets and energies are polynomial (``symhop certify``).
     step : float or None
-        ``None`` (default): the engine's adaptive steps (:data:`symhop.engine.DEFAULT`);
-        a number: a fixed step [s] for simulations and return maps.
+        ``None`` (default, every model of the zoo): the engine's adaptive steps
+        (:data:`symhop.engine.DEFAULT`); a number: a fixed step [s] for simulations and
+        return maps, only for a model that needs one (the commands say so in their
+        output, and refuse ``--rtol``/``--atol``, which a fixed step cannot use).
     t_end : float
         Default simulated time [s].
     description : str
     references : tuple of str
         Where its known answers come from.
+    subsystems : tuple of Subsystem
+        Invariant subsystems whose cycles ``symhop orbit`` analyses too.
+    starts : tuple of StartFamily
+        Families of starting states (``symhop sweep basin``; a region proof's drops).
     source : ModelSource or None
         Set by the loader (see the module docstring); not part of equality.
     """
@@ -164,7 +184,9 @@ class ModelSpec:
     t_end: float = 5.0
     description: str = ""
     references: tuple[str, ...] = ()
-    source: ModelSource | None = field(default=None, compare=False)
+    subsystems: tuple[Subsystem, ...] = ()
+    starts: tuple[StartFamily, ...] = ()
+    source: Source | None = field(default=None, compare=False)
 
     def __post_init__(self) -> None:
         where = f"model {self.name!r}"
@@ -190,6 +212,19 @@ class ModelSpec:
         self._check_state(self.initial({}), "initial({})")
         if self.section is not None:
             self._check_section(self.section)
+        for sub in self.subsystems:
+            for st in sub.states:
+                if st not in self.system.state_names:
+                    raise ModelError(f"{where} subsystem {sub.name!r}: {st!r} is not a state")
+        for fam in self.starts:
+            keys = tuple(self.initial.keys)
+            for k in (*fam.axes, *(k for k, _ in fam.base)):
+                if k not in keys:
+                    raise ModelError(f"{where} start family {fam.name!r}: {k!r} is not a "
+                                     f"key of the initial-state builder ({', '.join(keys)})")
+            if fam.lost is not None and fam.lost[0] not in self.system.state_names:
+                raise ModelError(f"{where} start family {fam.name!r}: lost rule state "
+                                 f"{fam.lost[0]!r} is not a state")
 
     def _check_state(self, x: Any, what: str) -> None:
         arr = np.asarray(x, dtype=float).reshape(-1)
@@ -236,18 +271,57 @@ class ModelSpec:
         return replace(self, system=replace(self.system, params=p),
                        source=self.source_with(overrides))
 
-    def source_with(self, overrides: Mapping[str, float]) -> ModelSource | None:
+    def source_with(self, overrides: Mapping[str, float]) -> Source | None:
         """The source of this spec with ``overrides`` added (``None`` if it has none)."""
-        if self.source is None:
-            return None
-        merged = {**dict(self.source.overrides), **{k: float(v) for k, v in overrides.items()}}
-        return replace(self.source, overrides=tuple(sorted(merged.items())))
+        return None if self.source is None else self.source.with_overrides(overrides)
 
     def initial_state(self, values: Mapping[str, float] | None = None) -> np.ndarray:
         """``initial(values)``, checked."""
         x = np.asarray(self.initial(dict(values or {})), dtype=float).reshape(-1)
         self._check_state(x, "the initial state")
         return x
+
+    # -- what the analyses ask of a model ---------------------------------------------
+    def the_section(self) -> ReturnSection:
+        """The section, or :class:`ModelError` naming the model that has none."""
+        if self.section is None:
+            raise ModelError(f"model {self.name!r} defines no return-map section")
+        return self.section
+
+    def seed(self, values: Mapping[str, float] | None = None) -> np.ndarray:
+        """Newton's start for the cycle: the section's guess, or with ``values`` the
+        initial state they build (the hopper's ``{"height": 3.5}``: a level drop)."""
+        if values:
+            return self.initial_state(values)
+        return np.asarray(self.the_section().guess, dtype=float)
+
+    def section_observer(self, *, terminal: bool = False) -> Observer:
+        """The section as an engine observer (located on the dense output like an
+        event): its crossings in a simulation are the points of the return map (the
+        hopper's apexes)."""
+        s = self.the_section()
+        return state_observer(self.system.state_names, s.state, s.value,
+                              direction=s.direction, modes=s.modes, terminal=terminal,
+                              npar=self.system.npar, name=s.name or "section")
+
+    def observers(self) -> tuple[Observer, ...]:
+        """What ``symhop simulate`` watches along a run of this model: its section
+        (if any); a model adds the limits of its validity (the hopper's small-angle
+        range)."""
+        return () if self.section is None else (self.section_observer(),)
+
+    def start_family(self, name: str | None = None) -> StartFamily:
+        """The start family ``name`` (default: the first), or :class:`ModelError`."""
+        if not self.starts:
+            raise ModelError(f"model {self.name!r} defines no family of starting states "
+                             "(a basin needs one)")
+        if name is None:
+            return self.starts[0]
+        for fam in self.starts:
+            if fam.name == name:
+                return fam
+        raise ModelError(f"model {self.name!r} has no start family {name!r}; known: "
+                         f"{', '.join(f.name for f in self.starts)}")
 
     # -- pickling -------------------------------------------------------------------
     def __reduce__(self) -> tuple[Any, ...]:

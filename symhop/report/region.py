@@ -45,7 +45,7 @@ def _plot(basin, hop, drops_r: float, drop_samples, path: Path) -> None:
     ax, az, ar = fig.add_subplot(grid[0, 0]), fig.add_subplot(grid[0, 1]), \
         fig.add_subplot(grid[1, :])
     ok = basin.outcome == "converged"
-    tt, pp = np.meshgrid(basin.theta, basin.phi, indexing="xy")
+    tt, pp = np.meshgrid(basin.x, basin.y, indexing="xy")
     ax.scatter(tt[ok], pp[ok], s=30, c="tab:green", label="sampled: converges")
     ax.scatter(tt[~ok], pp[~ok], s=30, c="tab:gray", marker="x", label="sampled: does not")
     ax.add_patch(plt.Rectangle((-GOAL_R, -GOAL_R), 2 * GOAL_R, 2 * GOAL_R, fill=False,
@@ -191,7 +191,7 @@ def _hopper(out: Path, progress: Progress) -> tuple:
     """The core S, the drops chained into it, its verification, the plain-simulation
     checks and the sampled basin (for the figure)."""
     from certify.orbit.basin import basin_map
-    from certify.orbit.hopper import analyse_gait
+    from certify.orbit.model import analyse_model
     from certify.region import certify_region, verify_region
     from certify.region.certificate import norm_matrix
     from certify.region.chain import ChainPlan
@@ -203,7 +203,11 @@ def _hopper(out: Path, progress: Progress) -> tuple:
     progress("  hopper: core box and drop chains (ball arithmetic, ~10 minutes)")
     w = HOPPER_HALF
     hopper = build_hopper(controller=make_controller("symhop"))
-    gait = analyse_gait(hopper, check_fd=False, check_step=False, certify=False)
+    from ..models import load_model
+
+    spec = load_model("hopper", {"controller": "symhop"})
+    gait = analyse_model(spec, check_fd=False, check_step=False, certify=False,
+                         subsystems=False)
     y = np.asarray(gait.full.y, dtype=float)
     plan = ChainPlan((3.5, -DROPS_R, -DROPS_R, 0.0, 0.0), (3.5, DROPS_R, DROPS_R, 0.0, 0.0),
                      (1, 1, 1, 1, 1), min_side=0.5)
@@ -216,7 +220,7 @@ def _hopper(out: Path, progress: Progress) -> tuple:
     drop_samples = sample_hopper_region(hopper, y, np.array(plan.lower),
                                         np.array(plan.upper), n=1000)
     progress(f"  sampled basin {BASIN_N}x{BASIN_N} for the figure")
-    basin = basin_map("symhop", gait.full.x, n=BASIN_N, t_end=12.0, progress=False)
+    basin = basin_map(spec, gait.full.x, n=BASIN_N, t_end=12.0, progress=False)
     return hop, hop_ok, hop_why, samples, drop_samples, basin
 
 
@@ -249,13 +253,12 @@ def _hopper_text(hop, hop_ok: bool, hop_why: str, samples, drops) -> str:
         "`symhop verify --merge` checks and joins. Tiles beyond about "
         f"{SECTION_LIMIT:g} rad fail at any width, in under a CPU-second each, before "
         "the flight section (which lies below the first leg's touchdown there; "
-        "`bench/bench_region_drops.py tiles`). Session 4 made "
-        "the enclosures tight where the map is: the set first crosses a flight section "
-        "just above the ground, so a spread of apex heights is no longer a spread of "
-        "phases through the stance (5-D box +-3e-6: image 1.15e-8, true 1.0e-8; before "
-        f"1.9e-6), and the core is {HOPPER_HALF / 2e-6:.0f} times as wide as in session 3 "
-        "(2e-6). What limits r "
-        "now is a drop tile's first return: its touchdown windows decide the legs' "
+        "`bench/bench_region_drops.py tiles`). The enclosures "
+        "are tight where the map is because the set first crosses a flight section just "
+        "above the ground, so a spread of apex heights does not become a spread of phases "
+        "through the stance (5-D box +-3e-6: image 1.15e-8, true 1.0e-8; without the "
+        "section 1.9e-6; `bench/region_diagnosis.py --enclose`). What limits r "
+        "is a drop tile's first return: its touchdown windows decide the legs' "
         "contact statuses on the whole set, which fails for a tile of half-width 1e-3, "
         "and its image is still about 110 w^2 wide in z (true: at most 7.5e-4 w^2) "
         "(`bench/region_diagnosis.py`). At half-width 3e-4, r = 0.3 would take about "
