@@ -171,7 +171,7 @@ def _run_shards(args: argparse.Namespace, problem: Any, y: Any, half: Any, count
                 t: Any, drops: Any) -> int:
     """``--region-shard``: prove the shards (certify.region.shards), one file each; exit
     0 when the core is certified and every shard run here or found is written."""
-    from certify.region.shards import parse_shard, prove_shards
+    from certify.region.shards import Shard, parse_shard, prove_shards, shard_path
 
     indices, count = parse_shard(args.region_shard, args.region_drop_tiles ** 2)
     core, records = prove_shards(problem, list(y - half), list(y + half), counts, t, drops,
@@ -195,9 +195,9 @@ def _run_shards(args: argparse.Namespace, problem: Any, y: Any, half: Any, count
         else:
             print(f"  shard {r['shard']}: {r['proven']} of {r['tiles']} tiles chained into "
                   f"S, {r['seconds']:.0f} s: {r['path']}")
-    if certified:
-        print("  check and merge: symhop verify --merge "
-              + " ".join(r["path"] for r in records))
+    if certified:  # the merge needs every shard's file, those of other runs too
+        print("  check and merge (all shards written): symhop verify --merge "
+              + " ".join(shard_path(args.certificate, Shard(i, count)) for i in range(count)))
     return 0 if certified else 1
 
 
