@@ -30,8 +30,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .chain import ChainPlan, chain_links_inside, chains_tile
+from .chain import ChainPlan, chain_links_inside
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
+from .parts import shard_name, stored_tiling
 from .problems import BoxImage, enclose_box
 from .schema import plan_checked, spec_from_dict, too_large
 from .workers import die_with_parent
@@ -300,7 +301,7 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
             return False, f"chain {k}: {bad}"
     extra = ""
     if drops is not None:
-        part = "the set D" if "shard" not in doc else f"shard {_shard_name(doc)} of the set D"
+        part = "the set D" if "shard" not in doc else f"shard {shard_name(doc)} of the set D"
         extra = (f"; {part}: {len(proven)} of {len(chains)} tiles proven to enter S by "
                  f"chains of up to {max((len(c['links']) for c in proven), default=0)} "
                  "returns, every link recomputed")
@@ -375,20 +376,9 @@ def _stored_chains(doc: dict[str, Any], drops: ChainPlan | None,
         if chains or doc.get("drops_converge"):
             return [], "chains are stored without the set D they cover"
         return [], None
-    if "shard" in doc:  # a shard's chains tile its own grid tiles of D (.shards)
-        from .shards import Shard, shard_covers
-
-        s = doc["shard"]
-        if not (isinstance(s, dict) and set(s) == {"index", "count"} and all(
-                type(s[k]) is int for k in s) and 0 <= s["index"] < s["count"]):
-            return [], "malformed certificate: shard must be {index, count}, 0 <= index < count"
-        why = shard_covers(chains, drops, Shard(s["index"], s["count"]))
-        if why is not None:
-            return [], f"the chains' tiles do not tile shard {_shard_name(doc)}: {why}"
-    else:
-        why = chains_tile(chains, drops.lower, drops.upper)
-        if why is not None:
-            return [], f"the chains' tiles do not tile the set D: {why}"
+    why = stored_tiling(doc, drops, chains)  # D, or a shard's grid tiles of D (.parts)
+    if why is not None:
+        return [], why
     full = [b - a for a, b in zip(drops.lower, drops.upper)]
     for k, c in enumerate(chains):
         if len(c["links"]) > drops.max_links:
@@ -406,8 +396,3 @@ def _stored_chains(doc: dict[str, Any], drops: ChainPlan | None,
     if doc.get("drops_converge") is not (len(proven) == len(chains) > 0):
         return [], "the file's 'drops_converge' field is not the re-derived verdict"
     return proven, None
-
-
-def _shard_name(doc: dict[str, Any]) -> str:
-    s = doc.get("shard") or {}
-    return f"{s.get('index')}/{s.get('count')}"
