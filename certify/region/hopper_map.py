@@ -131,11 +131,8 @@ def hopper_tapes(spec: HopperRegion) -> tuple[HopperTapes, Section]:
 @lru_cache(maxsize=4)
 def touchdown_section(spec: HopperRegion) -> Section:
     """The flight section ``z - z0 - spec.touchdown_section = 0`` (crossed falling)."""
-    from symhop.hopper.model import HopperModel
-
     tapes, _ = hopper_tapes(spec)
-    model = tapes.model
-    assert isinstance(model, HopperModel)
+    model = tapes.model  # the contact physics' model (its named views)
     g = model.s("z") - model.par("z0") - spec.touchdown_section
     return section("touchdown", model.x, model.p, g, tapes.flow_expr(frozenset()))
 
