@@ -42,7 +42,7 @@ from .contacts import (
     LEAVING,
     LEFT,
     WINDOW,
-    HopperTapes,
+    ContactTapes,
     enter_windows,
     stays_positive,
     unproven_legs,
@@ -53,6 +53,9 @@ from .flow import Enclosure, advance
 from .spec import BoxImage, Settings
 
 __all__ = ["HopperRegion", "enclose_hopper_box", "HopperTapes"]
+
+#: the hopper's tapes are a contact system's (the name importers know)
+HopperTapes = ContactTapes
 
 SECTION_COORDS = ("z", "theta", "phi", "thetadot", "phidot")
 
@@ -114,11 +117,12 @@ def hopper_tapes(spec: HopperRegion) -> tuple[HopperTapes, Section]:
     the contact structure; every function of the closed loop is the loop's)."""
     from flint import arb
 
-    from symhop.hopper.model import LEGS, HopperModel
+    from symhop.models.hopper_region import physics
 
-    model = HopperModel(spec.loop.kinematics)
-    tapes = HopperTapes(model.x, model.p, model, spec.loop,
-                        [arb(float(v)) for v in spec.loop.params], LEGS)
+    phys = physics(spec.loop.kinematics)
+    model = phys.model
+    tapes = ContactTapes(phys.x, phys.p, model, spec.loop,
+                         [arb(float(v)) for v in spec.loop.params], phys.contacts, phys.jump)
     flight = tapes.flow_expr(frozenset())
     apex = section("apex", model.x, model.p, model.s("zdot"), flight)
     return tapes, apex
@@ -127,11 +131,8 @@ def hopper_tapes(spec: HopperRegion) -> tuple[HopperTapes, Section]:
 @lru_cache(maxsize=4)
 def touchdown_section(spec: HopperRegion) -> Section:
     """The flight section ``z - z0 - spec.touchdown_section = 0`` (crossed falling)."""
-    from symhop.hopper.model import HopperModel
-
     tapes, _ = hopper_tapes(spec)
-    model = tapes.model
-    assert isinstance(model, HopperModel)
+    model = tapes.model  # the contact physics' model (its named views)
     g = model.s("z") - model.par("z0") - spec.touchdown_section
     return section("touchdown", model.x, model.p, g, tapes.flow_expr(frozenset()))
 

@@ -1,4 +1,4 @@
-"""One contact-window step of the hopper's enclosure (see :mod:`.hopper_map`).
+"""One contact-window step of a return map's enclosure (the hopper's: :mod:`.hopper_map`).
 
 In a step where a leg may change contact the flow is any possible mode's flow; the set
 and its Jacobian advance by the first-order inclusion ``x' in hull f_m``,
@@ -15,7 +15,7 @@ from .contacts import (
     LEFT,
     TOUCHING,
     WINDOW,
-    HopperTapes,
+    ContactTapes,
     enter_windows,
     possible_modes,
     stays_positive,
@@ -45,13 +45,14 @@ def _hull_mat(mats: Sequence[Any]) -> Any:
     return out
 
 
-def window_step(tp: HopperTapes, enc: Enclosure, status: dict[str, str],
+def window_step(tp: ContactTapes, enc: Enclosure, status: dict[str, str],
                 h: float, fresh: frozenset = frozenset()) -> tuple[Enclosure, dict[str, str]]:
     """One window step (module docstring); returns the new enclosure and statuses.
 
-    ``fresh``: legs whose window starts with this step (no point has crossed yet).  If
-    such a leg's window also ends with this step, every point crossed exactly once
-    inside it, so its jump enters with the factor 1 instead of ``[0, 1]``."""
+    ``fresh``: legs whose window starts with this step.  If every point of the box is
+    proven on the starting side of such a leg's guard and its window also ends with this
+    step, every point crossed exactly once inside it, so its jump enters with the factor
+    1 instead of ``[0, 1]``; otherwise with ``[0, 1]``."""
     from flint import arb, arb_mat
 
     from .flow import _split, eye, to_mat
@@ -91,6 +92,10 @@ def window_step(tp: HopperTapes, enc: Enclosure, status: dict[str, str],
     window_legs = [leg for leg in tp.legs if status[leg] in WINDOW]
     v_new, box = assemble([unit] * len(window_legs))
     new_status = _across(tp, status, modes, box)
+    # a fresh leg's jump enters once (factor 1) only if no point of the box had crossed
+    # its guard at the start: proven here on this box, not inherited from the step
+    # before (the box may have been re-wrapped wider since)
+    fresh = frozenset(leg for leg in fresh if _before_guard(tp, status, modes, enc.box, leg))
     once = [leg in fresh and new_status[leg] in (CONTACT, LEFT) for leg in window_legs]
     if any(once):  # the statuses were proven from the [0, 1] box, valid either way
         v_new, box = assemble([arb(1) if o else unit for o in once])
@@ -136,7 +141,7 @@ def _jacobian_apriori(jac: Any, amat: Any, jumps: Sequence[Any], span: Any) -> A
     raise CrossingError("no a priori enclosure of the Jacobian in a contact window")
 
 
-def _check_transversal(tp: HopperTapes, status: dict[str, str], modes: Sequence[frozenset],
+def _check_transversal(tp: ContactTapes, status: dict[str, str], modes: Sequence[frozenset],
                        bx: Sequence[Any]) -> None:
     """Every possible mode crosses each window leg's guard the right way on ``bx``
     (touchdown: falling in the air, compressing in contact; lift-off: the reverse)."""
@@ -153,7 +158,7 @@ def _check_transversal(tp: HopperTapes, status: dict[str, str], modes: Sequence[
                                     f"in mode {sorted(m) or 'flight'}")
 
 
-def _across(tp: HopperTapes, status: dict[str, str], modes: Sequence[frozenset],
+def _across(tp: ContactTapes, status: dict[str, str], modes: Sequence[frozenset],
             box: Sequence[Any]) -> dict[str, str]:
     """The statuses after the step: a leg leaves its window when every point is across
     (no point can be on the other side) and strictly inside its new domain under every
@@ -169,11 +174,20 @@ def _across(tp: HopperTapes, status: dict[str, str], modes: Sequence[frozenset],
     return out
 
 
+def _before_guard(tp: ContactTapes, status: dict[str, str], modes: Sequence[frozenset],
+                  box: Sequence[Any], leg: str) -> bool:
+    """Every point of ``box`` is on the starting side of ``leg``'s guard: above the
+    ground for a touchdown, compressed under every possible law for a lift-off."""
+    if status[leg] == TOUCHING:
+        return bool(value(tp.guard(frozenset(), leg)[0], box, tp.params) > 0)
+    return all(value(tp.guard(m, leg)[0], box, tp.params) > 0 for m in modes if leg in m)
+
+
 def _disjoint() -> Any:
     raise CrossingError("disjoint enclosures in a contact window: arithmetic error")
 
 
-def _saltations(tp: HopperTapes, status: dict[str, str], modes: Sequence[frozenset],
+def _saltations(tp: ContactTapes, status: dict[str, str], modes: Sequence[frozenset],
                 box: Sequence[Any]) -> list[Any]:
     """``S_i - I`` enclosures, one hull per leg in a window, over all mode pairs that
     differ by that leg (``f_after - f_before`` over the box)."""

@@ -97,6 +97,7 @@ def verify_data(data: object, standalone: bool = False, where: str = "certificat
     functions = {f: {m: Poly.from_json(system.nx, p) for m, p in per.items()}
                  for f, per in data["functions"].items()}
     conds: dict[str, Condition] = {}
+    # only a file that passed the schema loads the searches (scipy): a refusal is quick
     from ..decide.single import Settings
 
     rebuilt, why = (None, "") if standalone else rebuild(data.get("origin"), trust_model)
