@@ -45,13 +45,13 @@ def _cpu() -> float:
 
 def tiles(centres: list[float], widths: list[float], links: int, proven_width: float,
           proven_cost: float) -> None:
-    from certify.orbit.hopper import analyse_gait
+    from certify.orbit.model import analyse_model
     from certify.region.chain import chain_task
     from certify.region.hopper_map import HopperRegion
-    from symhop.hopper import build_hopper, make_controller
+    from symhop.models import load_model
 
-    hopper = build_hopper(controller=make_controller("symhop"))
-    gait = analyse_gait(hopper, check_fd=False, check_step=False, certify=False)
+    gait = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
+                         check_step=False, certify=False)
     y = np.asarray(gait.full.y, dtype=float)
     region = [(v - CORE, v + CORE) for v in y]
     spec = HopperRegion()
