@@ -193,6 +193,63 @@ def _exact_sign(v: Any) -> int | None:
     return None
 
 
+def _fraction_op(op: int, args: Sequence[Fraction]) -> Fraction | None:
+    """``op`` on exact rationals where it is a field operation (``None``: it is not, or
+    it is undefined there)."""
+    import casadi as ca
+
+    try:
+        if op == ca.OP_NEG:
+            return -args[0]
+        if op == ca.OP_SQ:
+            return args[0] * args[0]
+        if op == ca.OP_TWICE:
+            return args[0] + args[0]
+        if op == ca.OP_ASSIGN:
+            return args[0]
+        if op == ca.OP_ADD:
+            return args[0] + args[1]
+        if op == ca.OP_SUB:
+            return args[0] - args[1]
+        if op == ca.OP_MUL:
+            return args[0] * args[1]
+        if op == ca.OP_DIV and args[1] != 0:
+            return args[0] / args[1]
+        if op == ca.OP_INV and args[0] != 0:
+            return 1 / args[0]
+        if (op in (ca.OP_POW, ca.OP_CONSTPOW) and args[1].denominator == 1
+                and 0 <= args[1] <= 64):
+            return args[0] ** int(args[1])
+    except (ZeroDivisionError, OverflowError):
+        return None
+    return None
+
+
+def _disagreement(d: float, e: Any, polynomial: bool) -> str | None:
+    """Why the double ``d`` and the exact value ``e`` (a ``Fraction`` or a sympy number)
+    of one parameter-only node are not one reading of the same number, or ``None``."""
+    import math
+
+    import sympy
+
+    shown = e if isinstance(e, Fraction) else e.evalf(17)
+    if not math.isfinite(d):
+        return f"is {d} in CasADi's doubles (exactly: {shown})"
+    if not isinstance(e, Fraction):
+        if e.is_real is False or e.is_finite is False or e.has(sympy.nan, sympy.zoo):
+            return f"is {shown} exactly, not a finite real (doubles: {d!r})"
+        if complex(e.evalf(30)).imag != 0:
+            return f"is {shown} exactly, not real (doubles: {d!r})"
+    s = _exact_sign(e)
+    if s is None or s != _sign(d):
+        return f"has another sign in doubles ({d!r}) than exactly ({shown})"
+    if not polynomial:
+        ref = float(e) if isinstance(e, Fraction) else float(complex(e.evalf(30)).real)
+        if abs(d - ref) > FLOAT_AGREEMENT * max(abs(d), abs(ref)):
+            return f"is {d!r} in doubles and {shown} exactly"
+    return None
+
+
 def check_parameter_values(expr: Any, x: Any, p: Any, param_values: Sequence[float],
                            what: str) -> None:
     """Raise ``ValueError`` naming ``what`` if a value computed from parameters and
@@ -206,10 +263,9 @@ def check_parameter_values(expr: Any, x: Any, p: Any, param_values: Sequence[flo
     (``(1e16 + 1) - 1e16 - 1/2``).  A polynomial extracted through such a value would be
     another function than the one the model computes, so it is refused: every
     parameter-only node is evaluated both ways (CasADi's own operation on doubles, and
-    exactly) and must give a finite double, a real exact value of the same sign, and,
-    after a non-polynomial operation, agree to :data:`FLOAT_AGREEMENT`.  A ``-0.0``
-    read by ``copysign`` or ``atan2`` is refused outright.
-    """
+    exactly) and must give a finite double, a real exact value of the same sign and,
+    after a non-polynomial operation, agree to :data:`FLOAT_AGREEMENT` (:func:`
+    _disagreement`); a ``-0.0`` read by ``copysign`` or ``atan2`` is refused outright."""
     import math
 
     import casadi as ca
@@ -231,33 +287,6 @@ def check_parameter_values(expr: Any, x: Any, p: Any, param_values: Sequence[flo
                           "the certificate would be about another function than the "
                           "model's floating-point one)")
 
-    def fraction_op(op: int, args: Sequence[Fraction]) -> Fraction | None:
-        try:
-            if op == ca.OP_NEG:
-                return -args[0]
-            if op == ca.OP_SQ:
-                return args[0] * args[0]
-            if op == ca.OP_TWICE:
-                return args[0] + args[0]
-            if op == ca.OP_ASSIGN:
-                return args[0]
-            if op == ca.OP_ADD:
-                return args[0] + args[1]
-            if op == ca.OP_SUB:
-                return args[0] - args[1]
-            if op == ca.OP_MUL:
-                return args[0] * args[1]
-            if op == ca.OP_DIV and args[1] != 0:
-                return args[0] / args[1]
-            if op == ca.OP_INV and args[0] != 0:
-                return 1 / args[0]
-            if (op in (ca.OP_POW, ca.OP_CONSTPOW) and args[1].denominator == 1
-                    and 0 <= args[1] <= 64):
-                return args[0] ** int(args[1])
-        except (ZeroDivisionError, OverflowError):
-            return None
-        return None
-
     def node(op: int, args: Sequence[Any]) -> Any:
         if any(a is state for a in args):
             return state
@@ -274,7 +303,7 @@ def check_parameter_values(expr: Any, x: Any, p: Any, param_values: Sequence[flo
         exacts = [a[1] for a in args]
         e: Any = None
         if all(isinstance(v, Fraction) for v in exacts):
-            e = fraction_op(op, exacts)
+            e = _fraction_op(op, exacts)
         polynomial = e is not None and (op in poly_unary or op in poly_binary
                                         or op in (ca.OP_DIV, ca.OP_INV, ca.OP_POW,
                                                   ca.OP_CONSTPOW))
@@ -285,22 +314,9 @@ def check_parameter_values(expr: Any, x: Any, p: Any, param_values: Sequence[flo
             e = sympy.sympify(fn(*sargs))
             if e.is_Rational:
                 e = Fraction(int(e.p), int(e.q))
-        shown = e if isinstance(e, Fraction) else e.evalf(17)
-        if not math.isfinite(d):
-            raise refuse(op, f"is {d} in CasADi's doubles (exactly: {shown})")
-        if not isinstance(e, Fraction):
-            if e.is_real is False or e.is_finite is False or e.has(sympy.nan, sympy.zoo):
-                raise refuse(op, f"is {shown} exactly, not a finite real (doubles: {d!r})")
-            num = complex(e.evalf(30))
-            if num.imag != 0:
-                raise refuse(op, f"is {shown} exactly, not real (doubles: {d!r})")
-        s = _exact_sign(e)
-        if s is None or s != _sign(d):
-            raise refuse(op, f"has another sign in doubles ({d!r}) than exactly ({shown})")
-        if not polynomial:
-            ref = float(e) if isinstance(e, Fraction) else float(complex(e.evalf(30)).real)
-            if abs(d - ref) > FLOAT_AGREEMENT * max(abs(d), abs(ref)):
-                raise refuse(op, f"is {d!r} in doubles and {shown} exactly")
+        why = _disagreement(d, e, polynomial)
+        if why is not None:
+            raise refuse(op, why)
         return (d, e)
 
     unary = {op: (lambda a, op=op: node(op, [a])) for op in SYMPY_OPS.unary}
