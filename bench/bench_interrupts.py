@@ -62,8 +62,8 @@ def main() -> int:
             bad += len(done) - ok
             print(f"symhop {title}: {ok} of {len(done)} exit 130 with one line and the "
                   f"earlier output byte-identical (moments in [{window.ready:.2f}, "
-                  f"{window.commit:.2f}) s; {late} drawn after the run had written it, not "
-                  "counted)")
+                  f"{window.commit:.2f}) s; {late} drawn after the run had written it or "
+                  "before its handler existed, not counted)")
             for t in done:
                 if not t.ok:
                     print(f"  at {t.delay:.3f} s: exit {t.code}, intact {t.intact}, "

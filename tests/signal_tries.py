@@ -69,6 +69,7 @@ class Try:
     stderr: str
     intact: bool  # the earlier output byte-identical, no stray file beside it
     late: bool  # the output was replaced before the signal was sent: not a try
+    early: bool = False  # killed before Python's handler existed, output intact: not a try
 
     @property
     def ok(self) -> bool:
@@ -122,21 +123,25 @@ def one_try(argv: Sequence[str], output: Path, cwd: Path, delay: float) -> Try:
     late = (not intact and _changed_at(output) <= sent
             and (proc.returncode in (0, -signal.SIGINT) and err == ""
                  or "it had written" in err))
-    return Try(delay, proc.returncode, err, intact, late)
+    # the interpreter was still starting (slower than the calibrated `--version` under
+    # load): the default action killed it before symhop's handler was installed, and
+    # nothing had been written; no Python program can answer such a signal
+    early = intact and proc.returncode == -signal.SIGINT and err == ""
+    return Try(delay, proc.returncode, err, intact, late, early)
 
 
 def tries(argv: Sequence[str], output: Path, cwd: Path, n: int,
           seed: int = 0) -> tuple[Window, list[Try], int]:
     """``n`` tries at moments drawn uniformly in the calibrated window, and how many
     more were drawn and not counted because the signal came after the output was in
-    place (:attr:`Try.late`)."""
+    place (:attr:`Try.late`) or before symhop's handler existed (:attr:`Try.early`)."""
     window = calibrate(argv, output, cwd)
     rng = random.Random(seed)
     done: list[Try] = []
     late = 0
     while len(done) < n and late < 3 * n:
         one = one_try(argv, output, cwd, rng.uniform(window.ready, window.commit))
-        if one.late:
+        if one.late or one.early:
             late += 1
         else:
             done.append(one)
