@@ -311,9 +311,8 @@ def read_bounded(path: str | os.PathLike[str], what: str = "file",
 
     The file is opened without blocking (a FIFO would wait for a writer forever) and
     checked on the open descriptor (nothing can be swapped in between); a device such
-    as ``/dev/zero`` is refused, not read until memory runs out.  The rule of the SOS
-    cache's entries (:func:`certify.sos.cache.read_entry`, which reads with
-    ``follow=False``).
+    as ``/dev/zero`` is refused, not read until memory runs out.  The SOS cache reads
+    its entries with it (``follow=False``).
     """
     name = f"{what} {os.fspath(path)}"
     flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0)

@@ -187,7 +187,7 @@ def test_a_fifo_a_link_or_a_huge_file_is_a_miss_with_a_note(tmp_path, monkeypatc
     cache.path(keys[2]).write_text(json.dumps({"format": cache_mod.FORMAT, "key": keys[2]}))
     os.symlink(cache.path(keys[2]), cache.path(keys[3]))
     monkeypatch.setattr(cache_mod, "MAX_ENTRY_BYTES", 10)
-    assert "not a regular file" in _load_in_time(cache, keys[0])
+    assert "a FIFO (named pipe), not a file" in _load_in_time(cache, keys[0])
     assert "symbolic link" in _load_in_time(cache, keys[1])
     assert "larger than" in _load_in_time(cache, keys[2])
     assert "symbolic link" in _load_in_time(cache, keys[3])

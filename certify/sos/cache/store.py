@@ -41,7 +41,6 @@ import functools
 import hashlib
 import json
 import os
-import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Mapping, Union
@@ -111,37 +110,13 @@ MAX_ENTRY_BYTES = 64 * 2**20
 
 
 def read_entry(path: Path) -> bytes:
-    """The bytes of ``path`` if it is a regular file of at most :data:`MAX_ENTRY_BYTES`.
+    """The bytes of ``path`` if it is a regular file of at most :data:`MAX_ENTRY_BYTES`,
+    read by symhop's one bounded reader (:func:`symhop.io.read_bounded`) without
+    following a symbolic link: an ``OSError`` saying what it is otherwise (``errno``
+    ``ENOENT`` when there is nothing)."""
+    from symhop.io import read_bounded
 
-    Opened without following a symbolic link and without blocking (a FIFO would wait for
-    a writer forever, ``/dev/zero`` never ends), then checked on the open descriptor, so
-    nothing can be swapped in between.  ``OSError`` saying what it is otherwise
-    (``FileNotFoundError`` when there is nothing).
-    """
-    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
-    try:
-        fd = os.open(path, flags)
-    except OSError as exc:
-        if exc.errno == errno.ELOOP:
-            raise OSError(exc.errno, "a symbolic link, not followed") from None
-        raise
-    try:
-        info = os.fstat(fd)
-        if not stat.S_ISREG(info.st_mode):
-            raise OSError(errno.EINVAL, "not a regular file")
-        if info.st_size > MAX_ENTRY_BYTES:
-            raise OSError(errno.EFBIG, f"larger than {MAX_ENTRY_BYTES >> 20} MiB")
-        chunks: list[bytes] = []
-        size = 0
-        while size <= MAX_ENTRY_BYTES:  # the size may have grown since fstat
-            chunk = os.read(fd, 1 << 20)
-            if not chunk:
-                return b"".join(chunks)
-            chunks.append(chunk)
-            size += len(chunk)
-        raise OSError(errno.EFBIG, f"larger than {MAX_ENTRY_BYTES >> 20} MiB")
-    finally:
-        os.close(fd)
+    return read_bounded(path, "cache entry", MAX_ENTRY_BYTES, follow=False)
 
 
 @dataclass
@@ -200,11 +175,12 @@ class ClaimCache:
         path = self.path(key)
         try:
             text = read_entry(path).decode("utf-8")
-        except FileNotFoundError:
-            return "absent"
-        except (OSError, UnicodeDecodeError) as exc:
-            return self._bad(path, f"unreadable ({exc.strerror or exc})"
-                             if isinstance(exc, OSError) else f"unreadable ({exc})")
+        except OSError as exc:
+            if exc.errno == errno.ENOENT:
+                return "absent"
+            return self._bad(path, f"unreadable ({exc})")
+        except UnicodeDecodeError as exc:
+            return self._bad(path, f"unreadable ({exc})")
         try:
             entry = json.loads(text)
         except (ValueError, RecursionError) as exc:
