@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import Any, Sequence
@@ -223,17 +224,18 @@ def system_tapes(loop: HybridLoop) -> SystemTapes:
     domains = []
     for m, ndom in zip(loop.modes, loop.domains):
         f = loop.function(f"flow:{m}")(x, p)
-        tag = m
+        tag = _c_name(m)
         events = []
         for name, source, target in loop.guards:
             if source != m:
                 continue
-            sg = section(f"{tag}_{name}", x, p, loop.function(f"guard:{name}")(x, p), f)
+            gtag = f"{tag}_{_c_name(name)}"
+            sg = section(gtag, x, p, loop.function(f"guard:{name}")(x, p), f)
             reset = dreset = None
             if any(k == f"reset:{name}" for k, _ in loop.functions):
                 r = ca.densify(loop.function(f"reset:{name}")(x, p))
-                reset = Tape(ca.Function(f"{tag}_{name}_R", [x, p], [r]))
-                dreset = Tape(ca.Function(f"{tag}_{name}_DR", [x, p],
+                reset = Tape(ca.Function(f"{gtag}_R", [x, p], [r]))
+                dreset = Tape(ca.Function(f"{gtag}_DR", [x, p],
                                           [ca.vec(ca.densify(ca.jacobian(r, x)))]))
             events.append(EventTapes(name, sg, target, reset, dreset))
         if sec_modes is None or m in sec_modes:
@@ -245,6 +247,14 @@ def system_tapes(loop: HybridLoop) -> SystemTapes:
             for i in range(ndom))))
     return SystemTapes(modes, tuple(domains), j, float(value),
                        tuple(arb(float(v)) for v in loop.params))
+
+
+def _c_name(name: str) -> str:
+    """``name`` as a valid CasADi function name (letters, digits, single underscores):
+    guard names such as ``touchdown:l1`` become ``touchdown_l1``; tapes are named for
+    messages only, so a clash of two names is harmless."""
+    out = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9]", "_", name)).strip("_")
+    return out if out[:1].isalpha() else f"m_{out}"
 
 
 def start_mode(tp: SystemTapes, box: Sequence[Any]) -> str:
