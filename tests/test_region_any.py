@@ -169,3 +169,23 @@ def test_rimless_wheel_closed_form_basin_is_certified(alpha, gamma):
                          progress=False, drops=plan)
     assert res.certified and res.drops_ok
     assert spec.centre[0] + plan.lower[0] > 0  # v > 0: w > w_min
+
+
+def test_compiled_and_arb_backends_enclose_the_same_compass_gait_map():
+    """The compiled interval C and the arb tapes replay one CasADi graph: both enclose
+    the map over one box (their enclosures overlap, and each contains float returns)."""
+    from dataclasses import replace
+
+    model, fp, spec = _problem("compass_gait")
+    box = [ball_of(-1e-6, 1e-6)] * len(spec.centre)
+    a = enclose_hybrid_box(spec, box)
+    c_spec = replace(spec, settings=replace(spec.settings, backend="compiled"))
+    c = enclose_hybrid_box(c_spec, box)
+    for u, v in zip(a.image, c.image):
+        assert u.overlaps(v)
+        assert float(v.rad()) <= 2 * float(u.rad()) + 1e-15
+    assert a.time.overlaps(c.time)
+    k = len(box)
+    chk = sample_enclosures(model, spec.centre, spec.basis,
+                            _stored([(-1e-6, 1e-6)] * k, c), n=100)
+    assert chk.failed == 0 and chk.n == chk.inside == 100

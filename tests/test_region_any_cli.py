@@ -70,3 +70,30 @@ def test_rimless_wheel_outer_set_chained(tmp_path):
 def test_bad_outer_set_exits_2(extra, message, capsys):
     assert main(["orbit", "--model", "rimless_wheel", "--certify-region", *extra]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_the_certificate_names_its_backend_and_verify_needs_the_same_interval_code(
+        tmp_path, capsys):
+    cert = tmp_path / "w.json"
+    code, _ = _run("rimless_wheel", cert, "--region-half", "0.01", "--region-boxes", "4")
+    assert code == 0
+    from certify.region.compiled.library import code_digest
+
+    doc = json.loads(cert.read_text())
+    assert doc["problem"]["backend"] == "compiled"
+    assert doc["problem"]["interval_code"] == code_digest()
+    doc["problem"]["interval_code"] = "0" * 64  # made by other interval code
+    cert.write_text(json.dumps(doc))
+    capsys.readouterr()
+    assert main(["verify", str(cert)]) == 1
+    assert "not this symhop's interval code" in capsys.readouterr().out
+
+
+def test_the_arb_backend_certifies_the_same_box_and_its_file_names_no_interval_code(tmp_path):
+    cert = tmp_path / "w.json"
+    code, out = _run("rimless_wheel", cert, "--region-half", "0.01", "--region-boxes", "4",
+                     "--region-backend", "arb")
+    assert code == 0 and out["certified"], out
+    problem = json.loads(cert.read_text())["problem"]
+    assert "backend" not in problem and "interval_code" not in problem
+    assert main(["verify", str(cert)]) == 0

@@ -77,14 +77,17 @@ def test_a_compiled_lohner_step_agrees_with_the_arb_step_and_is_not_wider():
     assert all(b.is_finite() for b in box_s)
 
 
-def test_a_set_whose_centre_point_is_outside_its_box_is_refused():
+def test_a_set_whose_centre_is_outside_its_box_is_stepped_from_their_union_as_in_arb():
     from dataclasses import replace
-
-    from certify.region.taylor import StepError
 
     field, _ = _vdp()
     cf = compile_flow(field)
     enc = start([arb(2.0, 1e-4), arb(0.0, 1e-4)])
-    moved = replace(enc, box=(arb(3.0, 1e-4), arb(0.0, 1e-4)))
-    with pytest.raises(StepError, match="centre point of the set is not inside its box"):
-        advance(cf, moved, [arb(1.0)], 0.1, 12)
+    moved = replace(enc, box=(arb(2.0005, 1e-4), arb(0.0, 1e-4)))  # the centre 2.0 is outside
+    params = [arb(1.0)]
+    c = advance(cf, moved, params, 0.05, 12)
+    a = arb_advance(field, moved, params, float(c.h.mid()), 12)
+    # the variational step's a priori enclosure covers the centre's point and the box
+    first = c.box_step.at(arb(0))
+    assert first[0].contains(arb(2.0)) and first[0].contains(arb(2.0005, 1e-4))
+    assert all(u.overlaps(v) for u, v in zip(a.end().box, c.end().box))

@@ -41,6 +41,9 @@ class Vectorfield:
     f: Tape  # (x, p) -> f
     ext: Tape  # ((x, vec V), p) -> (f, vec(Df V)); vec is column-major
     jac: Tape  # (x, p) -> Df (dense, column-major)
+    #: the same ``f`` and ``ext`` compiled to interval C
+    #: (:class:`certify.region.compiled.flow.CompiledVectorfield`); ``None``: arb tapes
+    compiled: Any = None
 
 
 def vectorfield(name: str, x: ca.SX, p: ca.SX, f: ca.SX) -> Vectorfield:
@@ -225,13 +228,11 @@ class Advance:
         return [_intersect(a, b) for a, b in zip(mv, ys[:n])], jac
 
     def end(self) -> Enclosure:
-        import numpy as np
 
         n, enc = self.before.n, self.before
         pt, ja = self._w(self.h)
         base, local = _split(pt)
-        q, _ = np.linalg.qr(_floats(ja))
-        frame = _point(q)
+        frame = _point(_frame(_floats(ja), enc.error))
         inv = frame.inv()
         error = (inv * ja) * enc.error + inv * local
         out = Enclosure(enc.t + self.h, base, frame, error, enc.deviation, ())
@@ -239,6 +240,28 @@ class Advance:
         ys = self.box_step.at(self.h)[:n]
         box = tuple(_intersect(a, b) for a, b in zip(box, ys))
         return Enclosure(out.t, base, frame, error, enc.deviation, box)
+
+
+def _frame(m: Any, error: Any) -> Any:
+    """The next frame ``A'``: the orthogonal factor of ``mid(J A)`` with its columns
+    taken in decreasing order of the error they carry (the norm of column ``j`` times
+    the magnitude of row ``j`` of ``E``), Lohner's QR method.
+
+    Plain QR keeps the first column's direction exactly and folds the others' errors
+    into the triangular factor; on a strongly non-normal flow (the hopper in four-leg
+    stance at 0.3 rad: ``d thetaddot / dz = -9.2e3``) that wraps the large errors every
+    step, and a 1e-6 drop tile there grew to 1.2 rad/s in 11 ms (the float
+    sensitivity is 20).  Sorted, the set's largest error directions are kept and the
+    same tile returns to the apex 1e-5 wide.  Any orthogonal ``A'`` is sound: the error
+    is re-expressed with the rigorous inverse ``A'^-1`` of the exact point matrix."""
+    import numpy as np
+
+    n = m.shape[0]
+    carried = np.array([sum(float(abs(error[i, j]).upper()) for j in range(error.ncols()))
+                        for i in range(n)])
+    order = np.argsort(-(np.linalg.norm(m, axis=0) * carried), kind="stable")
+    q, _ = np.linalg.qr(m[:, order])
+    return q
 
 
 def _intersect(a: Any, b: Any) -> Any:
@@ -255,7 +278,13 @@ def advance(field: Vectorfield, enc: Enclosure, params: Sequence[Any], h: float,
     The variational step starts from the box joined with the centre's ball: the
     mean-value term ``J A E_p`` of the centre needs ``J`` on the segment from the exact
     point ``C[:, 0]`` to the true centre, which lies in that ball but not necessarily in
-    the box (the box is intersected with the direct Taylor enclosure of the set)."""
+    the box (the box is intersected with the direct Taylor enclosure of the set).
+
+    A field with :attr:`Vectorfield.compiled` makes both steps in compiled interval C
+    (:meth:`certify.region.compiled.flow.CompiledVectorfield.advance`, the same
+    contract)."""
+    if field.compiled is not None:
+        return field.compiled.advance(enc, params, h, order)  # type: ignore[no-any-return]
     n = field.n
     m = [enc.base[i, 0] for i in range(n)]
     start = [b if b.contains(c) else b.union(c) for b, c in zip(enc.box, enc.center)]

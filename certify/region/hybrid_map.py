@@ -26,25 +26,24 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from dataclasses import dataclass, replace
-from functools import lru_cache
 from typing import Any, Sequence
 
 import casadi as ca
 import numpy as np
 
-from .crossing import Crossing, CrossingError, section
-from .events import EventTapes, ModeTapes, after_event, lohner_start, to_next_event
-from .flow import mat_vec, vectorfield
+from .crossing import Crossing, CrossingError
+from .events import after_event, lohner_start, to_next_event
+from .flow import mat_vec
 from .jordan import region_chart
 from .spec import BoxImage, Settings
-from .tape import Tape
+from .system_tapes import SECTION_EVENT, SystemTapes, start_mode, system_tapes
 
-__all__ = ["HybridLoop", "HybridRegion", "SystemTapes", "enclose_hybrid_box", "hybrid_loop",
-           "system_tapes", "region_chart", "SECTION_EVENT"]
+__all__ = ["DEFAULT_SETTINGS", "HybridLoop", "HybridRegion", "SystemTapes",
+           "enclose_hybrid_box", "hybrid_loop", "system_tapes", "region_chart", "SECTION_EVENT"]
 
-SECTION_EVENT = "<poincare section>"  # not a valid guard name of any model in the zoo
+#: the enclosure settings of a problem unless given others
+DEFAULT_SETTINGS = Settings(order=12, h0=0.05, tol=1e-14)
 MAX_EVENTS = 1000  # events of one passage a certificate may ask for
 
 
@@ -124,7 +123,7 @@ class HybridRegion:
     origin: str
     centre: tuple[float, ...]
     basis: tuple[tuple[float, ...], ...]
-    settings: Settings = Settings(order=12, h0=0.05, tol=1e-14)
+    settings: Settings = DEFAULT_SETTINGS
     max_events: int = 40
     events: tuple[str, ...] = ()
     kind: str = "hybrid"
@@ -194,79 +193,8 @@ class HybridRegion:
         return {"kind": self.kind, "origin": json.loads(self.origin), "digest": self.digest,
                 "chart": list(self.chart), "centre": [v.hex() for v in self.centre],
                 "basis": [[v.hex() for v in r] for r in self.basis],
-                "order": self.settings.order, "h0": self.settings.h0,
-                "tol": self.settings.tol, "max_events": self.max_events,
+                **self.settings.as_dict(), "max_events": self.max_events,
                 "events": list(self.events)}
-
-
-@dataclass(frozen=True)
-class SystemTapes:
-    """Ball-arithmetic tapes of a hybrid loop and its section."""
-
-    modes: dict[str, ModeTapes]
-    domains: tuple[tuple[str, tuple[Tape, ...]], ...]  # in the system's mode order
-    state: int  # the section's state x_j
-    value: float
-    params: tuple[Any, ...]  # arb of the model's double parameters (exact)
-
-
-@lru_cache(maxsize=16)
-def system_tapes(loop: HybridLoop) -> SystemTapes:
-    """The tapes of ``loop``, built once per process."""
-    from flint import arb
-
-    nx, npar = len(loop.state_names), len(loop.params)
-    j, value, direction, sec_modes = loop.section
-    x, p = ca.SX.sym("x", nx), ca.SX.sym("p", npar)
-    sign = 1.0 if direction == "falling" else -1.0
-    sigma = sign * (x[j] - value)
-    modes: dict[str, ModeTapes] = {}
-    domains = []
-    for m, ndom in zip(loop.modes, loop.domains):
-        f = loop.function(f"flow:{m}")(x, p)
-        tag = _c_name(m)
-        events = []
-        for name, source, target in loop.guards:
-            if source != m:
-                continue
-            gtag = f"{tag}_{_c_name(name)}"
-            sg = section(gtag, x, p, loop.function(f"guard:{name}")(x, p), f)
-            reset = dreset = None
-            if any(k == f"reset:{name}" for k, _ in loop.functions):
-                r = ca.densify(loop.function(f"reset:{name}")(x, p))
-                reset = Tape(ca.Function(f"{gtag}_R", [x, p], [r]))
-                dreset = Tape(ca.Function(f"{gtag}_DR", [x, p],
-                                          [ca.vec(ca.densify(ca.jacobian(r, x)))]))
-            events.append(EventTapes(name, sg, target, reset, dreset))
-        if sec_modes is None or m in sec_modes:
-            events.append(EventTapes(SECTION_EVENT, section(f"{tag}_section", x, p, sigma, f),
-                                     "", is_section=True))
-        modes[m] = ModeTapes(m, vectorfield(tag, x, p, f), tuple(events))
-        domains.append((m, tuple(
-            Tape(ca.Function(f"{tag}_dom{i}", [x, p], [loop.function(f"domain:{m}:{i}")(x, p)]))
-            for i in range(ndom))))
-    return SystemTapes(modes, tuple(domains), j, float(value),
-                       tuple(arb(float(v)) for v in loop.params))
-
-
-def _c_name(name: str) -> str:
-    """``name`` as a valid CasADi function name (letters, digits, single underscores):
-    guard names such as ``touchdown:l1`` become ``touchdown_l1``; tapes are named for
-    messages only, so a clash of two names is harmless."""
-    out = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9]", "_", name)).strip("_")
-    return out if out[:1].isalpha() else f"m_{out}"
-
-
-def start_mode(tp: SystemTapes, box: Sequence[Any]) -> str:
-    """The first mode whose domain holds every point of ``box``, every earlier mode's
-    domain proven to exclude every point (the float engine's ``mode_of``)."""
-    for name, hs in tp.domains:
-        vals = [h(list(box), tp.params)[0][0] for h in hs]
-        if all(v > 0 for v in vals):
-            return name
-        if not any(v < 0 for v in vals):
-            raise CrossingError(f"the set straddles the domain of mode {name!r}")
-    raise CrossingError("the set lies in no mode's domain")
 
 
 def passage(tp: SystemTapes, enc: Any, mode: str, s: Settings, max_events: int
@@ -368,7 +296,7 @@ def _halves(box: Sequence[Any]) -> list[list[Any]]:
 def _enclose_one(spec: HybridRegion, box: Sequence[Any]) -> tuple[BoxImage, tuple[str, ...]]:
     from flint import arb_mat
 
-    tp = system_tapes(spec.loop)
+    tp = system_tapes(spec.loop, spec.settings.backend)
     k, j = len(spec.centre), tp.state
     if len(box) != k:
         raise ValueError(f"a box of {k} coordinates, got {len(box)}")

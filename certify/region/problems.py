@@ -74,8 +74,7 @@ class VanDerPol:
 
     def as_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "origin": json.loads(self.origin), "digest": self.digest,
-                "t_min": self.t_min, "order": self.settings.order, "h0": self.settings.h0,
-                "tol": self.settings.tol}
+                "t_min": self.t_min, **self.settings.as_dict()}
 
 
 @lru_cache(maxsize=8)

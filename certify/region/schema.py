@@ -55,6 +55,26 @@ def _number(d: dict[str, Any], key: str, integer: bool = False) -> float:
     return v
 
 
+def _backend(d: dict[str, Any]) -> str:
+    """The file's backend (absent: ``arb``); a compiled one only with this symhop's own
+    interval code (verify recomputes with the code the proof was made with)."""
+    from .spec import BACKENDS
+
+    backend = d.get("backend", "arb")
+    if backend not in BACKENDS:
+        raise ValueError(f"problem.backend must be one of {', '.join(BACKENDS)}, got "
+                         f"{backend!r}")
+    if backend == "compiled":
+        from .compiled.library import code_digest
+
+        mine = code_digest()
+        if d.get("interval_code") != mine:
+            raise ValueError(f"problem.interval_code {str(d.get('interval_code'))[:16]}... is "
+                             f"not this symhop's interval code {mine[:16]}...: verify "
+                             "recomputes only with the code the proof was made with")
+    return str(backend)
+
+
 def spec_from_dict(d: dict[str, Any], trust_model: bool = False) -> Any:
     """The problem the file's ``problem`` names, bound to its model: the settings within
     :data:`LIMITS`, the model rebuilt from the origin (:func:`.binding.rebuild`) and its
@@ -67,7 +87,7 @@ def spec_from_dict(d: dict[str, Any], trust_model: bool = False) -> Any:
     if kind not in ("van_der_pol", "hopper", "hybrid"):
         raise ValueError(f"unknown problem kind {kind!r}")
     settings = Settings(int(_number(d, "order", integer=True)), float(_number(d, "h0")),
-                        float(_number(d, "tol")))
+                        float(_number(d, "tol")), _backend(d))
     if not isinstance(d.get("origin"), dict) or not isinstance(d.get("digest"), str):
         raise ValueError("problem.origin must be an object and problem.digest a string")
     model = rebuild(d["origin"], trust_model)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+from dataclasses import replace
 from typing import Any
 
 __all__ = ["add_hybrid_options", "check_hybrid_args", "hybrid_problem", "hybrid_samples",
@@ -22,6 +23,11 @@ def add_hybrid_options(g: Any, positive: Any) -> None:
                    help="any model but the hopper: half-width of S in the coordinates z, "
                         "y = y* + L z (y the section's chart, L the real Jordan basis of the "
                         "float Jacobian; S is a parallelepiped in y; default 1e-4)")
+    g.add_argument("--region-backend", choices=("compiled", "arb"), default="compiled",
+                   help="how the validated Taylor steps are computed: the model's CasADi "
+                        "graphs as outward-rounded interval C (compiled, default; needs gcc) "
+                        "or python-flint balls replaying them (arb, 10-20x slower); verify "
+                        "recomputes with the backend the certificate names")
     g.add_argument("--region-outer", default=None, metavar="LO:HI[,LO:HI...]",
                    help="any model but the hopper: a further box D of z (one LO:HI for "
                         "every coordinate, or one for all) whose tiles are chained into S "
@@ -67,10 +73,12 @@ def hybrid_problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[An
     import numpy as np
 
     from certify.region.chain import ChainPlan
-    from certify.region.hybrid_map import HybridRegion, region_chart
+    from certify.region.hybrid_map import DEFAULT_SETTINGS, HybridRegion, region_chart
 
     fp = result.full
-    problem = HybridRegion.of(spec, fp.y, region_chart(np.asarray(fp.jacobian, dtype=float)))
+    settings = replace(DEFAULT_SETTINGS, backend=args.region_backend)
+    problem = HybridRegion.of(spec, fp.y, region_chart(np.asarray(fp.jacobian, dtype=float)),
+                              settings=settings)
     k = len(problem.centre)
     outer = parse_outer(args.region_outer, k)
     drops = None

@@ -3,8 +3,9 @@ contract, its two validated steps made in C.
 
 :class:`CompiledVectorfield` holds the compiled ``f`` and variational ``ext`` of a
 :class:`certify.region.flow.Vectorfield` (the same CasADi graphs).  :func:`advance`
-checks that the set's centre point lies in its box (the mean-value form uses the box
-step's Jacobian on the segments from it), makes the box step and the centre step with
+starts the variational step from the set's box joined with its centre's ball (the
+mean-value form uses the box step's Jacobian on the segments from the centre), makes
+the box step and the centre step with
 one length (the shorter accepted length; the box step is redone at it when the centre
 step was shortened, and equal lengths are checked) and returns the
 :class:`certify.region.flow.Advance` of the two, each wrapped as a
@@ -23,7 +24,7 @@ import numpy as np
 
 from .field import CompiledField, StepFailed, compile_vectorfield, intervals_of
 
-__all__ = ["CompiledVectorfield", "compile_flow", "advance"]
+__all__ = ["CompiledVectorfield", "compile_flow", "compile_flows", "with_compiled", "advance"]
 
 
 @dataclass(frozen=True)
@@ -35,11 +36,38 @@ class CompiledVectorfield:
     f: CompiledField
     ext: CompiledField
 
+    def advance(self, enc: Any, params: Sequence[Any], h: float, order: int) -> Any:
+        """:func:`advance` of this field."""
+        return advance(self, enc, params, h, order)
+
 
 def compile_flow(field: Any) -> CompiledVectorfield:
     """Compile a :class:`certify.region.flow.Vectorfield` (cached on disk)."""
     f, ext = compile_vectorfield(field)
     return CompiledVectorfield(field.name, field.n, f, ext)
+
+
+def compile_flows(fields: Sequence[Any]) -> list[CompiledVectorfield]:
+    """Compile several :class:`certify.region.flow.Vectorfield` s into one library (one
+    compiler run; cached on disk)."""
+    from .codegen import field_source
+    from .field import CompiledField, _cname
+    from .library import compile_fields
+
+    fns = [fn for v in fields for fn in (v.f.tape.function, v.ext.tape.function)]
+    srcs = [field_source(fn, _cname(fn.name())) for fn in fns]
+    lib = compile_fields(srcs)
+    return [CompiledVectorfield(v.name, v.n, CompiledField(lib, srcs[2 * i].name),
+                                CompiledField(lib, srcs[2 * i + 1].name))
+            for i, v in enumerate(fields)]
+
+
+def with_compiled(fields: Sequence[Any]) -> list[Any]:
+    """The fields with their :attr:`~certify.region.flow.Vectorfield.compiled` steps set,
+    so :func:`certify.region.flow.advance` makes their steps in C."""
+    from dataclasses import replace
+
+    return [replace(v, compiled=c) for v, c in zip(fields, compile_flows(fields))]
 
 
 def advance(field: CompiledVectorfield, enc: Any, params: Sequence[Any], h: float,
@@ -51,12 +79,12 @@ def advance(field: CompiledVectorfield, enc: Any, params: Sequence[Any], h: floa
     from certify.region.taylor import StepError
 
     n = field.n
-    # the mean-value form needs the box step's Jacobian on the segments from the centre
-    # point C[:, 0] to the set: the point must lie in the box (proven, not assumed)
-    if not all(b.contains(enc.base[i, 0]) for i, b in enumerate(enc.box)):
-        raise StepError(f"{field.name}: the centre point of the set is not inside its box")
+    # the variational step starts from the box joined with the centre's ball, as
+    # certify.region.flow.advance: the mean-value term needs the box step's Jacobian on
+    # the segment from the exact point C[:, 0] to the true centre, inside that ball
     p = intervals_of(params)
-    box = intervals_of(list(enc.box))
+    start = [b if b.contains(c) else b.union(c) for b, c in zip(enc.box, enc.center)]
+    box = intervals_of(start)
     eye = np.eye(n).ravel(order="F")
     vbox = np.concatenate([box, np.stack([eye, eye], axis=1)])
     centre = intervals_of([enc.base[i, 0] for i in range(n)])

@@ -26,7 +26,7 @@ from typing import Any, Sequence
 
 from .codegen import CodegenError, FieldSource
 
-__all__ = ["FLAGS", "OPS", "Library", "compile_fields", "headers", "arithmetic"]
+__all__ = ["FLAGS", "OPS", "Library", "compile_fields", "headers", "arithmetic", "code_digest"]
 
 FLAGS = ("-O2", "-std=gnu99", "-frounding-math", "-fno-fast-math", "-ffp-contract=off",
          "-fexcess-precision=standard", "-fno-strict-aliasing", "-fvisibility=hidden",
@@ -42,6 +42,17 @@ def headers() -> dict[str, str]:
     """The library's own C headers (``certify/region/compiled/c``)."""
     pkg = resources.files("certify.region.compiled") / "c"
     return {name: (pkg / name).read_text() for name in HEADERS}
+
+
+def code_digest() -> str:
+    """SHA-256 (hex) of the interval code a compiled enclosure runs: the C headers, the
+    code generator's source and the compiler flags (a region certificate records it, and
+    verify recomputes only with the same code)."""
+    from . import codegen
+
+    parts = [f"{k}\0{v}" for k, v in sorted(headers().items())]
+    parts += [Path(codegen.__file__).read_text(), " ".join(FLAGS)]
+    return hashlib.sha256("\0".join(parts).encode()).hexdigest()
 
 
 class Library:

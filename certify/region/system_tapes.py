@@ -1,0 +1,104 @@
+"""A hybrid loop's functions as ball-arithmetic tapes (or compiled interval C).
+
+:func:`system_tapes` replays the CasADi functions of a
+:class:`~certify.region.hybrid_map.HybridLoop` (each mode's closed-loop flow, its
+guards with their resets and Jacobians, its domain, the Poincare section where the mode
+counts it) as :class:`~certify.region.tape.Tape` s, and, with the compiled backend,
+makes every mode's Taylor steps in outward-rounded interval C
+(:mod:`certify.region.compiled`).  :func:`start_mode` proves which mode a set starts in.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, replace
+from functools import lru_cache
+from typing import Any, Sequence
+
+import casadi as ca
+
+from .crossing import CrossingError, section
+from .events import EventTapes, ModeTapes
+from .flow import vectorfield
+from .tape import Tape
+
+__all__ = ["SECTION_EVENT", "SystemTapes", "system_tapes", "start_mode"]
+
+SECTION_EVENT = "<poincare section>"  # not a valid guard name of any model in the zoo
+
+
+@dataclass(frozen=True)
+class SystemTapes:
+    """Ball-arithmetic tapes of a hybrid loop and its section."""
+
+    modes: dict[str, ModeTapes]
+    domains: tuple[tuple[str, tuple[Tape, ...]], ...]  # in the system's mode order
+    state: int  # the section's state x_j
+    value: float
+    params: tuple[Any, ...]  # arb of the model's double parameters (exact)
+
+
+@lru_cache(maxsize=16)
+def system_tapes(loop: Any, backend: str = "arb") -> SystemTapes:
+    """The tapes of ``loop`` (a :class:`~certify.region.hybrid_map.HybridLoop`), built
+    once per process; with ``backend="compiled"`` every mode's Taylor steps run in
+    compiled interval C (one library for all modes)."""
+    from flint import arb
+
+    nx, npar = len(loop.state_names), len(loop.params)
+    j, value, direction, sec_modes = loop.section
+    x, p = ca.SX.sym("x", nx), ca.SX.sym("p", npar)
+    sign = 1.0 if direction == "falling" else -1.0
+    sigma = sign * (x[j] - value)
+    modes: dict[str, ModeTapes] = {}
+    domains = []
+    for m, ndom in zip(loop.modes, loop.domains):
+        f = loop.function(f"flow:{m}")(x, p)
+        tag = _c_name(m)
+        events = []
+        for name, source, target in loop.guards:
+            if source != m:
+                continue
+            gtag = f"{tag}_{_c_name(name)}"
+            sg = section(gtag, x, p, loop.function(f"guard:{name}")(x, p), f)
+            reset = dreset = None
+            if any(k == f"reset:{name}" for k, _ in loop.functions):
+                r = ca.densify(loop.function(f"reset:{name}")(x, p))
+                reset = Tape(ca.Function(f"{gtag}_R", [x, p], [r]))
+                dreset = Tape(ca.Function(f"{gtag}_DR", [x, p],
+                                          [ca.vec(ca.densify(ca.jacobian(r, x)))]))
+            events.append(EventTapes(name, sg, target, reset, dreset))
+        if sec_modes is None or m in sec_modes:
+            events.append(EventTapes(SECTION_EVENT, section(f"{tag}_section", x, p, sigma, f),
+                                     "", is_section=True))
+        modes[m] = ModeTapes(m, vectorfield(tag, x, p, f), tuple(events))
+        domains.append((m, tuple(
+            Tape(ca.Function(f"{tag}_dom{i}", [x, p], [loop.function(f"domain:{m}:{i}")(x, p)]))
+            for i in range(ndom))))
+    if backend == "compiled":
+        from .compiled.flow import with_compiled
+
+        fields = with_compiled([mt.field for mt in modes.values()])
+        modes = {k: replace(mt, field=fc) for (k, mt), fc in zip(modes.items(), fields)}
+    return SystemTapes(modes, tuple(domains), j, float(value),
+                       tuple(arb(float(v)) for v in loop.params))
+
+
+def _c_name(name: str) -> str:
+    """``name`` as a valid CasADi function name (letters, digits, single underscores):
+    guard names such as ``touchdown:l1`` become ``touchdown_l1``; tapes are named for
+    messages only, so a clash of two names is harmless."""
+    out = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9]", "_", name)).strip("_")
+    return out if out[:1].isalpha() else f"m_{out}"
+
+
+def start_mode(tp: SystemTapes, box: Sequence[Any]) -> str:
+    """The first mode whose domain holds every point of ``box``, every earlier mode's
+    domain proven to exclude every point (the float engine's ``mode_of``)."""
+    for name, hs in tp.domains:
+        vals = [h(list(box), tp.params)[0][0] for h in hs]
+        if all(v > 0 for v in vals):
+            return name
+        if not any(v < 0 for v in vals):
+            raise CrossingError(f"the set straddles the domain of mode {name!r}")
+    raise CrossingError("the set lies in no mode's domain")
