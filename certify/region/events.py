@@ -52,8 +52,8 @@ from .spec import Settings
 from .tape import Tape
 from .taylor import StepError
 
-__all__ = ["EventTapes", "ModeTapes", "to_next_event", "after_event", "lohner_start",
-           "QUIET", "CANDIDATE", "UNDECIDED"]
+__all__ = ["EventTapes", "ModeTapes", "ClusterNeeded", "to_next_event", "after_event",
+           "lohner_start", "QUIET", "CANDIDATE", "UNDECIDED"]
 
 QUIET, CANDIDATE, UNDECIDED = "quiet", "candidate", "undecided"
 
@@ -69,6 +69,19 @@ class EventTapes:
     reset: Tape | None = None  # (x, p) -> R(x)
     dreset: Tape | None = None  # (x, p) -> vec DR (column-major)
     is_section: bool = False
+    label: str = ""  # the event's label (symhop.hybrid.Guard.event); guards of several
+    # modes share it (``liftoff:l1``)
+
+
+class ClusterNeeded(CrossingError):
+    """Several events, each proven ``g > 0`` on the set ``enc``, may fire in either order
+    (or one takes longer than a step to cross): :func:`.cluster.cross_cluster` crosses
+    them together from ``enc``; ``h`` is the step that was tried."""
+
+    def __init__(self, message: str, labels: frozenset[str], enc: Enclosure, h: float
+                 ) -> None:
+        super().__init__(message)
+        self.labels, self.enc, self.h = labels, enc, h
 
 
 @dataclass(frozen=True)
@@ -139,20 +152,24 @@ def to_next_event(mode: ModeTapes, enc: Enclosure, params: Sequence[Any], s: Set
         status = {ev.name: classify(adv, ev, params, ev.name in positive) for ev in mode.events}
         brackets: dict[str, tuple[float, float]] = {}
         undecided = [n for n, st in status.items() if st == UNDECIDED]
+        unbracketed = []
         for ev in mode.events:
             if status[ev.name] != CANDIDATE:
                 continue
             try:
                 br = _bracket(adv, ev.sec, params)
             except CrossingError:  # not transversal on this step: a shorter one may be
-                undecided.append(ev.name)
+                unbracketed.append(ev.name)
                 continue
             if br is not None:
                 brackets[ev.name] = br
-        if undecided:
+        if undecided or unbracketed:
             if h > min_h:
                 h *= 0.25
                 continue
+            if not undecided:  # candidates, positive on the set: crossed together
+                raise _cluster(mode, set(unbracketed) | set(brackets), enc, h,
+                               f"{unbracketed[0]!r} not proven to cross alone")
             raise CrossingError(f"mode {mode.name!r}: {undecided[0]!r} neither proven to "
                                 "fire nor to stay quiet on the set (split the set)")
         if not brackets:  # an event positive at the start stays so (g > 0 or rising)
@@ -172,7 +189,7 @@ def to_next_event(mode: ModeTapes, enc: Enclosure, params: Sequence[Any], s: Set
             why = (f"{names[0]!r} and {names[1]!r} may fire in either order"
                    if len(names) > 1 and done else
                    f"the set takes longer than one step to cross {names[0]!r}")
-            raise CrossingError(f"mode {mode.name!r}: {why} (split the set)")
+            raise _cluster(mode, set(brackets), enc, h, why)
         # stop before the earliest possible crossing: every candidate is still > 0 there
         # for every point (proven on [0, s_lo] by its bracket), and every quiet event was
         # proven on the whole longer step
@@ -180,6 +197,17 @@ def to_next_event(mode: ModeTapes, enc: Enclosure, params: Sequence[Any], s: Set
         positive |= set(brackets)
         enc = adv.end()
     raise CrossingError(f"mode {mode.name!r}: no event within {max_steps} steps")
+
+
+def _cluster(mode: ModeTapes, names: set[str], enc: Enclosure, h: float, why: str
+             ) -> CrossingError:
+    """The :class:`ClusterNeeded` of the events ``names`` of ``mode`` (each positive on
+    ``enc``), or a plain error when one is the Poincare section or has a reset."""
+    evs = [ev for ev in mode.events if ev.name in names]
+    msg = f"mode {mode.name!r}: {why}"
+    if any(ev.is_section or ev.reset is not None for ev in evs):
+        return CrossingError(f"{msg} (split the set)")
+    return ClusterNeeded(msg, frozenset(ev.label for ev in evs), enc, h)
 
 
 def _rejected(adv: Advance, tol: float, grow: float = 4.0) -> bool:

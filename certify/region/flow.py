@@ -232,9 +232,7 @@ class Advance:
         n, enc = self.before.n, self.before
         pt, ja = self._w(self.h)
         base, local = _split(pt)
-        frame = _point(_frame(_floats(ja), enc.error))
-        inv = frame.inv()
-        error = (inv * ja) * enc.error + inv * local
+        frame, error = _reframe(ja, enc.error, local)
         out = Enclosure(enc.t + self.h, base, frame, error, enc.deviation, ())
         box = _box(out.center, out.jac, enc.deviation)
         ys = self.box_step.at(self.h)[:n]
@@ -242,26 +240,58 @@ class Advance:
         return Enclosure(out.t, base, frame, error, enc.deviation, box)
 
 
-def _frame(m: Any, error: Any) -> Any:
-    """The next frame ``A'``: the orthogonal factor of ``mid(J A)`` with its columns
-    taken in decreasing order of the error they carry (the norm of column ``j`` times
-    the magnitude of row ``j`` of ``E``), Lohner's QR method.
+#: the largest condition number of a parallelepiped frame (:func:`_frames`)
+MAX_FRAME_CONDITION = 1e6
 
-    Plain QR keeps the first column's direction exactly and folds the others' errors
-    into the triangular factor; on a strongly non-normal flow (the hopper in four-leg
-    stance at 0.3 rad: ``d thetaddot / dz = -9.2e3``) that wraps the large errors every
-    step, and a 1e-6 drop tile there grew to 1.2 rad/s in 11 ms (the float
-    sensitivity is 20).  Sorted, the set's largest error directions are kept and the
-    same tile returns to the apex 1e-5 wide.  Any orthogonal ``A'`` is sound: the error
-    is re-expressed with the rigorous inverse ``A'^-1`` of the exact point matrix."""
+
+def _reframe(ja: Any, error: Any, local: Any) -> tuple[Any, Any]:
+    """``(A', E')`` with ``J A E + L`` in ``A' E'``: of the candidate frames
+    (:func:`_frames`) the one whose ``A' E'`` is the narrowest (its widest entry, of the
+    set's or its Jacobian's; measured on the hopper's drop tile (0.3, 0.3) +-1e-6 rad:
+    the image is 4e-6 wide, 3e-5 with the sum of radii as the measure).  Any invertible
+    ``A'`` is sound: the error is re-expressed with the rigorous inverse ``A'^-1`` of
+    the exact point matrix."""
+    best = None
+    for cand in _frames(_floats(ja), error):
+        frame = _point(cand)
+        inv = frame.inv()
+        err = (inv * ja) * error + inv * local
+        wrapped = frame * err
+        size = max(float(wrapped[i, j].rad()) for i in range(wrapped.nrows())
+                   for j in range(wrapped.ncols()))
+        if best is None or size < best[0]:
+            best = (size, frame, err)
+    assert best is not None
+    return best[1], best[2]
+
+
+def _frames(m: Any, error: Any) -> list[Any]:
+    """Candidate next frames from ``m = mid(J A)``: the orthogonal factor of ``m`` with
+    its columns in decreasing order of the error they carry (the norm of column ``j``
+    times the magnitude of row ``j`` of ``E``; Lohner's QR method), and the
+    parallelepiped frame ``m`` with unit columns while its condition number is below
+    :data:`MAX_FRAME_CONDITION`.
+
+    QR keeps only the first column's direction and folds the others' errors into the
+    triangular factor, which on a strongly non-normal flow wraps them every step (the
+    hopper in four-leg stance at 0.3 rad tilt, ``d thetaddot / dz = -9.2e3``: a drop
+    tile (0.3, 0.3) +-1e-6 rad grew to 1.2 rad/s in 11 ms with plain QR, its float
+    sensitivity being 20); the parallelepiped leaves ``A'^-1 J A`` nearly diagonal but
+    amplifies new errors by its condition number (Van der Pol's strongly contracting
+    cycle).  Neither is best everywhere, so both are tried."""
     import numpy as np
 
     n = m.shape[0]
+    norms = np.linalg.norm(m, axis=0)
     carried = np.array([sum(float(abs(error[i, j]).upper()) for j in range(error.ncols()))
                         for i in range(n)])
-    order = np.argsort(-(np.linalg.norm(m, axis=0) * carried), kind="stable")
-    q, _ = np.linalg.qr(m[:, order])
-    return q
+    order = np.argsort(-(norms * carried), kind="stable")
+    out = [np.linalg.qr(m[:, order])[0]]
+    if np.all(norms > 0) and np.all(np.isfinite(m)):
+        par = m / norms
+        if np.linalg.cond(par) < MAX_FRAME_CONDITION:
+            out.append(par)
+    return out
 
 
 def _intersect(a: Any, b: Any) -> Any:

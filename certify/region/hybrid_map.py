@@ -32,8 +32,9 @@ from typing import Any, Sequence
 import casadi as ca
 import numpy as np
 
+from .cluster import cross_cluster
 from .crossing import Crossing, CrossingError
-from .events import after_event, lohner_start, to_next_event
+from .events import ClusterNeeded, after_event, lohner_start, to_next_event
 from .flow import mat_vec
 from .jordan import region_chart
 from .spec import BoxImage, Settings
@@ -57,13 +58,13 @@ class HybridLoop:
 
     functions: tuple[tuple[str, str], ...]  # (key, serialisation), in the system's order
     modes: tuple[str, ...]
-    guards: tuple[tuple[str, str, str], ...]  # (name, source, target)
+    guards: tuple[tuple[str, str, str, str], ...]  # (name, source, target, label)
     domains: tuple[int, ...]  # domain functions per mode
     section: tuple[int, float, str, tuple[str, ...] | None]  # state, value, direction, modes
     params: tuple[float, ...]
     state_names: tuple[str, ...]
 
-    TAG = "symhop.region.hybrid-loop/1"
+    TAG = "symhop.region.hybrid-loop/2"
 
     @property
     def digest(self) -> str:
@@ -98,7 +99,7 @@ def hybrid_loop(model: Any) -> HybridLoop:
         if g.reset is not None:
             funcs.append((f"reset:{g.name}", g.reset.serialize()))
     return HybridLoop(tuple(funcs), tuple(m.name for m in system.modes),
-                      tuple((g.name, g.source, g.target) for g in system.guards),
+                      tuple((g.name, g.source, g.target, g.label) for g in system.guards),
                       tuple(len(m.domain) for m in system.modes),
                       (system.state_names.index(sec.state), float(sec.value), sec.direction,
                        None if sec.modes is None else tuple(sec.modes)),
@@ -205,7 +206,14 @@ def passage(tp: SystemTapes, enc: Any, mode: str, s: Settings, max_events: int
 
     total, h, seq = arb(0), s.h0, []
     for _ in range(max_events + 1):
-        ev, c, h = to_next_event(tp.modes[mode], enc, tp.params, s, h)
+        try:
+            ev, c, h = to_next_event(tp.modes[mode], enc, tp.params, s, h)
+        except ClusterNeeded as many:  # crossed together, then events as sections again
+            enc, mode, dt, labels = cross_cluster(tp, mode, many.enc, many.labels)
+            total = total + many.enc.t + dt
+            seq.append("window:" + "+".join(sorted(labels)))
+            enc = replace(enc, t=arb(0))
+            continue
         total = total + c.time
         seq.append(ev.name)
         if ev.is_section:

@@ -56,7 +56,7 @@ def system_tapes(loop: Any, backend: str = "arb") -> SystemTapes:
         f = loop.function(f"flow:{m}")(x, p)
         tag = _c_name(m)
         events = []
-        for name, source, target in loop.guards:
+        for name, source, target, label in loop.guards:
             if source != m:
                 continue
             gtag = f"{tag}_{_c_name(name)}"
@@ -67,10 +67,10 @@ def system_tapes(loop: Any, backend: str = "arb") -> SystemTapes:
                 reset = Tape(ca.Function(f"{gtag}_R", [x, p], [r]))
                 dreset = Tape(ca.Function(f"{gtag}_DR", [x, p],
                                           [ca.vec(ca.densify(ca.jacobian(r, x)))]))
-            events.append(EventTapes(name, sg, target, reset, dreset))
+            events.append(EventTapes(name, sg, target, reset, dreset, label=label))
         if sec_modes is None or m in sec_modes:
             events.append(EventTapes(SECTION_EVENT, section(f"{tag}_section", x, p, sigma, f),
-                                     "", is_section=True))
+                                     "", is_section=True, label=SECTION_EVENT))
         modes[m] = ModeTapes(m, vectorfield(tag, x, p, f), tuple(events))
         domains.append((m, tuple(
             Tape(ca.Function(f"{tag}_dom{i}", [x, p], [loop.function(f"domain:{m}:{i}")(x, p)]))

@@ -79,6 +79,7 @@ def advance(field: CompiledVectorfield, enc: Any, params: Sequence[Any], h: floa
     from certify.region.taylor import StepError
 
     n = field.n
+    min_h = min(min_h, h)  # a step asked shorter than the floor (up to an event) is tried
     # the variational step starts from the box joined with the centre's ball, as
     # certify.region.flow.advance: the mean-value term needs the box step's Jacobian on
     # the segment from the exact point C[:, 0] to the true centre, inside that ball

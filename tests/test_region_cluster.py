@@ -1,0 +1,94 @@
+"""Events that may fire in either order, crossed together (certify.region.cluster).
+
+The hopper's level gait touches down and lifts off with all four legs at once, so the
+generic events-as-sections path crosses each group in one window; far from level the
+legs touch down one by one (each a section of its own) and lift off within a
+microsecond of each other (a window).  Every enclosure is checked against float
+returns of random starts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+flint = pytest.importorskip("flint")
+
+from certify.orbit.model import analyse_model  # noqa: E402
+from certify.region.cluster import cube  # noqa: E402
+from certify.region.crossing import CrossingError  # noqa: E402
+from certify.region.hybrid_map import (  # noqa: E402
+    HybridRegion,
+    enclose_hybrid_box,
+    hybrid_loop,
+    region_chart,
+)
+from certify.region.hybrid_sampling import sample_enclosures  # noqa: E402
+from certify.region.intervals import ball_of, dump_ball  # noqa: E402
+from certify.region.spec import Settings  # noqa: E402
+from certify.region.system_tapes import system_tapes  # noqa: E402
+from symhop.models import load_model  # noqa: E402
+
+SETTINGS = Settings(order=14, h0=0.02, tol=1e-15, backend="compiled")
+LIFTOFFS = frozenset(f"liftoff:{leg}" for leg in ("l1", "l2", "r1", "r2"))
+
+
+@pytest.fixture(scope="module")
+def hopper():
+    return load_model("hopper", {"controller": "symhop"})
+
+
+def _stored(box, res) -> dict:
+    k = len(box)
+    return {"box": box, "image": [dump_ball(v) for v in res.image],
+            "time": dump_ball(res.time),
+            "dp": [[dump_ball(res.dp[i, j]) for j in range(k)] for i in range(k)]}
+
+
+def test_the_lift_off_cube_reaches_flight_in_every_order(hopper):
+    tp = system_tapes(hybrid_loop(hopper))
+    cb = cube(tp, "l1+l2+r1+r2", LIFTOFFS)
+    assert len(cb) == 16 and cb[LIFTOFFS] == "flight"
+    assert cb[frozenset({"liftoff:l1"})] == "l2+r1+r2"
+
+
+def test_a_label_a_mode_does_not_have_is_refused(hopper):
+    tp = system_tapes(hybrid_loop(hopper))
+    with pytest.raises(CrossingError, match="has 0 events 'liftoff:l1'"):
+        cube(tp, "flight", frozenset({"liftoff:l1"}))
+
+
+def test_events_with_a_reset_are_not_crossed_together():
+    tp = system_tapes(hybrid_loop(load_model("rimless_wheel")))
+    mode = next(iter(tp.modes))
+    label = next(ev.label for ev in tp.modes[mode].events if ev.reset is not None)
+    with pytest.raises(CrossingError, match="has a reset"):
+        cube(tp, mode, frozenset({label}))
+
+
+def test_the_level_gait_core_contracts_in_the_jordan_norm_through_two_windows(hopper):
+    fp = analyse_model(hopper, check_fd=False, check_step=False, certify=False).full
+    spec = HybridRegion.of(hopper, fp.y, region_chart(np.asarray(fp.jacobian)),
+                           settings=SETTINGS)
+    assert spec.events[1].startswith("window:touchdown:") and spec.events[2] == (
+        "window:" + "+".join(sorted(LIFTOFFS)))
+    r = 1e-6
+    res = enclose_hybrid_box(spec, [ball_of(-r, r)] * 5)
+    assert all(abs(v) < r for v in res.image)  # P(S) inside S
+    rows = [sum(abs(res.dp[i, j]) for j in range(5)) for i in range(5)]
+    assert all(row < 0.5 for row in rows)  # |DP|_inf in the T-norm
+    chk = sample_enclosures(hopper, spec.centre, spec.basis, _stored([(-r, r)] * 5, res), n=200)
+    assert chk.failed == 0 and chk.inside == chk.n == 200
+
+
+def test_a_far_drop_tile_returns_through_sections_and_a_lift_off_window(hopper):
+    """The drop (0.3, 0.3) rad +-1e-6 from 3.5 m: four separate touchdowns, then the
+    lift-offs within a microsecond, then the apex (the chart's axes: basis I)."""
+    centre = (3.5, 0.3, 0.3, 0.0, 0.0)
+    spec = HybridRegion.of(hopper, centre, np.eye(5), settings=SETTINGS)
+    r = 1e-6
+    box = [(0.0, 0.0), (-r, r), (-r, r), (0.0, 0.0), (0.0, 0.0)]
+    res = enclose_hybrid_box(spec, [ball_of(a, b) for a, b in box])
+    assert max(float(v.rad()) for v in res.image) < 1e-5
+    chk = sample_enclosures(hopper, spec.centre, spec.basis, _stored(box, res), n=100)
+    assert chk.failed == 0 and chk.inside == chk.n == 100
