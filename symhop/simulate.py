@@ -15,7 +15,6 @@ import csv
 import io
 import math
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
@@ -26,6 +25,7 @@ from .devs import Transition
 from .engine import DEFAULT, EngineConfig, Observer, RawRun, Status, compiled
 from .engine.build import ROW_GUARD, Layout
 from .hybrid import HybridSystem, HybridSystemError
+from .io import open_atomic
 
 __all__ = ["Event", "Observation", "Status", "Trajectory", "simulate"]
 
@@ -116,33 +116,26 @@ class Trajectory:
         return names, data
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write ``.npz`` or ``.csv`` atomically (a temporary file renamed into place)."""
+        """Write ``.npz`` or ``.csv`` atomically (:func:`symhop.io.open_atomic`: a
+        temporary sibling renamed into place; on an error ``path`` keeps what it held)."""
         path = Path(path)
         suffix = path.suffix.lower()
         if suffix not in (".npz", ".csv"):
             raise ValueError(f"output file must end in .npz or .csv, got {path.name!r}")
-        names, data = self.columns()
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=suffix, prefix=".tmp-")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                if suffix == ".npz":
-                    np.savez(fh, t=self.t, x=self.x, mode=self.mode,
-                             state_names=np.array(self.system.state_names),
-                             mode_names=np.array([m.name for m in self.system.modes]),
-                             event_times=np.array([e.time for e in self.events]),
-                             status=np.array(self.status.value))
-                else:
-                    text = io.StringIO()
-                    writer = csv.writer(text)
-                    writer.writerow(names)
-                    writer.writerows(data.tolist())
-                    fh.write(text.getvalue().encode())
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        with open_atomic(path, "wb") as fh:
+            if suffix == ".npz":
+                np.savez(fh, t=self.t, x=self.x, mode=self.mode,
+                         state_names=np.array(self.system.state_names),
+                         mode_names=np.array([m.name for m in self.system.modes]),
+                         event_times=np.array([e.time for e in self.events]),
+                         status=np.array(self.status.value))
+            else:
+                names, data = self.columns()
+                text = io.StringIO()
+                writer = csv.writer(text)
+                writer.writerow(names)
+                writer.writerows(data.tolist())
+                fh.write(text.getvalue().encode())
         return path
 
 
