@@ -8,7 +8,6 @@ import sys
 
 from .common import (
     add_model_options,
-    atol,
     check_outputs,
     check_suffix,
     finite,
@@ -16,9 +15,9 @@ from .common import (
     model_from_args,
     param_overrides,
     positive,
-    rtol,
     step_and_end,
 )
+from .tolerances import add_tolerance_options, refuse_with_fixed_step
 
 HELP = "simulate a model (the hopper from a tilted drop)"
 #: The hopper's initial-state options (keys of its initial-state builder).
@@ -27,7 +26,6 @@ HOPPER_START = ("height", "theta0", "phi0", "zdot0")
 
 def register(sub: argparse._SubParsersAction) -> None:
     from ..engine import DEFAULT
-    from ..validate import ATOL_RANGE, RTOL_RANGE
 
     p = sub.add_parser("simulate", help=HELP,
                        description="Simulate a model from its initial state: the hopper "
@@ -51,14 +49,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                         f"stays bounded for any value: at most {DEFAULT.max_samples} samples "
                         "are kept (every other one dropped when full), and a run stops after "
                         f"{DEFAULT.max_events} events or {DEFAULT.max_steps} steps")
-    p.add_argument("--rtol", type=rtol, default=None,
-                   help=f"relative error target of each adaptive step, in [{RTOL_RANGE[0]:g}, "
-                        f"{RTOL_RANGE[1]:g}] (default {DEFAULT.rtol:g}); an error with a fixed "
-                        "step")
-    p.add_argument("--atol", type=atol, default=None,
-                   help=f"absolute error target of each adaptive step, in [{ATOL_RANGE[0]:g}, "
-                        f"{ATOL_RANGE[1]:g}] (default {DEFAULT.atol:g}); an error with a fixed "
-                        "step")
+    add_tolerance_options(p)
     p.add_argument("--step", type=positive, default=None,
                    help="a fixed step [s] with no error control, only if you want one, "
                         f"in [--t-end / {DEFAULT.max_steps:,}, --t-end] "
@@ -84,12 +75,9 @@ def run(args: argparse.Namespace) -> int:
     spec = model_from_args(args)
     t_end = spec.t_end if args.t_end is None else args.t_end
     step = step_and_end(args.step, t_end, spec.step)
-    if step is not None and (args.rtol is not None or args.atol is not None):
-        which = "--rtol" if args.rtol is not None else "--atol"
-        why = ("--step gives a fixed step" if args.step is not None else
-               f"model {spec.name!r} runs with its own fixed step {spec.step:g} s")
-        raise ValueError(f"{which} sets the adaptive engine's error target, but {why} (no "
-                         "error control): drop one of them")
+    if step is not None:
+        refuse_with_fixed_step(args, "--step gives a fixed step" if args.step is not None else
+                               f"model {spec.name!r} runs with its own fixed step {spec.step:g} s")
     values = param_overrides(args, "init")
     for name in HOPPER_START:
         if getattr(args, name) is not None:

@@ -7,16 +7,14 @@ import json
 import sys
 from typing import TYPE_CHECKING
 
-from ..validate import ATOL_RANGE, RTOL_RANGE
 from .common import (
     add_model_options,
     at_least,
-    atol,
     model_from_args,
     params_record,
     positive,
-    rtol,
 )
+from .tolerances import add_tolerance_options, refuse_with_fixed_step
 
 if TYPE_CHECKING:
     import numpy as np
@@ -83,14 +81,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="half-width of the square of starts (default: the family's, 1 rad "
                         "of tilt for the hopper)")
     b.add_argument("--t-end", type=positive, default=12.0, help="simulated time [s] (default 12)")
-    b.add_argument("--rtol", type=rtol, default=None,
-                   help="the engine's relative tolerance for every drop, in "
-                        f"[{RTOL_RANGE[0]:g}, {RTOL_RANGE[1]:g}] "
-                        "(default: the engine's, 1e-12; the apex test below needs far less)")
-    b.add_argument("--atol", type=atol, default=None,
-                   help=f"the engine's absolute tolerance, in [{ATOL_RANGE[0]:g}, "
-                        f"{ATOL_RANGE[1]:g}] (default: the "
-                        "engine's, 1e-14)")
+    add_tolerance_options(b)
     b.add_argument("--tol", type=positive, default=1e-3,
                    help="distance to the fixed point that counts as converged (default 1e-3)")
     t.add_argument("--name", required=True, help="the parameter to sweep (e.g. Gamma2)")
@@ -123,10 +114,9 @@ def run(args: argparse.Namespace) -> int:
             spec.with_params({args.name: value})
     if args.kind == "basin":
         family = spec.start_family()  # a model without one: a usage error, before any work
-        if spec.step is not None and (args.rtol is not None or args.atol is not None):
-            raise ValueError(f"--rtol/--atol set the adaptive engine's error target, but "
-                             f"model {spec.name!r} runs with its own fixed step "
-                             f"{spec.step:g} s (no error control)")
+        if spec.step is not None:
+            refuse_with_fixed_step(args, f"model {spec.name!r} runs with its own fixed step "
+                                         f"{spec.step:g} s")
         try:
             gait = analyse_model(spec, seed=seed, check_fd=False, check_step=False,
                                  certify=False, subsystems=False)
