@@ -10,7 +10,8 @@ The one progress helper of symhop (its bars are :mod:`tqdm`'s):
 
 Each shows only when stderr is a terminal and only once the work has lasted
 :data:`DELAY` seconds, so a quick command and a redirected one print nothing; each
-update also checks for a recorded Ctrl-C (:func:`symhop.interrupt.check`).
+update also checks for a recorded Ctrl-C (:func:`symhop.interrupt.check`).  A bar
+starts no thread (:func:`working` does: not for work that forks worker processes).
 """
 
 from __future__ import annotations
@@ -54,6 +55,10 @@ def bar(total: float | None, desc: str, unit: str = "it") -> Iterator[Any]:
     from tqdm import tqdm
 
     class _Bar(tqdm):  # type: ignore[misc, type-arg]
+        # no monitor thread: a process with one thread may fork its worker pools
+        # (certify's --jobs, certify/sos/decide/workers.py); a bar is redrawn by its updates
+        monitor_interval = 0
+
         def update(self, n: float = 1) -> bool | None:
             interrupt.check()
             return super().update(n)

@@ -4,9 +4,10 @@ polynomial zoo model (``--model``), proven or refuted exactly."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
-from typing import TYPE_CHECKING, Sequence
+from typing import TYPE_CHECKING, Callable, Iterator, Sequence
 
 from .common import (
     add_model_options,
@@ -192,8 +193,18 @@ def closing_lines(args: argparse.Namespace, run: "Run", cache: "ClaimCache | Non
     return 0
 
 
+@contextlib.contextmanager
+def claims_bar() -> "Iterator[Callable[[ConditionResult], None]]":
+    """A count of the claims decided, cached or solved, at a terminal (:func:`symhop.
+    progress.bar`, which starts no thread: the worker pools may still fork); yields the
+    ``on_result`` of :func:`certify.sos.models.claims.certify_claims`."""
+    from .. import progress
+
+    with progress.bar(None, "symhop certify: claims decided", unit=" claims") as bar:
+        yield lambda result: bar.update()
+
+
 def run(args: argparse.Namespace) -> int:
-    import contextlib
 
     from certify.sos.poly.polynomial import to_fraction
 
@@ -222,8 +233,9 @@ def run_hopper(args: argparse.Namespace, spec: object, level: "Fraction | None",
 
     if not isinstance(spec, HopperSpec):
         return run_model(args, spec, jobs, cache, scheduler)
-    res = certify_claims(spec, cone=args.cone, level=level, modes=args.mode, jobs=jobs,
-                         cache=cache, scheduler=scheduler)
+    with claims_bar() as on_result:
+        res = certify_claims(spec, cone=args.cone, level=level, modes=args.mode, jobs=jobs,
+                             cache=cache, scheduler=scheduler, on_result=on_result)
     if deliver(args, res.run, res.summary(), cache):
         return 0
     print(f"controller {res.controller} (psi={res.psi}), cone {res.cone}: "
@@ -260,7 +272,9 @@ def run_model(args: argparse.Namespace, spec: object, jobs: int,
         if value is not None:
             raise ValueError(f"{option} applies to the hopper's claims, not --model "
                              f"{args.model}")
-    res = certify_claims(spec, cone=args.cone, jobs=jobs, cache=cache, scheduler=scheduler)
+    with claims_bar() as on_result:
+        res = certify_claims(spec, cone=args.cone, jobs=jobs, cache=cache, scheduler=scheduler,
+                             on_result=on_result)
     if deliver(args, res.run, res.summary(), cache):
         return 0
     print(f"model {res.model}, cone {res.cone}: "

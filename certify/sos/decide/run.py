@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 import warnings
 from dataclasses import dataclass, replace
-from typing import Any, ContextManager, Mapping, Sequence
+from typing import Any, Callable, ContextManager, Mapping, Sequence
 
 import numpy as np
 
@@ -79,7 +79,8 @@ def decide_conditions(system: PolySystem, conditions: Sequence[Condition],
                       box: np.ndarray | None = None, falsify: bool = True,
                       exit_template: Template = DEFAULT_EXIT, solver: str = "CLARABEL",
                       no_solve: str = "", jobs: int = 1, cache: ClaimCache | None = None,
-                      scheduler: Any = None) -> Run:
+                      scheduler: Any = None,
+                      on_result: Callable[[ConditionResult], None] | None = None) -> Run:
     """Decide each condition: certified (exact proof), refuted (exact counterexample),
     vacuous or undecided (what ``symhop certify`` reports).
 
@@ -113,6 +114,9 @@ def decide_conditions(system: PolySystem, conditions: Sequence[Condition],
     scheduler : str or distributed.Client, optional
         Decide the claims with given functions on this Dask cluster instead (``jobs`` is
         then ignored for them).
+    on_result : callable, optional
+        Called in this process with each claim with given functions as its verdict
+        arrives, cached or solved (a progress bar: ``symhop certify``).
     """
     check_cone_name(cone)
     given = {k: dict(v) for k, v in (functions or {}).items()}
@@ -126,7 +130,8 @@ def decide_conditions(system: PolySystem, conditions: Sequence[Condition],
             raise ValueError(f"box must have shape ({system.nx}, 2), got {box.shape}")
     st = Settings(cone, box, falsify, exit_template, solver, no_solve)
     with single_threaded_blas():
-        return _decide(system, conditions, given, searched, st, jobs, cache, scheduler)
+        return _decide(system, conditions, given, searched, st, jobs, cache, scheduler,
+                       on_result)
 
 
 def certify(*args: Any, **kwargs: Any) -> Run:
@@ -146,7 +151,8 @@ def single_threaded_blas() -> ContextManager[object]:
 
 def _decide(system: PolySystem, conditions: Sequence[Condition],
             given: dict[str, dict[str, Poly]], searched: dict[str, Template], st: Settings,
-            jobs: int, cache: ClaimCache | None = None, scheduler: Any = None) -> Run:
+            jobs: int, cache: ClaimCache | None = None, scheduler: Any = None,
+            on_result: Callable[[ConditionResult], None] | None = None) -> Run:
     joint = [c for c in conditions if c.function in searched]
     single = [c for c in conditions if c.function not in searched]
     results: dict[int, ConditionResult] = {}
@@ -156,7 +162,8 @@ def _decide(system: PolySystem, conditions: Sequence[Condition],
         for c, r in zip(joint, jres):
             results[id(c)] = r
         out_functions.update(solved)
-    for c, r in zip(single, run_many(system, single, given, st, jobs, cache, scheduler)):
+    for c, r in zip(single, run_many(system, single, given, st, jobs, cache, scheduler,
+                                     on_result)):
         results[id(c)] = r
     # the single conditions were re-checked where they ran (in the workers, in parallel)
     for c in joint:
@@ -166,7 +173,9 @@ def _decide(system: PolySystem, conditions: Sequence[Condition],
 
 def run_many(system: PolySystem, conds: Sequence[Condition],
              given: Mapping[str, Mapping[str, Poly]], st: Settings, jobs: int = 1,
-             cache: ClaimCache | None = None, scheduler: Any = None) -> list[ConditionResult]:
+             cache: ClaimCache | None = None, scheduler: Any = None,
+             on_result: Callable[[ConditionResult], None] | None = None
+             ) -> list[ConditionResult]:
     """Decide each condition (:func:`certify.sos.decide.dispatch.decide_one`); identical programs
     are solved once, unchanged claims come from ``cache`` (re-checked).
 
@@ -174,7 +183,8 @@ def run_many(system: PolySystem, conds: Sequence[Condition],
     claims with equal polynomials share one result.  With ``jobs > 1`` the distinct
     claims run in a pool of worker processes, with ``scheduler`` on Dask
     (:mod:`.dispatch`).  Solved verdicts are written to ``cache`` by this process, each as
-    it arrives, except the transient ones (:func:`certify.sos.cache.reuse.storable`).
+    it arrives, except the transient ones (:func:`certify.sos.cache.reuse.storable`), and
+    then given to ``on_result``.
     """
     from ..cache.reuse import storable
     from .dispatch import decide_all
@@ -193,6 +203,8 @@ def run_many(system: PolySystem, conds: Sequence[Condition],
     def store(j: int, res: ConditionResult) -> None:  # as soon as it is decided
         if cache is not None and storable(res):
             cache.store(digests[j], res)
+        if on_result is not None:
+            on_result(res)
 
     solved = decide_all(system, [conds[i] for i in todo], lookups, given, st, jobs, scheduler,
                         done=store)

@@ -36,6 +36,7 @@ if TYPE_CHECKING:
     from symhop.models.claims import LyapunovClaims
 
     from ..cache.store import ClaimCache
+    from ..decide.single import ConditionResult
 
 EXIT_TEMPLATE = Template(2, 1)  # W of the "mode left" claims: a quadratic without constant
 Functions = dict[str, dict[str, Poly]]
@@ -242,10 +243,13 @@ class Certification:
 def certify_claims(model: object, cone: str = "sos", level: Fraction | None = None,
                    progress: Callable[[str], None] | None = None,
                    modes: Sequence[str] | None = None, jobs: int = 1,
-                   cache: ClaimCache | None = None, scheduler: Any = None) -> Certification:
+                   cache: ClaimCache | None = None, scheduler: Any = None,
+                   on_result: Callable[[ConditionResult], None] | None = None
+                   ) -> Certification:
     """Decide every claim about ``model`` (a spec, a hopper, or its claims) on every mode
     (``jobs`` worker processes, or a Dask ``scheduler``; unchanged claims from ``cache``,
-    re-checked).  ``level`` defaults to the model's."""
+    re-checked).  ``level`` defaults to the model's; ``on_result`` is given each verdict
+    as it arrives (:func:`certify.sos.decide.run.decide_conditions`)."""
     claims = claims_of(model)
     t0 = time.perf_counter()
     ps, functions = claims_polysystem(claims, modes, jobs)
@@ -258,7 +262,7 @@ def certify_claims(model: object, cone: str = "sos", level: Fraction | None = No
     first = [c for c in conds if c.kind != "bound"]
     run = decide_conditions(ps, first, functions, cone=cone, box=box,
                             exit_template=EXIT_TEMPLATE, jobs=jobs, cache=cache,
-                            scheduler=scheduler)
+                            scheduler=scheduler, on_result=on_result)
     if progress:
         progress(f"{len(first)} decrease/positivity/jump/leave claims in "
                  f"{time.perf_counter() - t1:.1f} s")
@@ -275,7 +279,7 @@ def certify_claims(model: object, cone: str = "sos", level: Fraction | None = No
         if bounds:
             sub = decide_conditions(ps, bounds, functions, cone=cone, box=box,
                                     no_solve="" if solve_it else why, jobs=jobs, cache=cache,
-                                    scheduler=scheduler)
+                                    scheduler=scheduler, on_result=on_result)
             results.update({id(r.condition): r for r in sub.results})
     run = Run(ps, [results[id(c)] for c in conds], run.functions,
               origin(claims, cone, lvl, modes))
