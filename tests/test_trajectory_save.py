@@ -26,6 +26,19 @@ def _mode(path) -> int:
     return stat.S_IMODE(os.stat(path).st_mode)
 
 
+@pytest.fixture
+def earlier(tmp_path):
+    """A file ``run.npz`` holding ``b"earlier"``, alone in its folder."""
+    path = tmp_path / "run.npz"
+    path.write_bytes(b"earlier")
+    return path
+
+
+def _kept_alone(path) -> bool:
+    """``path`` holds what :func:`earlier` wrote, and no temporary stands beside it."""
+    return path.read_bytes() == b"earlier" and list(path.parent.iterdir()) == [path]
+
+
 @pytest.mark.parametrize("name", ["run.npz", "run.csv", "RUN.NPZ"])
 def test_a_saved_trajectory_reads_back_with_its_samples(traj, tmp_path, name):
     path = traj.save(tmp_path / "sub" / name)
@@ -54,31 +67,24 @@ def test_a_saved_trajectory_gets_the_umask_mode_not_the_private_temporary_one(tr
         os.umask(old)
 
 
-def test_a_failed_save_keeps_the_earlier_file_and_leaves_no_temporary(traj, tmp_path,
+def test_a_failed_save_keeps_the_earlier_file_and_leaves_no_temporary(traj, earlier,
                                                                       monkeypatch):
-    path = tmp_path / "run.npz"
-    path.write_bytes(b"earlier")
-
     def half_then_fail(fh, **arrays):
         fh.write(b"half")
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(np, "savez", half_then_fail)
     with pytest.raises(OSError, match="No space left"):
-        traj.save(path)
-    assert path.read_bytes() == b"earlier"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.npz"]
+        traj.save(earlier)
+    assert _kept_alone(earlier)
 
 
-def test_an_interrupted_save_replaces_nothing(traj, tmp_path):
-    path = tmp_path / "run.csv"
-    path.write_text("earlier")
+def test_an_interrupted_save_replaces_nothing(traj, earlier):
     with interrupt.handling():
         interrupt._received.append(signal.SIGINT)  # as the handler records a Ctrl-C
         with pytest.raises(KeyboardInterrupt):
-            traj.save(path)
-    assert path.read_text() == "earlier"
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.csv"]
+            traj.save(earlier)
+    assert _kept_alone(earlier)
 
 
 def test_a_saved_trajectory_follows_a_symbolic_link(traj, tmp_path):
