@@ -29,6 +29,9 @@ __all__ = ["MAX_INPUT_BYTES", "InputFileError", "atomic_path", "atomic_paths",
            "read_text_bounded", "staged_directory", "umask", "write_bytes", "write_text"]
 
 _PREFIX = ".tmp-"
+#: the temporary files of the atomic writes under way: a writer that writes into one (a
+#: trajectory saved into the temporary of a command's outputs) has written no output yet
+_staging: set[Path] = set()
 
 
 def umask() -> int:
@@ -108,6 +111,7 @@ def atomic_paths(paths: Sequence[str | os.PathLike[str]]) -> Iterator[tuple[Path
                 raise _named(exc, f"cannot write {target}: {exc.strerror}") from None
             os.close(fd)
             tmps.append(Path(name))
+            _staging.add(tmps[-1])
         try:
             yield tuple(tmps)
         except OSError as exc:  # the writer's error names the temporary file: the user's
@@ -123,10 +127,12 @@ def atomic_paths(paths: Sequence[str | os.PathLike[str]]) -> Iterator[tuple[Path
         interrupt.check()
         for tmp, target, given in zip(tmps, targets, paths):
             os.replace(tmp, target)
-            if not any(part.startswith(_PREFIX) for part in target.parent.parts):
+            if target not in _staging and not any(part.startswith(_PREFIX)
+                                                  for part in target.parent.parts):
                 interrupt.wrote(given)  # an output, not a file of a folder being built
     finally:
         for tmp in tmps:
+            _staging.discard(tmp)
             if tmp.exists():
                 tmp.unlink()
 

@@ -58,3 +58,18 @@ def test_staged_directory_refuses_an_existing_folder_unless_told_to_replace_it(t
         write_text(stage / "new.txt", "new")
     assert [p.name for p in target.iterdir()] == ["new.txt"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def test_a_write_into_the_temporary_of_another_is_no_output_of_its_own(tmp_path):
+    # a trajectory saved (atomically) into the temporary of a command's outputs: only the
+    # command's output is in place when an interrupt comes after it
+    from symhop import interrupt
+    from symhop.io import atomic_path
+
+    out = tmp_path / "o.npz"
+    with interrupt.handling():
+        with atomic_path(out) as tmp:
+            write_bytes(tmp, b"data")
+            assert interrupt.written() == []
+        assert interrupt.written() == [out]
+    assert out.read_bytes() == b"data" and list(tmp_path.iterdir()) == [out]
