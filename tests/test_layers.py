@@ -86,13 +86,15 @@ def _target(name: str) -> str | None:
     return name
 
 
-def _imports(module: str, source: str, is_package: bool) -> list[tuple[str, bool]]:
+def _imports(module: str, source: str, is_package: bool,
+             typing: bool = False) -> list[tuple[str, bool]]:
     """(imported module, at module level) for every import of ours in ``source``, the
-    text of ``module``; imports under ``if TYPE_CHECKING:`` are left out (never run)."""
+    text of ``module``; imports under ``if TYPE_CHECKING:`` are left out (never run)
+    unless ``typing``."""
     tree = ast.parse(source, module)
     typing_only: set[int] = set()
     for node in ast.walk(tree):
-        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+        if not typing and isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
             typing_only.update(id(n) for stmt in node.body for n in ast.walk(stmt))
     top = {id(n) for n in tree.body}
     package = module if is_package else module.rsplit(".", 1)[0]
@@ -188,6 +190,20 @@ def test_the_import_graph_has_no_cycle_not_even_through_lazy_imports():
     assert not cycles, "import cycles: " + "; ".join(" <-> ".join(c) for c in cycles)
 
 
+def test_the_models_and_checks_have_no_cycle_not_even_through_type_annotations():
+    """A module pair that needs each other only for a type hint is still one design
+    unit cut in two: the model layer and the checks have none (the shared piece lives
+    in a module both import)."""
+    edges: dict[str, set[str]] = defaultdict(set)
+    for m, p in MODULES.items():
+        if m.startswith(("symhop.models", "certify")):
+            edges[m].update(t for t, _ in _imports(m, p.read_text(), p.name == "__init__.py",
+                                                   typing=True)
+                            if t.startswith(("symhop.models", "certify")))
+    cycles = _cycles(edges)
+    assert not cycles, "import cycles: " + "; ".join(" <-> ".join(c) for c in cycles)
+
+
 def test_the_cycle_finder_finds_a_cycle():
     assert _cycles(defaultdict(set, {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}})) \
         == [["a", "b", "c"]]
@@ -207,6 +223,8 @@ def f():
     found = _imports("symhop.hopper.system", source, is_package=False)
     assert sorted(found) == [("symhop.hopper.analysis", False), ("symhop.hopper.model", True),
                              ("symhop.hybrid", True), ("symhop.io", True)]
+    typed = _imports("symhop.hopper.system", source, is_package=False, typing=True)
+    assert sorted(set(typed) - set(found)) == [("symhop.cli", False)]
 
 
 # -- the checks name no model ---------------------------------------------------------

@@ -1,23 +1,21 @@
 """The paper's printed identities on the hopper as claims: one builder per equation, in
 :data:`PAPER_CLAIMS`.
 
-A builder maps a :class:`~symhop.models.hopper_identities.Setting` to ``(lhs, rhs)``
+A builder maps a :class:`~symhop.models.hopper_settings.Setting` to ``(lhs, rhs)``
 (CasADi); the claim is ``lhs == rhs`` (``kind="eq"``) or ``lhs <= 0`` (``kind="le0"``).
 :mod:`certify.identities` decides them.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Callable
+from typing import Callable
 
 import casadi as ca
 import sympy
 
 from ..hopper.model import LEGS, SIGNS
+from .hopper_settings import Setting
 from .identities import IdentityClaim as Claim
-
-if TYPE_CHECKING:
-    from .hopper_identities import Setting
 
 
 def _printed_leg(setting: Setting, st: int, sp: int) -> ca.SX:
