@@ -84,24 +84,24 @@ def hopper_bench(w: float, r: float, split: int, tiles: int, shrink: float) -> N
     from certify.region import certify_region
     from certify.region.certificate import norm_matrix
     from certify.region.chain import ChainPlan
-    from certify.region.hopper_map import HopperRegion
-    from certify.region.sampling import sample_hopper_region
-    from symhop.hopper import build_hopper, make_controller
+    from certify.region.contact_map import ContactRegion
+    from certify.region.sampling import sample_region
     from symhop.models import load_model
 
-    hopper = build_hopper(controller=make_controller("symhop"))
-    gait = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
-                      check_step=False, certify=False)
+    spec = load_model("hopper", {"controller": "symhop"})
+    problem = ContactRegion.of(spec)
+    gait = analyse_model(spec, check_fd=False, check_step=False, certify=False)
     y = np.asarray(gait.full.y, dtype=float)
-    plan = ChainPlan((3.5, -r, -r, 0.0, 0.0), (3.5, r, r, 0.0, 0.0), (1, tiles, tiles, 1, 1),
+    lower, upper = problem.drops(r, {"height": 3.5})  # the level drops from 3.5 m
+    plan = ChainPlan(lower, upper, (1, tiles, tiles, 1, 1),
                      min_side=1.0 / (tiles * 2 ** split), shrink=shrink)
     t0, c0 = time.perf_counter(), _cpu()
-    res = certify_region(HopperRegion(), list(y - w), list(y + w), [1] * 5,
+    res = certify_region(problem, list(y - w), list(y + w), [1] * 5,
                          norm_matrix(np.asarray(gait.full.jacobian, dtype=float)),
                          workers=2, progress=False, drops=plan)
     total, cpu = time.perf_counter() - t0, _cpu() - c0
     t0 = time.perf_counter()
-    smp = sample_hopper_region(hopper, y, np.array(plan.lower), np.array(plan.upper), n=1000)
+    smp = sample_region(spec, y, np.array(plan.lower), np.array(plan.upper), n=1000)
     base = time.perf_counter() - t0
     print(f"hopper symhop, core box +-{w:g} (5-D): certified {res.certified} in "
           f"{res.seconds:.0f} s ({res.reason}); drops |theta0|, |phi0| <= {r:g}: proven "

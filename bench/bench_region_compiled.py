@@ -12,10 +12,10 @@ flow (symhop law, every leg in contact) from a box around a mid-stance state.
 * a whole Van der Pol region proof (``certify_region``, ``--vdp-boxes`` boxes, one
   process) as it is and with its Lohner steps compiled;
 * per tile passage (on unless ``--no-tile``): one apex-to-apex enclosure of a level
-  drop tile (``enclose_hopper_box``, half-width ``--tile-box``) by today's region code,
+  drop tile (``enclose_contact_box``, half-width ``--tile-box``) by today's region code,
   once as it is (arb tapes) and twice with its Lohner steps made by the compiled
   :func:`~certify.region.compiled.flow.advance` (the bench rebinds the name ``advance``
-  in ``certify.region.hopper_map`` and ``certify.region.crossing`` for those runs and
+  in ``certify.region.contact_map`` and ``certify.region.crossing`` for those runs and
   restores it after; the window steps, guards and sections stay in arb).  The second
   compiled run shows the cost once the per-process CasADi graphs are built.
 
@@ -55,9 +55,10 @@ def main() -> None:
     from flint import arb
 
     from certify.region.compiled.flow import compile_flow
+    from certify.region.contact_map import ContactRegion, contact_tapes
     from certify.region.flow import _identity
-    from certify.region.hopper_map import HopperRegion, hopper_tapes
     from symhop.hopper.model import LEGS
+    from symhop.models import load_model
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--box", type=float, default=1e-5, help="half-width of the box")
@@ -77,7 +78,7 @@ def main() -> None:
     if args.order < 1 or args.repeat < 1 or args.vdp_boxes < 1:
         ap.error("--order, --repeat and --vdp-boxes must be >= 1")
     print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
-    tapes, _ = hopper_tapes(HopperRegion())
+    tapes, _ = contact_tapes(ContactRegion.of(load_model("hopper", {"controller": "symhop"})))
     field = tapes.field(frozenset(LEGS))
     params = tapes.params
     t = _clock()
@@ -202,17 +203,18 @@ def tile_passages(r: float) -> None:
     """Today's tile passage (arb) against the same code on compiled Lohner steps."""
     from flint import arb
 
+    import certify.region.contact_map as contact_map
     import certify.region.crossing as crossing
-    import certify.region.hopper_map as hopper_map
-    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+    from certify.region.contact_map import ContactRegion, enclose_contact_box
+    from symhop.models import load_model
 
-    modules = [m for m in (hopper_map, crossing) if hasattr(m, HOOK)]
+    modules = [m for m in (contact_map, crossing) if hasattr(m, HOOK)]
     if len(modules) < 2:
         print("tile passage: certify.region no longer calls flow.advance by that name; "
               "not measured")
         return
     box = [arb(3.5)] + [arb(0, r)] * 4
-    spec = HopperRegion()
+    spec = ContactRegion.of(load_model("hopper", {"controller": "symhop"}))
     print(f"tile passage (apex to apex, level drop from 3.5 m, half-width {r:g}, "
           f"{spec.settings}):")
     widths = {}
@@ -222,7 +224,7 @@ def tile_passages(r: float) -> None:
             if label != "arb tape":
                 stack.enter_context(compiled_steps(modules))
             try:
-                img = enclose_hopper_box(spec, box)
+                img = enclose_contact_box(spec, box)
                 what = f"enclosed, return time {img.time.str(6)}"
                 widths[label] = np.array([2 * float(v.rad()) for v in img.image])
             except Exception as exc:  # a failed proof is a result, reported as such

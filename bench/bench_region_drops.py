@@ -47,14 +47,14 @@ def tiles(centres: list[float], widths: list[float], links: int, proven_width: f
           proven_cost: float) -> None:
     from certify.orbit.model import analyse_model
     from certify.region.chain import chain_task
-    from certify.region.hopper_map import HopperRegion
+    from certify.region.contact_map import ContactRegion
     from symhop.models import load_model
 
     gait = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
                          check_step=False, certify=False)
     y = np.asarray(gait.full.y, dtype=float)
     region = [(v - CORE, v + CORE) for v in y]
-    spec = HopperRegion()
+    spec = ContactRegion.of(load_model("hopper", {"controller": "symhop"}))
     rows = []
     for w in widths:
         for c in centres:

@@ -12,7 +12,7 @@ Two measurements on the same boxes (``docs/certified-gait.md``, *What makes it t
   the true image radius of a drop tile ``{3.5} x [-w, w]^2 x {0}^2`` and of a 5-D box
   ``y* +- w`` (per coordinate, from its corners and 200 random points).
 * **The enclosure** (``--enclose``): the C^0 ball-arithmetic image of the same boxes
-  (:func:`certify.region.hopper_map.enclose_hopper_box`), its radius per coordinate and
+  (:func:`certify.region.contact_map.enclose_contact_box`), its radius per coordinate and
   its CPU time.
 
 Run: ``.venv/bin/python bench/region_diagnosis.py [--enclose] [--section 0]`` (the float
@@ -92,26 +92,30 @@ def enclosure_radius(c: np.ndarray, hw: np.ndarray,
                      section: float) -> tuple[np.ndarray | None, float, str]:
     from flint import arb
 
-    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+    from certify.region.contact_map import ContactRegion, enclose_contact_box
     from certify.region.intervals import ball_of
+    from symhop.models import load_model
 
     box = [ball_of(a - b, a + b) if b > 0 else arb(float(a)) for a, b in zip(c, hw)]
     t0 = time.process_time()
     try:
-        res = enclose_hopper_box(HopperRegion(touchdown_section=section), box,
-                                 derivative=False)
+        spec = ContactRegion.of(load_model("hopper", {"controller": "symhop"}),
+                                touchdown_section=section)
+        res = enclose_contact_box(spec, box, derivative=False)
     except (RuntimeError, ValueError) as exc:
         return None, time.process_time() - t0, str(exc)
     return np.array([float(v.rad()) for v in res.image]), time.process_time() - t0, ""
 
 
 def main() -> None:
-    from certify.region.hopper_map import HopperRegion
+    from symhop.models import load_model
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--enclose", action="store_true",
                     help="also the C^0 enclosures of the boxes up to 1e-4 (~40 s CPU each)")
-    ap.add_argument("--section", type=float, default=HopperRegion().touchdown_section,
+    parts = load_model("hopper", {"controller": "symhop"}).contact_region()
+    assert parts is not None  # the hopper's legs are unilateral contacts
+    ap.add_argument("--section", type=float, default=parts.touchdown_section,
                     metavar="M", help="height of the touchdown section above z0 [m] "
                     "(0: none, the enclosure without the section)")
     args = ap.parse_args()

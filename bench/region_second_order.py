@@ -44,9 +44,9 @@ from flint import arb, arb_mat
 
 import certify.region.flow as flow
 import certify.region.window as window
+from certify.region.contact_map import ContactRegion, contact_tapes, enclose_contact_box
 from certify.region.contacts import CONTACT
 from certify.region.crossing import _next_h
-from certify.region.hopper_map import HopperRegion, enclose_hopper_box, hopper_tapes
 from certify.region.intervals import ball_of
 from certify.region.tape import Tape
 from certify.region.taylor import validated_step
@@ -54,6 +54,7 @@ from symhop import Status, simulate
 from symhop.engine import DEFAULT
 from symhop.hopper import build_hopper, make_controller
 from symhop.hopper.model import contact_name
+from symhop.models import load_model
 
 COORDS = ("z", "theta", "phi", "zdot", "thetadot", "phidot")
 FOUR = frozenset(("l1", "l2", "r1", "r2"))
@@ -128,8 +129,9 @@ def true_images(hopper: Any, cfg: Any, es: EntrySet, ds: np.ndarray) -> np.ndarr
 @lru_cache(maxsize=1)
 def stance() -> tuple[Any, Any, Any]:
     """``(tapes, four-leg field, settings)`` exactly as the region code builds them."""
-    tp, _ = hopper_tapes(HopperRegion())
-    return tp, tp.field(FOUR), HopperRegion().settings
+    region = ContactRegion.of(load_model("hopper", {"controller": "symhop"}))
+    tp, _ = contact_tapes(region)
+    return tp, tp.field(FOUR), region.settings
 
 
 @lru_cache(maxsize=4)
@@ -339,8 +341,9 @@ def window_box(w: float, hopper: Any, cfg: Any) -> EntrySet:
 
     window.window_step = spy  # read-only use: the module is restored below
     try:
-        enclose_hopper_box(HopperRegion(), [arb(3.5), ball_of(-w, w), ball_of(-w, w),
-                                            arb(0), arb(0)], derivative=False)
+        region = ContactRegion.of(load_model("hopper", {"controller": "symhop"}))
+        enclose_contact_box(region, [arb(3.5), ball_of(-w, w), ball_of(-w, w), arb(0),
+                                     arb(0)], derivative=False)
     except StopIteration:
         pass
     finally:

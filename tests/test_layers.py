@@ -232,15 +232,7 @@ def f():
 MODEL = "hopper"
 #: modules of certify/ that still name the hopper in code, each with why (the list only
 #: shrinks: a module that no longer needs its entry fails the test below)
-KNOWN_MODEL_NAMES: dict[str, str] = {
-    "certify.region.hopper_map": "the hopper's region problem (apex chart, level drops, "
-                                 "touchdown height) not yet supplied by symhop/models",
-    "certify.region.binding": "hopper_loop, HopperLoop stay importable for the command line "
-                              "(the rule is the generic contact_loop)",
-    "certify.region.sampling": "sample_hopper_region simulates with the hopper's apex",
-    "certify.region.problems": "the problem dispatch names hopper_map's HopperRegion",
-    "certify.region.schema": "a certificate's problem is read back as a HopperRegion",
-}
+KNOWN_MODEL_NAMES: dict[str, str] = {}
 
 
 def _docstring_ids(tree: ast.AST) -> set[int]:

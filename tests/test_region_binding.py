@@ -19,6 +19,8 @@ import pytest
 
 pytest.importorskip("flint")
 
+from region_helpers import symhop_region  # noqa: E402
+
 from symhop.cli import main  # noqa: E402
 
 #: the hopper with the ``symhop`` law's roll-rate term scaled to 0.3 (unstable:
@@ -71,13 +73,13 @@ def test_the_unstable_roll_rate_variant_is_not_certified(weak_roll, tmp_path, ca
 def test_a_law_with_changed_gains_never_inherits_the_default_laws_proof(weak_roll):
     """Same registered name, other gains: another loop, another digest, and the proof's
     tapes evaluate the user's law (the default law's tapes were used before)."""
-    from certify.region.hopper_map import HopperRegion, hopper_tapes
+    from certify.region.contact_map import ContactRegion, contact_tapes
     from symhop.models import load_model
 
-    default = HopperRegion()
+    default = symhop_region()
     spec = load_model(f"{weak_roll}:build")
     assert spec.controller == default.as_dict()["origin"]["controller"] == "symhop"
-    weak = HopperRegion.of(spec)
+    weak = ContactRegion.of(spec)
     assert weak.digest != default.digest
     assert weak.as_dict()["origin"]["target"] == f"{weak_roll}:build"
     four = frozenset({"l1", "l2", "r1", "r2"})
@@ -85,7 +87,7 @@ def test_a_law_with_changed_gains_never_inherits_the_default_laws_proof(weak_rol
     p = spec.system.params
     for region, system in ((weak, spec.system), (default, load_model(
             "hopper", {"controller": "symhop"}).system)):
-        tapes, _ = hopper_tapes(region)
+        tapes, _ = contact_tapes(region)
         import casadi as ca
 
         law = ca.Function("u", [tapes.x, tapes.p], [tapes.law(four)])
@@ -102,9 +104,8 @@ def _hopper_doc(origin: dict, digest: str) -> dict:
     """A region certificate's frame around a hopper problem (verify checks the binding
     before it reads any enclosure)."""
     from certify.region.certificate import FORMAT
-    from certify.region.hopper_map import HopperRegion
 
-    problem = HopperRegion().as_dict()
+    problem = symhop_region().as_dict()
     problem.update(origin=origin, digest=digest)
     return {"format": FORMAT, "problem": problem, "coordinates": [], "region": [],
             "norm_T": [], "boxes": [], "drops": None, "chains": [], "drops_converge": False,
@@ -114,9 +115,8 @@ def _hopper_doc(origin: dict, digest: str) -> dict:
 
 def test_a_certificate_of_the_default_law_presented_as_the_variants_is_rejected(weak_roll):
     from certify.region import verify_region
-    from certify.region.hopper_map import HopperRegion
 
-    default = HopperRegion().as_dict()
+    default = symhop_region().as_dict()
     swapped = dict(default["origin"], target=f"{weak_roll}:build", options={})
     ok, why = verify_region(_hopper_doc(swapped, default["digest"]), progress=False)
     assert not ok and "--trust-model" in why  # a file's code is not imported unasked
@@ -314,13 +314,13 @@ def test_workers_end_with_their_parent(tmp_path, sig):
 def test_parameter_overrides_are_bound_and_read_back_exactly():
     """A parameter override is part of the loop (its double is digested) and of the
     origin; the file's problem rebuilds the same problem."""
-    from certify.region.hopper_map import HopperRegion
+    from certify.region.contact_map import ContactRegion
     from certify.region.schema import spec_from_dict
     from symhop.models import load_model
 
     spec = load_model("hopper", {"controller": "symhop"}, {"Kd_phi": 0.006})
-    region = HopperRegion.of(spec)
-    assert region.digest != HopperRegion().digest
+    region = ContactRegion.of(spec)
+    assert region.digest != symhop_region().digest
     d = region.as_dict()
     assert d["origin"]["overrides"] == {"Kd_phi": 0.006}
     assert spec_from_dict(d) == region
@@ -358,11 +358,12 @@ def build():
 def test_a_guard_the_proof_does_not_follow_is_refused_not_left_out_of_the_digest(tmp_path):
     """Every guard of the system is bound: an extra guard with a reset (here silent on the
     cycle itself) is refused, where it used to leave the digest equal to the default's."""
-    from certify.region.binding import BindingError, hopper_loop
+    from certify.region.binding import BindingError
+    from certify.region.contact_map import ContactRegion
     from symhop.models import load_model
 
     path = tmp_path / "kick.py"
     path.write_text(KICK)
     spec = load_model(f"{path}:build")
     with pytest.raises(BindingError, match="guards beyond its contacts.*kick"):
-        hopper_loop(spec.the_hopper)
+        ContactRegion.of(spec)

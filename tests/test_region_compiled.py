@@ -13,6 +13,8 @@ import pytest
 
 flint = pytest.importorskip("flint")
 
+from region_helpers import symhop_region  # noqa: E402
+
 from certify.region.compiled import (  # noqa: E402
     CodegenError,
     StepFailed,
@@ -47,9 +49,9 @@ def _zoo_fields():
 
 
 def _hopper_stance():
-    from certify.region.hopper_map import HopperRegion, hopper_tapes
+    from certify.region.contact_map import contact_tapes
     from symhop.hopper.model import LEGS
-    tapes, _ = hopper_tapes(HopperRegion())
+    tapes, _ = contact_tapes(symhop_region())
     field = tapes.field(frozenset(LEGS))
     # mid-stance of a drop from 3.5 m: every leg compressed (touchdown at z0 = 0.5 m)
     x0 = np.array([0.47, 0.01, -0.01, -7.0, 0.1, -0.1])
@@ -244,10 +246,10 @@ def test_powers_structural_zeros_and_constants_are_compiled_exactly():
 
 def test_compiled_tapes_of_the_hoppers_guards_and_jacobian_contain_arbs_values():
     from certify.region.compiled.function import compile_tapes
-    from certify.region.hopper_map import HopperRegion, hopper_tapes
+    from certify.region.contact_map import contact_tapes
     from symhop.hopper.model import LEGS
 
-    tapes, _ = hopper_tapes(HopperRegion())
+    tapes, _ = contact_tapes(symhop_region())
     _, field, x0, p = FIELDS[0]
     arb_tapes = [*tapes.guard(frozenset(LEGS), "l1"), *tapes.guard(frozenset(), "r2"),
                  field.jac]

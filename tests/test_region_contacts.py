@@ -5,12 +5,14 @@ import pytest
 
 pytest.importorskip("flint")
 
+from region_helpers import symhop_region  # noqa: E402
+
 
 @pytest.fixture(scope="module")
 def tapes():
-    from certify.region.hopper_map import HopperRegion, hopper_tapes
+    from certify.region.contact_map import contact_tapes
 
-    return hopper_tapes(HopperRegion())[0]
+    return contact_tapes(symhop_region())[0]
 
 
 def _apriori(tp, contact, x0, h):
@@ -67,10 +69,9 @@ def test_the_problem_is_written_with_its_origin_digest_and_settings_and_read_bac
     """The touchdown section changes the enclosure, so it is stored with the problem;
     the file's problem, read back, rebuilds the model from its origin and is the same
     problem (same extracted loop, same settings)."""
-    from certify.region.hopper_map import HopperRegion
     from certify.region.schema import spec_from_dict
 
-    spec = HopperRegion()
+    spec = symhop_region()
     d = spec.as_dict()
     assert d["touchdown_section"] == spec.touchdown_section > 0
     assert d["origin"]["target"] == "symhop.models.hopper:build"

@@ -7,18 +7,20 @@ import pytest
 
 flint = pytest.importorskip("flint")
 
+from region_helpers import symhop_region  # noqa: E402
+
 
 @pytest.mark.slow
 def test_tiny_box_encloses_the_float_fixed_point_and_period():
     from certify.orbit.model import analyse_model
-    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+    from certify.region.contact_map import enclose_contact_box
     from certify.region.intervals import ball_of
     from symhop.models import load_model
 
     g = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
                      check_step=False, certify=False)
     y, w = np.asarray(g.full.y, dtype=float), 1e-7
-    res = enclose_hopper_box(HopperRegion(), [ball_of(v - w, v + w) for v in y])
+    res = enclose_contact_box(symhop_region(), [ball_of(v - w, v + w) for v in y])
     # the exact map sends the box near itself (a fixed point of the float engine)
     for img, v in zip(res.image, y):
         assert img.contains(flint.arb(v))
@@ -34,13 +36,12 @@ def test_a_tiny_box_around_the_gait_is_certified_and_verifies():
     from certify.orbit.model import analyse_model
     from certify.region import certify_region, verify_region
     from certify.region.certificate import norm_matrix
-    from certify.region.hopper_map import HopperRegion
     from symhop.models import load_model
 
     g = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
                      check_step=False, certify=False)
     y, w = np.asarray(g.full.y, dtype=float), 1e-8
-    res = certify_region(HopperRegion(), list(y - w), list(y + w), [1] * 5,
+    res = certify_region(symhop_region(), list(y - w), list(y + w), [1] * 5,
                          norm_matrix(np.asarray(g.full.jacobian, dtype=float)), workers=1,
                          progress=False)
     assert res.certified, res.reason
@@ -57,15 +58,15 @@ def test_c0_image_of_a_drop_tile_holds_simulated_returns(lo, hi):
     tilted tile lands its legs apart: a leg in the air joins another leg's window
     (it failed with 'contact status is not proven during another leg's contact
     change' before)."""
-    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+    from certify.region.contact_map import enclose_contact_box
     from certify.region.intervals import ball_of
     from symhop.hopper import build_hopper, make_controller
     from symhop.hopper.analysis import apex_observer
     from symhop.simulate import simulate
 
-    res = enclose_hopper_box(HopperRegion(), [ball_of(3.5, 3.5), ball_of(lo, hi),
-                                             ball_of(lo, hi), ball_of(0.0, 0.0),
-                                             ball_of(0.0, 0.0)], derivative=False)
+    res = enclose_contact_box(symhop_region(), [ball_of(3.5, 3.5), ball_of(lo, hi),
+                                               ball_of(lo, hi), ball_of(0.0, 0.0),
+                                               ball_of(0.0, 0.0)], derivative=False)
     assert res.dp is None and float(res.image[0].rad()) < 2e-6
     hopper = build_hopper(controller=make_controller("symhop"))
     rng = np.random.default_rng(3)
@@ -87,7 +88,7 @@ def test_c0_image_of_a_5d_box_keeps_the_phase_correlation_at_lift_off():
     hop); with the Lohner form kept there it is +-1.2e-8 (the true image: +-8.6e-12).
     Simulated first returns of random starts in the box lie in the enclosure."""
     from certify.orbit.model import analyse_model
-    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+    from certify.region.contact_map import enclose_contact_box
     from certify.region.intervals import ball_of
     from symhop.hopper import build_hopper, make_controller
     from symhop.hopper.analysis import apex_observer
@@ -98,8 +99,8 @@ def test_c0_image_of_a_5d_box_keeps_the_phase_correlation_at_lift_off():
     g = analyse_model(load_model("hopper", {"controller": "symhop"}), check_fd=False,
                       check_step=False, certify=False)
     y, w = np.asarray(g.full.y, dtype=float), 1e-6
-    res = enclose_hopper_box(HopperRegion(), [ball_of(v - w, v + w) for v in y],
-                             derivative=False)
+    res = enclose_contact_box(symhop_region(), [ball_of(v - w, v + w) for v in y],
+                              derivative=False)
     assert float(res.image[0].rad()) < 1e-7
     rng = np.random.default_rng(5)
     for start in rng.uniform(y - w, y + w, size=(8, 5)):
@@ -119,7 +120,7 @@ def test_a_spread_of_apex_heights_makes_no_attitude_width():
     from flint import arb
 
     from certify.orbit.model import analyse_model
-    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+    from certify.region.contact_map import enclose_contact_box
     from certify.region.intervals import ball_of
     from symhop.models import load_model
 
@@ -127,7 +128,7 @@ def test_a_spread_of_apex_heights_makes_no_attitude_width():
                      check_step=False, certify=False)
     y = np.asarray(g.full.y, dtype=float)
     box = [ball_of(y[0] - 3e-6, y[0] + 3e-6)] + [arb(float(v)) for v in y[1:]]
-    res = enclose_hopper_box(HopperRegion(), box, derivative=False)
+    res = enclose_contact_box(symhop_region(), box, derivative=False)
     assert max(float(v.rad()) for v in res.image[1:]) < 1e-8
 
 
@@ -136,16 +137,16 @@ def test_an_off_centre_tile_of_3e_4_gets_through_its_first_return():
     """Regression for the monotone contact proof: the tile [0, 6e-4]^2 failed in its
     first return with 'leg l1: transversality of its lift-off not proven' (a leg just
     down was sent into a lift-off window); its enclosure now holds simulated returns."""
-    from certify.region.hopper_map import HopperRegion, enclose_hopper_box
+    from certify.region.contact_map import enclose_contact_box
     from certify.region.intervals import ball_of
     from symhop.hopper import build_hopper, make_controller
     from symhop.hopper.analysis import apex_observer
     from symhop.simulate import simulate
 
     lo, hi = 0.0, 6e-4
-    res = enclose_hopper_box(HopperRegion(), [ball_of(3.5, 3.5), ball_of(lo, hi),
-                                             ball_of(lo, hi), ball_of(0.0, 0.0),
-                                             ball_of(0.0, 0.0)], derivative=False)
+    res = enclose_contact_box(symhop_region(), [ball_of(3.5, 3.5), ball_of(lo, hi),
+                                               ball_of(lo, hi), ball_of(0.0, 0.0),
+                                               ball_of(0.0, 0.0)], derivative=False)
     hopper = build_hopper(controller=make_controller("symhop"))
     for th, ph in np.random.default_rng(7).uniform(lo, hi, size=(8, 2)):
         traj = simulate(hopper.system, np.array([3.5, th, ph, 0.0, 0.0, 0.0]), 1.9,

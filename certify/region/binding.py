@@ -28,8 +28,8 @@ from typing import Any, Iterable, Mapping, Sequence
 
 import casadi as ca
 
-__all__ = ["BindingError", "ContactLoop", "HopperLoop", "contact_loop", "digest",
-           "hopper_loop", "origin_of", "rebuild", "vdp_loop", "VdpLoop"]
+__all__ = ["BindingError", "ContactLoop", "contact_loop", "digest", "origin_of", "rebuild",
+           "vdp_loop", "VdpLoop"]
 
 
 class BindingError(ValueError):
@@ -144,23 +144,6 @@ def contact_loop(system: Any, physics: Any) -> ContactLoop:
                            f"({2 ** len(contacts)}), it has {len(system.modes)}")
     return ContactLoop(physics.variant, tuple(sorted(funcs.items())),
                        tuple(float(v) for v in system.params), physics.tag)
-
-
-#: the names a hopper's loop had before the contact logic was generic
-HopperLoop = ContactLoop
-
-
-def hopper_loop(hopper: Any) -> ContactLoop:
-    """The closed loop of the :class:`~symhop.hopper.system.Hopper` ``hopper``:
-    :func:`contact_loop` of its system against its model's contact physics
-    (:func:`symhop.models.hopper_region.physics_of`)."""
-    from symhop.models.hopper_region import physics_of
-
-    try:
-        physics = physics_of(hopper)
-    except TypeError as exc:
-        raise BindingError(f"--certify-region: {exc}") from None
-    return contact_loop(hopper.system, physics)
 
 
 @dataclass(frozen=True)

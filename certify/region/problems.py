@@ -128,25 +128,25 @@ def enclose_box(spec: Any, box: Sequence[Any]) -> BoxImage:
 
     if isinstance(spec, HybridRegion):
         return enclose_hybrid_box(spec, box)
-    from .hopper_map import HopperRegion, enclose_hopper_box
+    from .contact_map import ContactRegion, enclose_contact_box
 
-    if isinstance(spec, HopperRegion):
-        return enclose_hopper_box(spec, box)
+    if isinstance(spec, ContactRegion):
+        return enclose_contact_box(spec, box)
     raise TypeError(f"unknown region problem {type(spec).__name__}")
 
 
 def enclose_image(spec: Any, box: Sequence[Any]) -> tuple[Any, ...]:
     """A C^0 enclosure of ``P(box)`` (section coordinates): the same proof as
-    :func:`enclose_box` without the derivative (the hopper re-wraps the set after each
-    contact window, which is tighter; :func:`.hopper_map.enclose_hopper_box`)."""
+    :func:`enclose_box` without the derivative (a contact system's set is re-wrapped
+    after each contact window, which is tighter; :func:`.contact_map.enclose_contact_box`)."""
     if isinstance(spec, VanDerPol):
         return _vdp_box(spec, box).image
     from .hybrid_map import HybridRegion, enclose_hybrid_box
 
     if isinstance(spec, HybridRegion):
         return enclose_hybrid_box(spec, box, derivative=False).image
-    from .hopper_map import HopperRegion, enclose_hopper_box
+    from .contact_map import ContactRegion, enclose_contact_box
 
-    if isinstance(spec, HopperRegion):
-        return enclose_hopper_box(spec, box, derivative=False).image
+    if isinstance(spec, ContactRegion):
+        return enclose_contact_box(spec, box, derivative=False).image
     raise TypeError(f"unknown region problem {type(spec).__name__}")

@@ -64,7 +64,7 @@ def spec_from_dict(d: dict[str, Any], trust_model: bool = False) -> Any:
     from .problems import Settings
 
     kind = d.get("kind")
-    if kind not in ("van_der_pol", "hopper", "hybrid"):
+    if kind not in ("van_der_pol", "contact", "hybrid"):
         raise ValueError(f"unknown problem kind {kind!r}")
     settings = Settings(int(_number(d, "order", integer=True)), float(_number(d, "h0")),
                         float(_number(d, "tol")))
@@ -79,15 +79,11 @@ def spec_from_dict(d: dict[str, Any], trust_model: bool = False) -> Any:
 
         spec = HybridRegion.from_dict(d, model, settings)
     else:
-        from symhop.models.hopper import HopperSpec
+        from .contact_map import ContactRegion
 
-        from .hopper_map import HopperRegion
-
-        if not isinstance(model, HopperSpec):
-            raise BindingError(f"its origin builds {model.name!r}, not a hopper")
-        spec = HopperRegion.of(model, settings=settings,
-                               window_step=float(_number(d, "window_step")),
-                               touchdown_section=float(_number(d, "touchdown_section")))
+        spec = ContactRegion.of(model, settings=settings,
+                                window_step=float(_number(d, "window_step")),
+                                touchdown_section=float(_number(d, "touchdown_section")))
     if spec.digest != d["digest"]:
         raise BindingError(f"its digest {d['digest'][:16]}... is not the digest "
                            f"{spec.digest[:16]}... of the closed loop its origin builds "

@@ -1,4 +1,4 @@
-"""One contact-window step of a return map's enclosure (the hopper's: :mod:`.hopper_map`).
+"""One contact-window step of a return map's enclosure (a contact system's: :mod:`.contact_map`).
 
 In a step where a leg may change contact the flow is any possible mode's flow; the set
 and its Jacobian advance by the first-order inclusion ``x' in hull f_m``,

@@ -64,7 +64,7 @@ def add_region_options(p: argparse.ArgumentParser, positive: Any) -> None:
 
 def check_region_args(args: argparse.Namespace, spec: Any) -> None:
     """Reject bad region options before any computation (one-line errors, exit 2)."""
-    from certify.region.binding import hopper_loop, origin_of
+    from certify.region.binding import origin_of
     from certify.region.schema import MAX_BOXES, MAX_SHRINK, MAX_TILES
 
     from ..models.hopper import HopperSpec
@@ -112,8 +112,10 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
                          f"{spec.controller}")
     # the functions the proof will use, extracted now: a model the proof does not cover
     # (another contact physics, no loader origin) is refused before the float analysis
-    if isinstance(spec, HopperSpec):
-        hopper_loop(spec.the_hopper)
+    if isinstance(spec, HopperSpec):  # its legs as unilateral contacts
+        from certify.region.contact_map import ContactRegion
+
+        ContactRegion.of(spec)
     else:  # any other model: events as sections (certify/region/hybrid_map.py)
         from .region_any import check_hybrid_args
 
@@ -148,13 +150,12 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
     write_text(args.certificate, json.dumps(res.as_dict(), indent=1) + "\n")
     samples = drop_samples = None
     if res.certified and isinstance(spec, HopperSpec) and args.region_samples:
-        from certify.region.sampling import sample_hopper_region
+        from certify.region.sampling import sample_region
 
-        samples = sample_hopper_region(spec.the_hopper, y, y - half, y + half,
-                                       n=args.region_samples)
+        samples = sample_region(spec, y, y - half, y + half, n=args.region_samples)
         if res.drops_ok and drops is not None:
-            drop_samples = sample_hopper_region(spec.the_hopper, y, np.array(drops.lower),
-                                                np.array(drops.upper), n=args.region_samples)
+            drop_samples = sample_region(spec, y, np.array(drops.lower),
+                                         np.array(drops.upper), n=args.region_samples)
     hybrid = None
     if res.certified and not isinstance(spec, HopperSpec) and args.region_samples:
         from .region_any import hybrid_samples
@@ -240,7 +241,7 @@ def _problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[Any, ...
     import numpy as np
 
     from certify.region.chain import ChainPlan
-    from certify.region.hopper_map import HopperRegion
+    from certify.region.contact_map import ContactRegion
 
     from ..models.hopper import HopperSpec
 
@@ -250,15 +251,17 @@ def _problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[Any, ...
         from .region_any import hybrid_problem
 
         return hybrid_problem(args, spec, result)
-    problem = HopperRegion.of(spec)
+    problem = ContactRegion.of(spec)  # the legs as unilateral contacts
     y = np.asarray(result.full.y, dtype=float)  # chart z, theta, phi, thetadot, phidot
     half = np.array([args.region_z, args.region_tilt, args.region_tilt,
                      args.region_rate, args.region_rate])
-    drop = 3.5 if args.height is None else args.height
     r, nt = args.region_drops, args.region_drop_tiles
-    drops = None if r is None else ChainPlan(
-        (drop, -r, -r, 0.0, 0.0), (drop, r, r, 0.0, 0.0), (1, nt, nt, 1, 1),
-        min_side=1.0 / (nt * 2 ** args.region_split), shrink=args.region_shrink)
+    drops = None
+    if r is not None:  # the level drops from --height, tiled in theta and phi
+        lower, upper = problem.drops(r, {"height": 3.5 if args.height is None else args.height})
+        drops = ChainPlan(lower, upper, tuple(nt if a != b else 1 for a, b in zip(lower, upper)),
+                          min_side=1.0 / (nt * 2 ** args.region_split),
+                          shrink=args.region_shrink)
     try:
         from certify.region.certificate import norm_matrix
 

@@ -6,12 +6,18 @@ how the flow jumps when one contact changes (built as one expression, so that in
 arithmetic does not subtract two enclosures of nearly the same forces), and how its
 guards are named.  :mod:`certify.region.binding` reads a system against it; the hopper
 supplies its legs (:mod:`symhop.models.hopper_region`).
+
+A :class:`ContactRegionParts` is what the region proof of such a system's return map
+(:mod:`certify.region.contact_map`) needs of its model beyond its system and return
+section: the physics, the flight section it first crosses, the family of starting sets
+a proof chains into its core, and the default enclosure settings.  A model spec offers
+it by :meth:`symhop.models.spec.ModelSpec.contact_region`.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any, Callable, Mapping, Sequence
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,4 +50,34 @@ class ContactPhysics:
         return self.events[0 if in_contact else 1].format(contact)
 
 
-__all__ = ["ContactPhysics"]
+@dataclass(frozen=True)
+class ContactRegionParts:
+    """What a contact system's region proof asks of its model (module docstring).
+
+    Plain data and module-level functions, so a problem that holds it pickles to a
+    worker, which rebuilds the physics there (``physics`` is cached per variant).
+
+    ``physics(variant)``: the model's :class:`ContactPhysics` of the variant
+    ``variant`` (its flows must be the system's, :func:`certify.region.binding.
+    contact_loop` compares them); ``flight_section(physics, offset)``: an expression
+    ``g(x, p)`` in the physics' symbols whose zero is a section in flight just before
+    the first contact, crossed falling (the hopper's: ``z - z0 - offset``), or ``None``;
+    ``drops(r, values)``: the ``(lower, upper)`` states of the family of starting sets
+    with the initial-state builder's ``values`` and its axes in ``[-r, r]``, every
+    state on the return section, a box in the state (the hopper's level drops:
+    ``{height} x [-r, r]^2`` in ``theta, phi``, at rest), or ``None``; the rest are the
+    enclosure's default settings (Taylor order, first step, remainder target, longest
+    contact-window step [s], the flight section's offset, 0: none)."""
+
+    physics: Callable[[str], ContactPhysics]
+    variant: str
+    flight_section: Callable[[ContactPhysics, float], Any] | None = None
+    drops: Callable[[float, Mapping[str, float]], tuple[Sequence[float], ...]] | None = None
+    order: int = 14
+    h0: float = 0.02
+    tol: float = 1e-15
+    window_step: float = 1e-5
+    touchdown_section: float = 0.0
+
+
+__all__ = ["ContactPhysics", "ContactRegionParts"]

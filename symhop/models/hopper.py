@@ -19,6 +19,8 @@ from ..hopper import HopperParams, build_hopper, make_controller
 from ..hopper.controllers import CONTROLLERS, TAKES_PSI
 from ..hopper.params import SPECS, ParameterError
 from ..hopper.system import Hopper
+from .contacts import ContactRegionParts
+from .hopper_region import physics, physics_of, touchdown_height
 from .spec import ModelError, ModelSpec, Parameter, ReturnSection, StartFamily, Subsystem
 
 PARAMETERS: tuple[Parameter, ...] = tuple(
@@ -44,6 +46,15 @@ class HopperStart:
         return np.array([v["height"], v["theta0"], v["phi0"], v["zdot0"], 0.0, 0.0])
 
 
+def level_drops(r: float, values: Mapping[str, float]) -> tuple[tuple[float, ...], ...]:
+    """The states of the level drops from rest (:class:`HopperStart` with ``values``,
+    e.g. the height) with ``|theta0|, |phi0| <= r``: the corners of the box
+    ``{height} x [-r, r]^2 x {0}^3``, every state an apex (``zdot = 0``)."""
+    start = HopperStart()
+    return tuple(tuple(float(v) for v in start({**values, "theta0": s, "phi0": s}))
+                 for s in (-r, r))
+
+
 @dataclass(frozen=True)
 class HopperSpec(ModelSpec):
     """A hopper model spec; ``hopper`` is the hopper it describes."""
@@ -66,6 +77,21 @@ class HopperSpec(ModelSpec):
         from ..hopper.validity import validity_observers
 
         return (self.section_observer(), *validity_observers(self.the_hopper))
+
+    def contact_region(self) -> ContactRegionParts:
+        """The legs as unilateral contacts for the region proof: the library model's
+        contact physics of this kinematics, the flight section 1 cm above touchdown,
+        the level drops, the enclosure's settings; :class:`ModelError` when the hopper's
+        model is not the library's :class:`~symhop.hopper.model.HopperModel` (its
+        contact physics is the proof's)."""
+        try:
+            physics_of(self.the_hopper)
+        except TypeError as exc:
+            raise ModelError(str(exc)) from None
+        return ContactRegionParts(physics, self.the_hopper.model.kinematics,
+                                  flight_section=touchdown_height, drops=level_drops,
+                                  order=14, h0=0.02, tol=1e-15, window_step=1e-5,
+                                  touchdown_section=0.01)
 
     def with_params(self, overrides: Mapping[str, float]) -> "HopperSpec":
         """A copy with ``overrides`` applied, checked by :class:`HopperParams` (ranges and

@@ -4,6 +4,9 @@
 physics for one kinematics: the legs, each contact set's flow, and the jump of the
 closed-loop flow when one leg touches down or lifts off (the leg that changes contact
 contributes its spring force, every other leg in contact the change of its command).
+:func:`touchdown_height` is the flight section just above the ground that the proof
+first crosses; the hopper's spec puts them into its
+:class:`~symhop.models.contacts.ContactRegionParts` (:mod:`symhop.models.hopper`).
 """
 
 from __future__ import annotations
@@ -55,6 +58,13 @@ def physics(kinematics: str = "small") -> ContactPhysics:
                           jump, variant=kinematics, model=model)
 
 
+def touchdown_height(phys: ContactPhysics, offset: float) -> Any:
+    """``z - z0 - offset``: its zero is the flight section ``offset`` [m] above the
+    height at which a level body's legs touch down (crossed falling)."""
+    model = phys.model
+    return model.s("z") - model.par("z0") - offset
+
+
 def physics_of(hopper: Any) -> ContactPhysics:
     """The contact physics of ``hopper``'s model (:class:`~symhop.hopper.system.Hopper`),
     whose symbols its system's functions are in; ``TypeError`` when the model is not the
@@ -68,4 +78,4 @@ def physics_of(hopper: Any) -> ContactPhysics:
                           variant=model.kinematics, model=model)
 
 
-__all__ = ["LOOP_TAG", "physics", "physics_of"]
+__all__ = ["LOOP_TAG", "physics", "physics_of", "touchdown_height"]

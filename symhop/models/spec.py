@@ -11,8 +11,10 @@ model: the section (:meth:`ModelSpec.the_section`, with the chart's eliminated s
 its name, the hopper's ``apex``) and its observer (:meth:`ModelSpec.section_observer`),
 Newton's seed (:meth:`ModelSpec.seed`), the invariant subsystems whose cycles are
 analysed too (:class:`Subsystem`), the families of starting states a basin samples or a
-region proof chains into its core (:class:`StartFamily`), and what a simulation
-watches (:meth:`ModelSpec.observers`: the section, and the hopper's validity limits).
+region proof chains into its core (:class:`StartFamily`), what a simulation
+watches (:meth:`ModelSpec.observers`: the section, and the hopper's validity limits),
+and, for a system with named unilateral contacts, what its region proof needs
+(:meth:`ModelSpec.contact_region`).
 
 Pickling.  A spec pickles *by value* (its CasADi functions serialise), unless it was
 loaded through :func:`symhop.models.load_model`, which records its
@@ -34,6 +36,7 @@ import numpy as np
 
 from ..engine.observers import Observer, state_observer
 from ..hybrid import HybridSystem
+from .contacts import ContactRegionParts
 from .parts import ReturnSection, StartFamily, Subsystem
 
 __all__ = ["InitialState", "ModelError", "ModelSpec", "Parameter", "ReturnSection", "Source",
@@ -309,6 +312,14 @@ class ModelSpec:
         (if any); a model adds the limits of its validity (the hopper's small-angle
         range)."""
         return () if self.section is None else (self.section_observer(),)
+
+    def contact_region(self) -> ContactRegionParts | None:
+        """What a region proof of the return map of a system with named unilateral
+        contacts needs of this model (:class:`~symhop.models.contacts.ContactRegionParts`:
+        its contact physics, flight section, starting sets, default settings), or
+        ``None`` (the default: the proof treats the model's events as sections); the
+        hopper supplies its legs.  :class:`ModelError` when the model cannot."""
+        return None
 
     def start_family(self, name: str | None = None) -> StartFamily:
         """The start family ``name`` (default: the first), or :class:`ModelError`."""

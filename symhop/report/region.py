@@ -195,30 +195,28 @@ def _hopper(out: Path, progress: Progress) -> tuple:
     from certify.region import certify_region, verify_region
     from certify.region.certificate import norm_matrix
     from certify.region.chain import ChainPlan
-    from certify.region.hopper_map import HopperRegion
-    from certify.region.sampling import sample_hopper_region
+    from certify.region.contact_map import ContactRegion
+    from certify.region.sampling import sample_region
 
-    from ..hopper import build_hopper, make_controller
+    from ..models import load_model
 
     progress("  hopper: core box and drop chains (ball arithmetic, ~10 minutes)")
     w = HOPPER_HALF
-    hopper = build_hopper(controller=make_controller("symhop"))
-    from ..models import load_model
-
     spec = load_model("hopper", {"controller": "symhop"})
+    problem = ContactRegion.of(spec)  # the legs as unilateral contacts
     gait = analyse_model(spec, check_fd=False, check_step=False, certify=False,
                          subsystems=False)
     y = np.asarray(gait.full.y, dtype=float)
-    plan = ChainPlan((3.5, -DROPS_R, -DROPS_R, 0.0, 0.0), (3.5, DROPS_R, DROPS_R, 0.0, 0.0),
-                     (1, 1, 1, 1, 1), min_side=0.5)
-    hop = certify_region(HopperRegion(), list(y - w), list(y + w), [1] * 5,
+    lower, upper = problem.drops(DROPS_R, {"height": 3.5})  # the level drops from 3.5 m
+    plan = ChainPlan(lower, upper, (1, 1, 1, 1, 1), min_side=0.5)
+    hop = certify_region(problem, list(y - w), list(y + w), [1] * 5,
                          norm_matrix(np.asarray(gait.full.jacobian, dtype=float)),
                          workers=2, progress=False, drops=plan)
     hop_ok, hop_why = verify_region(hop.as_dict(), workers=2, progress=False)
     progress("  1000 random starts in S and 1000 drops (plain simulation)")
-    samples = sample_hopper_region(hopper, y, y - w, y + w, n=1000)
-    drop_samples = sample_hopper_region(hopper, y, np.array(plan.lower),
-                                        np.array(plan.upper), n=1000)
+    samples = sample_region(spec, y, y - w, y + w, n=1000)
+    drop_samples = sample_region(spec, y, np.array(plan.lower), np.array(plan.upper),
+                                 n=1000)
     progress(f"  sampled basin {BASIN_N}x{BASIN_N} for the figure")
     basin = basin_map(spec, gait.full.x, n=BASIN_N, t_end=12.0, progress=False)
     return hop, hop_ok, hop_why, samples, drop_samples, basin
