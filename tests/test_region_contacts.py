@@ -80,3 +80,59 @@ def test_the_problem_is_written_with_its_origin_digest_and_settings_and_read_bac
     del d["touchdown_section"]
     with pytest.raises(KeyError):
         spec_from_dict(d)
+
+
+def test_the_contact_problem_takes_its_hopper_parts_from_the_model():
+    """The chart is the spec's section (the apex, ``zdot`` eliminated), the settings and
+    the flight section the model's parts; the problem pickles (it travels to workers)
+    and reads back under its kind; the name of the kind before it was generic is not
+    read."""
+    import pickle
+
+    from certify.region.schema import spec_from_dict
+    from symhop.models import load_model
+
+    spec = symhop_region()
+    parts = load_model("hopper", {"controller": "symhop"}).contact_region()
+    assert spec.kind == spec.as_dict()["kind"] == "contact"
+    assert spec.coordinates == ("z", "theta", "phi", "thetadot", "phidot")
+    assert spec.section.state == "zdot" and spec.section.name == "apex"
+    assert (spec.settings.order, spec.settings.h0, spec.settings.tol) == (14, 0.02, 1e-15)
+    assert (spec.window_step, spec.touchdown_section) == (1e-5, 0.01) == (
+        parts.window_step, parts.touchdown_section)
+    again = pickle.loads(pickle.dumps(spec))
+    assert again == spec and hash(again) == hash(spec)
+    d = spec.as_dict()
+    d["kind"] = "hopper"
+    with pytest.raises(ValueError, match="unknown problem kind 'hopper'"):
+        spec_from_dict(d)
+
+
+def test_the_level_drops_are_the_models_and_lie_on_the_section():
+    spec = symhop_region()
+    assert spec.drops(3e-4, {"height": 3.2}) == ((3.2, -3e-4, -3e-4, 0.0, 0.0),
+                                                 (3.2, 3e-4, 3e-4, 0.0, 0.0))
+    with pytest.raises(ValueError, match="not on the return section"):
+        spec.drops(3e-4, {"zdot0": -1.0})  # a falling start is not an apex
+
+
+def test_a_model_without_contact_parts_is_not_a_contact_problem():
+    from certify.region.binding import BindingError
+    from certify.region.contact_map import ContactRegion
+    from symhop.models import load_model
+
+    with pytest.raises(BindingError, match="'van_der_pol' supplies no contact region parts"):
+        ContactRegion.of(load_model("van_der_pol"))
+
+
+def test_the_sampled_check_watches_the_same_apex_as_the_hopper():
+    """The plain-simulation check simulates with the spec's section observer, the
+    hopper's apex observer (same function, modes and name)."""
+    from symhop.hopper.analysis import apex_observer
+    from symhop.models import load_model
+
+    spec = load_model("hopper", {"controller": "symhop"})
+    ours, hoppers = spec.section_observer(), apex_observer(spec.the_hopper)
+    assert (ours.name, ours.modes, ours.terminal) == (hoppers.name, hoppers.modes,
+                                                      hoppers.terminal)
+    assert ours.function.serialize() == hoppers.function.serialize()
