@@ -136,3 +136,16 @@ def test_the_sampled_check_watches_the_same_apex_as_the_hopper():
     assert (ours.name, ours.modes, ours.terminal) == (hoppers.name, hoppers.modes,
                                                       hoppers.terminal)
     assert ours.function.serialize() == hoppers.function.serialize()
+
+
+def test_a_contact_problem_states_no_backend_it_does_not_use():
+    from dataclasses import replace
+
+    from certify.region.schema import spec_from_dict
+
+    spec = symhop_region()
+    with pytest.raises(ValueError, match="Taylor steps are arb's"):
+        symhop_region(settings=replace(spec.settings, backend="compiled"))
+    d = dict(spec.as_dict(), backend="compiled")
+    with pytest.raises(ValueError):
+        spec_from_dict(d)

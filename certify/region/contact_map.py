@@ -118,6 +118,11 @@ class ContactRegion:
     touchdown_section: float
     kind: str = "contact"
 
+    def __post_init__(self) -> None:
+        if self.settings.backend != "arb":  # its steps replay the tapes in arb balls
+            raise ValueError(f"a contact problem's Taylor steps are arb's, not the "
+                             f"{self.settings.backend!r} backend")
+
     @classmethod
     def of(cls, spec: Any, **settings: Any) -> "ContactRegion":
         """The region problem of the model spec ``spec``: its own functions and
