@@ -52,12 +52,12 @@ from certify.region.tape import Tape
 from certify.region.taylor import validated_step
 from symhop import Status, simulate
 from symhop.engine import DEFAULT
-from symhop.hopper import build_hopper, make_controller
 from symhop.hopper.model import contact_name
 from symhop.models import load_model
 
 COORDS = ("z", "theta", "phi", "zdot", "thetadot", "phidot")
 FOUR = frozenset(("l1", "l2", "r1", "r2"))
+SYMHOP = {"controller": "symhop"}  # the law whose stance is measured
 EPS_T = Fraction(1e-18)  # [s] the runs stop this close to T (the last step is T - t)
 REJECT = 1e3  # a step whose remainder exceeds REJECT * tol is retried at half the length
 
@@ -91,7 +91,7 @@ def float_setup() -> tuple[Any, Any, np.ndarray, np.ndarray, float]:
     """``(hopper, config, c, M5, T)``: the level drop's state 1 ms after touchdown, the
     secant Jacobian of that state in the apex coordinates (z, theta, phi, thetadot,
     phidot; step 1e-6), and the stance time ``T`` from there (to 2 ms before lift-off)."""
-    hopper = build_hopper(controller=make_controller("symhop"))
+    hopper = load_model("hopper", SYMHOP).the_hopper
     cfg = DEFAULT.with_(rtol=1e-14, atol=1e-16, event_tol=1e-14)
     ev = simulate(hopper.system, hopper.initial_state(3.5), 1.2, config=cfg).events
     t_lo, t_e = ev[1].time, ev[0].time + 1e-3
@@ -129,8 +129,7 @@ def true_images(hopper: Any, cfg: Any, es: EntrySet, ds: np.ndarray) -> np.ndarr
 @lru_cache(maxsize=1)
 def stance() -> tuple[Any, Any, Any]:
     """``(tapes, four-leg field, settings)`` exactly as the region code builds them."""
-    region = ContactRegion.of(load_model("hopper", {"controller": "symhop"}))
-    tp, _ = contact_tapes(region)
+    tp, _ = contact_tapes(region := ContactRegion.of(load_model("hopper", SYMHOP)))
     return tp, tp.field(FOUR), region.settings
 
 
@@ -341,9 +340,8 @@ def window_box(w: float, hopper: Any, cfg: Any) -> EntrySet:
 
     window.window_step = spy  # read-only use: the module is restored below
     try:
-        region = ContactRegion.of(load_model("hopper", {"controller": "symhop"}))
-        enclose_contact_box(region, [arb(3.5), ball_of(-w, w), ball_of(-w, w), arb(0),
-                                     arb(0)], derivative=False)
+        enclose_contact_box(ContactRegion.of(load_model("hopper", SYMHOP)), [
+            arb(3.5), ball_of(-w, w), ball_of(-w, w), arb(0), arb(0)], derivative=False)
     except StopIteration:
         pass
     finally:

@@ -52,9 +52,10 @@ from .contacts import (
     WINDOW,
     ContactTapes,
     enter_windows,
-    stays_positive,
+    first_unproven,
+    step_bad,
     unproven_legs,
-    value,
+    window_length,
 )
 from .crossing import CrossingError, Section, cross, section
 from .flow import Enclosure, advance
@@ -247,50 +248,6 @@ def _to_flight_section(spec: ContactRegion, tp: ContactTapes,
     return out, c.time, c.dp
 
 
-def _first_unproven(adv: Any, tp: ContactTapes, status: dict[str, str], contact: frozenset,
-                    pieces: int = 32) -> float:
-    """Largest ``s`` (a grid point, refined by bisection) with every certain leg's guard
-    proven positive on the enclosure over ``[0, s]``."""
-    from flint import arb
-
-    h = float(adv.h.mid())
-
-    def ok(a: float, b: float) -> bool:
-        box = adv.at(arb(a).union(arb(b)))[0]
-        return not unproven_legs(tp, status, [contact], box)
-
-    grid = [h * j / pieces for j in range(pieces + 1)]
-    j0 = next(j for j in range(pieces) if not ok(grid[j], grid[j + 1]))
-    lo, hi = grid[j0], grid[j0 + 1]
-    for _ in range(20):
-        mid = 0.5 * (lo + hi)
-        if ok(grid[j0], mid):
-            lo = mid
-        else:
-            hi = mid
-    return lo
-
-
-def _step_bad(tp: ContactTapes, status: dict[str, str], contact: frozenset,
-              adv: Any) -> list[str]:
-    """Legs whose guard is not proven positive over the whole step (a priori enclosure,
-    then monotonicity from the start set, then Taylor enclosures of sub-intervals)."""
-    from .crossing import positive_over
-
-    bad = []
-    for leg in unproven_legs(tp, status, [contact], adv.states()):
-        if stays_positive(tp, leg, [contact], adv.before.box, adv.states()):
-            continue
-        g = tp.guard(contact, leg)[0]
-        if not positive_over(adv, lambda y, g=g: value(g, y, tp.params)):
-            bad.append(leg)
-    return bad
-
-
-def _step_ok(tp: ContactTapes, status: dict[str, str], contact: frozenset, adv: Any) -> bool:
-    return not _step_bad(tp, status, contact, adv)
-
-
 def enclose_contact_box(spec: ContactRegion, box: Sequence[Any], *,
                         derivative: bool = True) -> BoxImage:
     """Enclose the return map and its derivative over ``box`` (the chart's coordinates,
@@ -349,24 +306,24 @@ def enclose_contact_box(spec: ContactRegion, box: Sequence[Any], *,
             continue
         contact = frozenset(leg for leg, st in status.items() if st == CONTACT)
         adv = advance(tp.field(contact), enc, tp.params, h, s.order)
-        if _step_ok(tp, status, contact, adv):
+        if not step_bad(tp, status, contact, adv):
             enc = adv.end()
             h = _grow(adv, s, h)
             continue
-        s_lo = _first_unproven(adv, tp, status, contact)
+        s_lo = first_unproven(adv, tp, status, contact)
         if s_lo > 1e-9:
             enc = advance(tp.field(contact), enc, tp.params, s_lo, s.order).end()
         # the legs whose guard may reach zero in the next instants enter a window; its
         # steps last about the time the set takes to cross (spread of the guard over
         # the set / its rate), so that a window is usually one step
-        hw = _window_length(tp, status, contact, enc, spec.window_step)
+        hw = window_length(tp, status, contact, enc, spec.window_step)
         bad = unproven_legs(tp, status, [contact], enc.box) if s_lo <= 1e-9 else []
         if bad:  # g > 0 holds for every point now (proven by the step that led here),
             # but not on this wider box: the legs' windows start here, fresh
             status, fresh = enter_windows(status, bad), frozenset(bad)
             continue
         nxt = advance(tp.field(contact), enc, tp.params, hw, s.order)
-        bad = _step_bad(tp, status, contact, nxt)
+        bad = step_bad(tp, status, contact, nxt)
         status, fresh = enter_windows(status, bad), frozenset(bad)
         if all(st not in WINDOW for st in status.values()):
             enc = nxt.end()
@@ -396,19 +353,6 @@ def _rewrap(enc: Enclosure, status: dict[str, str], derivative: bool) -> Enclosu
     if derivative or any(st in (LEAVING, LEFT) for st in status.values()):
         return enc
     return start(list(enc.box), enc.t)
-
-
-def _window_length(tp: ContactTapes, status: dict[str, str], contact: frozenset,
-                   enc: Enclosure, cap: float) -> float:
-    """``4 max_i rad(g_i) / |L_f g_i|`` over the legs, clipped to ``[1e-9, cap]`` [s]."""
-    out = 1e-9
-    for leg in tp.legs:
-        g, lie, _ = tp.guard(contact, leg)
-        rate = abs(value(lie, enc.box, tp.params))
-        if rate > 0:
-            out = max(out, 4 * float(value(g, enc.box, tp.params).rad())
-                      / float(rate.lower()))
-    return min(out, cap)
 
 
 def _grow(adv: Any, s: Settings, h: float) -> float:

@@ -20,7 +20,8 @@ from .flow import Vectorfield, vectorfield
 from .tape import Tape
 
 __all__ = ["AIR", "TOUCHING", "CONTACT", "LEAVING", "LEFT", "WINDOW", "ContactTapes",
-           "enter_windows", "possible_modes", "unproven_legs", "value", "stays_positive"]
+           "enter_windows", "first_unproven", "possible_modes", "step_bad", "unproven_legs",
+           "value", "stays_positive", "window_length"]
 
 AIR, TOUCHING, CONTACT, LEAVING, LEFT = "air", "touching", "contact", "leaving", "left"
 #: the statuses of a leg in its contact window (the set may hold points on both sides)
@@ -149,3 +150,56 @@ def stays_positive(tp: ContactTapes, leg: str, modes: Sequence[frozenset], start
             if not lie > 0:
                 return False
     return True
+
+
+def first_unproven(adv: Any, tp: ContactTapes, status: dict[str, str], contact: frozenset,
+                   pieces: int = 32) -> float:
+    """Largest ``s`` (a grid point, refined by bisection) with every certain leg's guard
+    proven positive on the enclosure over ``[0, s]``."""
+    from flint import arb
+
+    h = float(adv.h.mid())
+
+    def ok(a: float, b: float) -> bool:
+        box = adv.at(arb(a).union(arb(b)))[0]
+        return not unproven_legs(tp, status, [contact], box)
+
+    grid = [h * j / pieces for j in range(pieces + 1)]
+    j0 = next(j for j in range(pieces) if not ok(grid[j], grid[j + 1]))
+    lo, hi = grid[j0], grid[j0 + 1]
+    for _ in range(20):
+        mid = 0.5 * (lo + hi)
+        if ok(grid[j0], mid):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def step_bad(tp: ContactTapes, status: dict[str, str], contact: frozenset,
+             adv: Any) -> list[str]:
+    """Legs whose guard is not proven positive over the whole step (a priori enclosure,
+    then monotonicity from the start set, then Taylor enclosures of sub-intervals)."""
+    from .crossing import positive_over
+
+    bad = []
+    for leg in unproven_legs(tp, status, [contact], adv.states()):
+        if stays_positive(tp, leg, [contact], adv.before.box, adv.states()):
+            continue
+        g = tp.guard(contact, leg)[0]
+        if not positive_over(adv, lambda y, g=g: value(g, y, tp.params)):
+            bad.append(leg)
+    return bad
+
+
+def window_length(tp: ContactTapes, status: dict[str, str], contact: frozenset,
+                  enc: Any, cap: float) -> float:
+    """``4 max_i rad(g_i) / |L_f g_i|`` over the legs, clipped to ``[1e-9, cap]`` [s]."""
+    out = 1e-9
+    for leg in tp.legs:
+        g, lie, _ = tp.guard(contact, leg)
+        rate = abs(value(lie, enc.box, tp.params))
+        if rate > 0:
+            out = max(out, 4 * float(value(g, enc.box, tp.params).rad())
+                      / float(rate.lower()))
+    return min(out, cap)
