@@ -97,3 +97,40 @@ def test_the_arb_backend_certifies_the_same_box_and_its_file_names_no_interval_c
     problem = json.loads(cert.read_text())["problem"]
     assert "backend" not in problem and "interval_code" not in problem
     assert main(["verify", str(cert)]) == 0
+
+
+def test_the_hopper_on_the_events_path_certifies_a_jordan_parallelepiped(tmp_path, capsys):
+    """The level gait: four touchdowns and four lift-offs, each group in one window."""
+    cert = tmp_path / "h.json"
+    code, out = _run("hopper", cert, "--controller", "symhop", "--region-path", "events",
+                     "--region-half", "1e-6")
+    assert code == 0 and out["certified"] and out["contraction_bound"] < 0.5, out
+    assert out["samples"]["inside"] == out["samples"]["samples"] > 0
+    problem = json.loads(cert.read_text())["problem"]
+    assert problem["kind"] == "hybrid" and any(e.startswith("window:") for e in problem["events"])
+    capsys.readouterr()
+    assert main(["verify", str(cert)]) == 0
+
+
+def test_a_gait_whose_dp_does_not_contract_in_the_box_axes_is_certified_in_its_jordan_norm(
+        tmp_path, capsys):
+    """Kd_phi = 0.0065: spectral radius 0.93; the contact path's axis box is not
+    certified, the events path's parallelepiped of the Jordan basis is."""
+    args = ("--controller", "symhop", "--param", "Kd_phi=0.0065")
+    code, out = _run("hopper", tmp_path / "box.json", *args)
+    assert code == 1 and not out["certified"]
+    cert = tmp_path / "jordan.json"
+    code, out = _run("hopper", cert, *args, "--region-path", "events", "--region-half", "2e-7")
+    assert code == 0 and out["certified"] and out["contraction_bound"] < 1, out
+    capsys.readouterr()
+    assert main(["verify", str(cert)]) == 0
+
+
+@pytest.mark.parametrize("model, extra, message", [
+    ("van_der_pol", ["--region-path", "contact"], "supplies no contacts"),
+    ("hopper", ["--region-path", "events", "--region-drops", "1e-4"], "--region-drops needs"),
+])
+def test_a_path_the_model_cannot_take_exits_2(model, extra, message, capsys):
+    assert main(["orbit", "--model", model, "--certify-region", *extra]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]

@@ -57,7 +57,7 @@ def cube(tp: Any, mode: str, labels: frozenset[str]) -> dict[frozenset[str], str
     while todo:
         fired = todo.pop()
         m = out[fired]
-        for label in labels - fired:
+        for label in sorted(labels - fired):
             ev = _event(tp, m, label)
             if ev.reset is not None:
                 raise CrossingError(f"event {ev.name!r} has a reset: only events without one "
@@ -68,7 +68,9 @@ def cube(tp: Any, mode: str, labels: frozenset[str]) -> dict[frozenset[str], str
                                     f"modes in different orders from {mode!r}")
             if nxt not in todo and len(nxt) < len(labels):
                 todo.append(nxt)
-    return out
+    # one order in every process (arb's hulls round by the order they are taken in, and
+    # verify must recompute the prover's enclosures exactly)
+    return dict(sorted(out.items(), key=lambda kv: (len(kv[0]), sorted(kv[0]))))
 
 
 def _event(tp: Any, mode: str, label: str) -> EventTapes:
@@ -117,7 +119,7 @@ def _length(tp: Any, mode: str, enc: Enclosure, labels: frozenset[str],
     otherwise about the time the set takes to cross (``4 max rad(g) / |L_f g|``)."""
     out = 1e-9
     for f, m in _possible(cube(tp, mode, labels), fired).items():
-        for label in labels - f:
+        for label in sorted(labels - f):
             ev = _event(tp, m, label)
             rate = abs(_value(ev.sec.lie, enc.box, tp.params))
             g = _value(ev.sec.g, enc.box, tp.params)

@@ -115,18 +115,34 @@ def _horner(coeffs: Sequence[Any], rem: Any, s: Any) -> Any:
     return acc
 
 
+def _coefficients(tape: Tape, x0: Sequence[Any], params: Sequence[Any], order: int
+                  ) -> list[list[Any]] | None:
+    """:func:`series_coefficients`, or ``None`` where a quotient's denominator series
+    has a leading ball containing 0 (python-flint's ``ValueError``)."""
+    try:
+        return series_coefficients(tape, x0, params, order)
+    except ValueError as exc:
+        if "denominator" not in str(exc):
+            raise
+        return None
+
+
 def validated_step(tape: Tape, x0: Sequence[Any], params: Sequence[Any], h: float,
                    order: int, min_h: float = 1e-9) -> Step:
     """A :class:`Step` of length at most ``h`` (halved until an a priori enclosure
     exists).  Raises :class:`StepError` below ``min_h``."""
     from flint import arb
 
-    coeffs = series_coefficients(tape, x0, params, order)
+    coeffs = _coefficients(tape, x0, params, order)
+    if coeffs is None:
+        raise StepError(f"{tape.name}: a Taylor coefficient of the set divides by a ball "
+                        "containing 0 (the set is too wide for its law)")
     while h >= min_h:
         ha = arb(h)
         b = a_priori(tape, x0, params, ha)
         if b is not None:
-            rem = series_coefficients(tape, b, params, order + 1)[order + 1]
+            over_b = _coefficients(tape, b, params, order + 1)  # None: a shorter step
+            rem = [arb("nan")] if over_b is None else over_b[order + 1]
             if all(r.is_finite() for r in rem):
                 return Step(ha, tuple(tuple(r) for r in coeffs), tuple(rem), tuple(b))
         h *= 0.5

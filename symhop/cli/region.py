@@ -67,10 +67,14 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
     from certify.region.binding import origin_of
     from certify.region.schema import MAX_BOXES, MAX_SHRINK, MAX_TILES
 
-    from ..models.hopper import HopperSpec
+    from .region_any import contact_path
 
-    # the hopper tiles theta and phi; any other model every coordinate of its chart
-    sides = 2 if isinstance(spec, HopperSpec) else max(1, spec.system.nx - 1)
+    contact = contact_path(args, spec)
+    if not contact and args.region_drops is not None:
+        raise ValueError("--region-drops needs the contact path (the model's family of level "
+                         "drops); on --region-path events give a box of z with --region-outer")
+    # the contact path tiles theta and phi; the events path every coordinate of its chart
+    sides = 2 if contact else max(1, spec.system.nx - 1)
     if not (args.region_boxes >= 1 and args.region_boxes ** sides <= MAX_BOXES):
         raise ValueError(f"--region-boxes must be >= 1 with at most {MAX_BOXES} boxes in all "
                          f"(<= {int(MAX_BOXES ** (1 / sides) + 1e-9)} per side here), got "
@@ -93,7 +97,8 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
             raise ValueError(f"--region-drop-tiles N makes N^2 first tiles, at most {MAX_GRID}"
                              f" are allowed; got N = {args.region_drop_tiles}")
         shards = parse_shard(args.region_shard, args.region_drop_tiles ** 2)[1]
-    if side ** sides > MAX_TILES * shards:
+    chained = args.region_drops is not None or args.region_outer is not None
+    if chained and side ** sides > MAX_TILES * shards:
         raise ValueError(f"--region-drop-tiles N and --region-split K make up to "
                          f"(N 2^K)^{sides} tiles, at most {MAX_TILES} per shard are allowed; "
                          f"got N = "
@@ -104,7 +109,7 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
         raise ValueError(f"--region-samples must be >= 0, got {args.region_samples}")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    if isinstance(spec, HopperSpec) and any(len(m.branch) for m in spec.system.modes):
+    if contact and any(len(m.branch) for m in spec.system.modes):
         # the enclosures give each contact set one smooth closed loop (certify/region/
         # contacts.py): a law whose switches split the contact modes has several
         raise ValueError("--certify-region supports hopper laws without switches (none, "
@@ -112,7 +117,7 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
                          f"{spec.controller}")
     # the functions the proof will use, extracted now: a model the proof does not cover
     # (another contact physics, no loader origin) is refused before the float analysis
-    if isinstance(spec, HopperSpec):  # its legs as unilateral contacts
+    if contact:  # its legs as unilateral contacts
         from certify.region.contact_map import ContactRegion
 
         ContactRegion.of(spec)
@@ -129,8 +134,9 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
 
     from certify.region import certify_region
 
-    from ..models.hopper import HopperSpec
+    from .region_any import contact_path
 
+    contact = contact_path(args, spec)
     if not result.full.converged:
         raise ValueError("--certify-region needs the cycle's fixed point (Newton did not converge)")
     refused = unstable_reason(result)
@@ -149,7 +155,7 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
                          progress=not args.json, drops=drops)
     write_text(args.certificate, json.dumps(res.as_dict(), indent=1) + "\n")
     samples = drop_samples = None
-    if res.certified and isinstance(spec, HopperSpec) and args.region_samples:
+    if res.certified and contact and args.region_samples:
         from certify.region.sampling import sample_region
 
         samples = sample_region(spec, y, y - half, y + half, n=args.region_samples)
@@ -157,7 +163,7 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
             drop_samples = sample_region(spec, y, np.array(drops.lower),
                                          np.array(drops.upper), n=args.region_samples)
     hybrid = None
-    if res.certified and not isinstance(spec, HopperSpec) and args.region_samples:
+    if res.certified and not contact and args.region_samples:
         from .region_any import hybrid_samples
 
         hybrid = hybrid_samples(spec, problem, res, args.region_samples)
@@ -243,13 +249,11 @@ def _problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[Any, ...
     from certify.region.chain import ChainPlan
     from certify.region.contact_map import ContactRegion
 
-    from ..models.hopper import HopperSpec
+    from .region_any import contact_path, hybrid_problem
 
     n = args.region_boxes
     # the proof's functions are those of the spec itself (certify.region.binding)
-    if not isinstance(spec, HopperSpec):
-        from .region_any import hybrid_problem
-
+    if not contact_path(args, spec):
         return hybrid_problem(args, spec, result)
     problem = ContactRegion.of(spec)  # the legs as unilateral contacts
     y = np.asarray(result.full.y, dtype=float)  # chart z, theta, phi, thetadot, phidot

@@ -13,8 +13,8 @@ import math
 from dataclasses import replace
 from typing import Any
 
-__all__ = ["add_hybrid_options", "check_hybrid_args", "hybrid_problem", "hybrid_samples",
-           "parse_outer"]
+__all__ = ["add_hybrid_options", "check_hybrid_args", "contact_path", "hybrid_problem",
+           "hybrid_samples", "parse_outer"]
 
 
 def add_hybrid_options(g: Any, positive: Any) -> None:
@@ -23,6 +23,12 @@ def add_hybrid_options(g: Any, positive: Any) -> None:
                    help="any model but the hopper: half-width of S in the coordinates z, "
                         "y = y* + L z (y the section's chart, L the real Jordan basis of the "
                         "float Jacobian; S is a parallelepiped in y; default 1e-4)")
+    g.add_argument("--region-path", choices=("contact", "events"), default=None,
+                   help="contact: the model's contacts in windows of every possible contact "
+                        "set, S a box (the hopper's level gait and drops; the default for a "
+                        "model that supplies its contacts); events: every event a section of "
+                        "its own, events that may come in either order crossed together, S a "
+                        "parallelepiped of the float Jacobian's Jordan basis (every model)")
     g.add_argument("--region-backend", choices=("compiled", "arb"), default="compiled",
                    help="how the validated Taylor steps are computed: the model's CasADi "
                         "graphs as outward-rounded interval C (compiled, default; needs gcc) "
@@ -33,6 +39,17 @@ def add_hybrid_options(g: Any, positive: Any) -> None:
                         "every coordinate, or one for all) whose tiles are chained into S "
                         "(--region-drop-tiles tiles per side, --region-split, "
                         "--region-shrink)")
+
+
+def contact_path(args: argparse.Namespace, spec: Any) -> bool:
+    """Whether the region proof takes the contact path (``--region-path``; by default
+    when the model supplies its contacts, :meth:`symhop.models.ModelSpec.contact_region`);
+    ``ValueError`` for ``contact`` on a model without contacts."""
+    has = spec.contact_region() is not None
+    if args.region_path == "contact" and not has:
+        raise ValueError(f"--region-path contact: model {spec.name!r} supplies no contacts; "
+                         "use --region-path events")
+    return has and args.region_path != "events"
 
 
 def parse_outer(text: str | None, k: int) -> list[tuple[float, float]] | None:
