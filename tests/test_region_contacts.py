@@ -138,14 +138,16 @@ def test_the_sampled_check_watches_the_same_apex_as_the_hopper():
     assert ours.function.serialize() == hoppers.function.serialize()
 
 
-def test_a_contact_problem_states_no_backend_it_does_not_use():
-    from dataclasses import replace
-
+def test_a_compiled_contact_problem_names_its_interval_code_and_reads_back():
+    from certify.region.compiled.library import code_digest
+    from certify.region.contact_map import ContactRegion
     from certify.region.schema import spec_from_dict
+    from symhop.models import load_model
 
-    spec = symhop_region()
-    with pytest.raises(ValueError, match="Taylor steps are arb's"):
-        symhop_region(settings=replace(spec.settings, backend="compiled"))
-    d = dict(spec.as_dict(), backend="compiled")
-    with pytest.raises(ValueError):
-        spec_from_dict(d)
+    spec = ContactRegion.of(load_model("hopper", {"controller": "symhop"}), backend="compiled")
+    d = spec.as_dict()
+    assert d["backend"] == "compiled" and d["interval_code"] == code_digest()
+    assert spec_from_dict(d) == spec
+    assert "backend" not in symhop_region().as_dict()  # arb, as before
+    with pytest.raises(ValueError, match="interval code"):
+        spec_from_dict(dict(d, interval_code="0" * 64))

@@ -119,21 +119,17 @@ class ContactRegion:
     touchdown_section: float
     kind: str = "contact"
 
-    def __post_init__(self) -> None:
-        if self.settings.backend != "arb":  # its steps replay the tapes in arb balls
-            raise ValueError(f"a contact problem's Taylor steps are arb's, not the "
-                             f"{self.settings.backend!r} backend")
-
     @classmethod
-    def of(cls, spec: Any, **settings: Any) -> "ContactRegion":
+    def of(cls, spec: Any, backend: str = "arb", **settings: Any) -> "ContactRegion":
         """The region problem of the model spec ``spec``: its own functions and
         parameters (:func:`.binding.contact_loop` against the physics its
         :meth:`~symhop.models.spec.ModelSpec.contact_region` parts give), never a law
-        rebuilt by name; ``settings`` override the parts' defaults."""
+        rebuilt by name; ``settings`` override the parts' defaults (``backend`` their
+        :class:`~certify.region.spec.Settings`' backend)."""
         parts = _parts(spec)
         sec = _section_of(spec)
         loop = contact_loop(spec.system, parts.physics(parts.variant))
-        default = {"settings": Settings(parts.order, parts.h0, parts.tol),
+        default = {"settings": Settings(parts.order, parts.h0, parts.tol, backend),
                    "window_step": parts.window_step,
                    "touchdown_section": parts.touchdown_section}
         out = cls(loop, origin_of(spec), parts, sec, tuple(spec.system.state_names),
@@ -183,7 +179,7 @@ class ContactRegion:
         return {"kind": self.kind, "origin": json.loads(self.origin), "digest": self.digest,
                 "kinematics": self.loop.kinematics, "window_step": self.window_step,
                 "touchdown_section": self.touchdown_section,
-                "order": self.settings.order, "h0": self.settings.h0, "tol": self.settings.tol}
+                **self.settings.as_dict()}
 
 
 @lru_cache(maxsize=4)
@@ -195,7 +191,8 @@ def contact_tapes(spec: ContactRegion) -> tuple[ContactTapes, Section]:
 
     phys = spec.parts.physics(spec.loop.kinematics)
     tapes = ContactTapes(phys.x, phys.p, phys.model, spec.loop,
-                         [arb(float(v)) for v in spec.loop.params], phys.contacts, phys.jump)
+                         [arb(float(v)) for v in spec.loop.params], phys.contacts, phys.jump,
+                         spec.settings.backend)
     flight = tapes.flow_expr(frozenset())
     sec = spec.section
     g = phys.x[spec.eliminated]

@@ -42,6 +42,7 @@ class ContactTapes:
     params: list[Any]
     legs: tuple[str, ...]
     jump_expr: Callable[[frozenset, frozenset, ca.SX, ca.SX], ca.SX]
+    backend: str = "arb"  # "compiled": each contact set's Taylor steps in interval C
     _laws: dict[frozenset, ca.SX] = field(default_factory=dict)
     _fields: dict[frozenset, Vectorfield] = field(default_factory=dict)
     _guards: dict[tuple[frozenset, str], tuple[Tape, Tape, Tape]] = field(default_factory=dict)
@@ -59,7 +60,12 @@ class ContactTapes:
     def field(self, contact: frozenset) -> Vectorfield:
         if contact not in self._fields:
             name = "c_" + ("_".join(sorted(contact)) or "flight")
-            self._fields[contact] = vectorfield(name, self.x, self.p, self.flow_expr(contact))
+            v = vectorfield(name, self.x, self.p, self.flow_expr(contact))
+            if self.backend == "compiled":
+                from .compiled.flow import with_compiled
+
+                v = with_compiled([v])[0]
+            self._fields[contact] = v
         return self._fields[contact]
 
     def jump(self, before: frozenset, after: frozenset) -> Tape:

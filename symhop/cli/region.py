@@ -255,7 +255,10 @@ def _problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[Any, ...
     # the proof's functions are those of the spec itself (certify.region.binding)
     if not contact_path(args, spec):
         return hybrid_problem(args, spec, result)
-    problem = ContactRegion.of(spec)  # the legs as unilateral contacts
+    # arb by default: with compiled steps the contact windows' chains of the level drops
+    # come out wider (the drops at 3e-4 rad: the second return 1.5e-6 wide in z against
+    # arb's 1.2e-8), although single compiled steps are as tight as arb's
+    problem = ContactRegion.of(spec, backend=args.region_backend or "arb")
     y = np.asarray(result.full.y, dtype=float)  # chart z, theta, phi, thetadot, phidot
     half = np.array([args.region_z, args.region_tilt, args.region_tilt,
                      args.region_rate, args.region_rate])

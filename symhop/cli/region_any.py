@@ -29,10 +29,11 @@ def add_hybrid_options(g: Any, positive: Any) -> None:
                         "model that supplies its contacts); events: every event a section of "
                         "its own, events that may come in either order crossed together, S a "
                         "parallelepiped of the float Jacobian's Jordan basis (every model)")
-    g.add_argument("--region-backend", choices=("compiled", "arb"), default="compiled",
+    g.add_argument("--region-backend", choices=("compiled", "arb"), default=None,
                    help="how the validated Taylor steps are computed: the model's CasADi "
-                        "graphs as outward-rounded interval C (compiled, default; needs gcc) "
-                        "or python-flint balls replaying them (arb, 10-20x slower); verify "
+                        "graphs as outward-rounded interval C (compiled; needs gcc) or "
+                        "python-flint balls replaying them (arb, 10-20x slower); default "
+                        "compiled on the events path, arb on the contact path; verify "
                         "recomputes with the backend the certificate names")
     g.add_argument("--region-outer", default=None, metavar="LO:HI[,LO:HI...]",
                    help="any model but the hopper: a further box D of z (one LO:HI for "
@@ -93,7 +94,7 @@ def hybrid_problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[An
     from certify.region.hybrid_map import DEFAULT_SETTINGS, HybridRegion, region_chart
 
     fp = result.full
-    settings = replace(DEFAULT_SETTINGS, backend=args.region_backend)
+    settings = replace(DEFAULT_SETTINGS, backend=args.region_backend or "compiled")
     problem = HybridRegion.of(spec, fp.y, region_chart(np.asarray(fp.jacobian, dtype=float)),
                               settings=settings)
     k = len(problem.centre)
