@@ -10,8 +10,14 @@
   check a user would write: 1000 simulated drops (proves nothing).  The goal is
   r = 0.3 in < 10 min on 2 cores.
 
-Run: ``.venv/bin/python bench/bench_region.py [--quick] [--hopper-box 1e-4] [--drops 3e-4]
-[--drop-tiles 1] [--split 0] [--shrink 0.7]`` (the defaults are the report's run; the
+* Per-passage time of one hopper tile, ``--passages``: the same tile's return map
+  enclosed with the arb tapes and with the compiled interval C, one after the other in
+  this process (the compile and the first, cache-filling call are timed apart): the
+  level-gait core (events path, Jordan chart, +-1e-6), the drop tile (0.3, 0.3) +-1e-6
+  (events path) and the level drop tile +-3e-4 (contact path).
+
+Run: ``.venv/bin/python bench/bench_region.py [--quick] [--passages] [--hopper-box 1e-4]
+[--drops 3e-4] [--drop-tiles 1] [--split 0] [--shrink 0.7]`` (the defaults are the report's run; the
 largest proven set is ``--drops 6e-4 --drop-tiles 2 --split 1 --shrink 8``).  Wall
 and CPU seconds (this process and its workers) are printed with the load average before
 and after: on a shared machine the wall time is noisy, the CPU time much less so.
@@ -23,6 +29,7 @@ import argparse
 import os
 import resource
 import time
+from typing import Any
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -48,6 +55,8 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="Van der Pol with 4 boxes, no hopper")
+    ap.add_argument("--passages", action="store_true",
+                    help="only the per-passage times of hopper tiles, arb against compiled")
     ap.add_argument("--hopper-box", type=float, default=1e-4)
     ap.add_argument("--drops", type=float, default=3e-4)
     ap.add_argument("--split", type=int, default=0)
@@ -55,6 +64,10 @@ def main() -> None:
     ap.add_argument("--shrink", type=float, default=0.7)
     args = ap.parse_args()
     print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores)")
+    if args.passages:
+        passage_bench()
+        print(f"load average at end: {os.getloadavg()[0]:.1f} (2 cores)")
+        return
     n = 4 if args.quick else 16
     base = float_baseline(np.linspace(X_STAR - 0.02, X_STAR + 0.02, n))
     t0 = time.perf_counter()
@@ -77,6 +90,59 @@ def _cpu() -> float:
     """CPU seconds of this process and of its finished workers."""
     own, kids = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def _passage(label: str, make: Any, box: list[Any]) -> None:
+    """Time one passage of ``box`` with each backend (``make(backend) -> (problem,
+    enclose)``); the first call per backend fills the tape and library caches."""
+    from certify.region.crossing import CrossingError
+
+    out = []
+    for backend in ("compiled", "arb"):
+        problem, enclose = make(backend)
+        t0 = time.perf_counter()
+        try:
+            enclose(problem, box)  # builds the tapes (and compiles, on a cold cache)
+            first = time.perf_counter() - t0
+            t0, c0 = time.perf_counter(), time.process_time()
+            res = enclose(problem, box)
+        except CrossingError as exc:
+            out.append(f"{backend} failed after {time.perf_counter() - t0:.1f} s: {exc}")
+            continue
+        cpu, wall = time.process_time() - c0, time.perf_counter() - t0
+        width = max(float(v.rad()) for v in res.image)
+        out.append(f"{backend} {cpu:.2f} s CPU ({wall:.2f} s wall; the first call "
+                   f"{first:.1f} s), image half-width <= {width:.2g}")
+    print(f"  {label}:\n    " + "\n    ".join(out))
+
+
+def passage_bench() -> None:
+    from flint import arb
+
+    from certify.orbit.model import analyse_model
+    from certify.region.contact_map import ContactRegion, enclose_contact_box
+    from certify.region.hybrid_map import HybridRegion, enclose_hybrid_box, region_chart
+    from certify.region.spec import Settings
+    from symhop.models import load_model
+
+    spec = load_model("hopper", {"controller": "symhop"})
+    fp = analyse_model(spec, check_fd=False, check_step=False, certify=False).full
+    chart = region_chart(np.asarray(fp.jacobian, dtype=float))
+
+    def events(centre: Any, basis: Any) -> Any:
+        def make(backend: str) -> Any:
+            st = Settings(order=14, h0=0.02, tol=1e-15, backend=backend)
+            return HybridRegion.of(spec, centre, basis, settings=st), enclose_hybrid_box
+        return make
+
+    print("one passage of a hopper tile (symhop law), each backend in this process:")
+    _passage("core, events path, Jordan chart +-1e-6", events(fp.y, chart), [arb(0, 1e-6)] * 5)
+    _passage("drop (0.3, 0.3) +-1e-6, events path", events((3.5, 0.3, 0.3, 0.0, 0.0),
+                                                           np.eye(5)),
+             [arb(0), arb(0, 1e-6), arb(0, 1e-6), arb(0), arb(0)])
+    _passage("level drop +-3e-4, contact path", lambda b: (ContactRegion.of(spec, backend=b),
+                                                           enclose_contact_box),
+             [arb(3.5), arb(0, 3e-4), arb(0, 3e-4), arb(0), arb(0)])
 
 
 def hopper_bench(w: float, r: float, split: int, tiles: int, shrink: float) -> None:
