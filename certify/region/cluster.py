@@ -154,6 +154,7 @@ def _step(tp: Any, mode: str, enc: Enclosure, labels: frozenset[str], fired: fro
     more = _check_events(tp, possible, labels, enc.box, bx)
     if more:
         return enc, fired, more
+    _check_no_jump_down(tp, possible, labels, bx)
     amat = _hull_mat([to_mat(tp.modes[m].field.jac(bx, par)[0], n)
                       for m in possible.values()])
     pending = sorted(labels - fired)
@@ -207,6 +208,44 @@ def _check_events(tp: Any, possible: dict[frozenset, str], labels: frozenset[str
                                         "join the window")
                 more.add(ev.label)
     return frozenset(more)
+
+
+def _check_no_jump_down(tp: Any, possible: dict[frozenset, str], labels: frozenset[str],
+                        bx: Sequence[Any]) -> None:
+    """Where event ``k`` fires (``g_k = 0`` in ``bx``), no other pending event's guard
+    may jump down: ``g_l`` of the mode after ``k`` minus ``g_l`` of the mode before is
+    proven ``>= 0`` there.  Otherwise a point could enter the next mode with ``g_l``
+    already at or below zero (the engine then fires ``l`` at once, a cascade, whose
+    saltation lies along ``grad g_k``, which the window's terms do not contain)."""
+    par = tp.params
+    for f, m in possible.items():
+        for k in sorted(labels - f):
+            ek = _event(tp, m, k)
+            on = _on_surface(ek, bx, par)
+            for lab in sorted(labels - f - {k}):
+                before, after = _event(tp, m, lab), _event(tp, ek.target, lab)
+                jump = _guard_jump(tp, before, after)
+                if jump is not None and not jump(on, par)[0][0] >= 0:
+                    raise CrossingError(f"the guard of {lab!r} may jump below zero where "
+                                        f"{k!r} fires in mode {m!r} (a cascade): not crossed "
+                                        "together")
+
+
+_GUARD_JUMPS: dict[tuple[int, str, str], Tape | None] = {}
+
+
+def _guard_jump(tp: Any, before: EventTapes, after: EventTapes) -> Tape | None:
+    """``g_after - g_before`` (one label's guards in two modes) as one tape; ``None``
+    when the two are the same expression (CasADi's structural equality: no jump)."""
+    key = (id(tp), before.name, after.name)
+    if key not in _GUARD_JUMPS:
+        ga, gb = after.sec.g.tape.function, before.sec.g.tape.function
+        x = ca.SX.sym("x", ga.nnz_in(0))
+        p = ca.SX.sym("p", ga.nnz_in(1))
+        a, b = ga(x, p), gb(x, p)
+        _GUARD_JUMPS[key] = None if ca.is_equal(a, b, 64) else Tape(ca.Function(
+            f"{gb.name()}_to_{ga.name()}", [x, p], [a - b]))
+    return _GUARD_JUMPS[key]
 
 
 _JUMPS: dict[tuple[int, str, str], Tape] = {}
