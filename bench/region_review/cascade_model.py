@@ -13,6 +13,11 @@ drift starts at the k crossing.  At q = 0 the shift and its gradient vanish, so 
 orbit analysis sees a differentiable fixed point (both orders give one saltation
 product).  Section: s = 0.5 rising, in mKL.
 
+``trap=True`` adds, in mK, a guard to a mode mTrap that never returns (w' = gamma, no
+guards): g = s - 0.25 - y - 1e4 q^2, which is -1e4 q^2 < 0 where a point enters mK and
+rising there.  The proof calls it quiet (L_f g > 0); the engine fires a row that is
+already below zero on entry (docs/engine.md, step 5).
+
 The return map in closed form, with (y0, w0, q0) = rho (y - alpha/4, w - gamma/4, q):
 y' = (1 - alpha) y0 + alpha/4, q' = q0, and w' = (1 - gamma) w0 + gamma/4 except for a
 cascade (y0 < w0 < y0 + K q0^2), where w' = w0 - gamma y0 + gamma/4.
@@ -28,13 +33,15 @@ NAMES = ("alpha", "gamma", "rho", "K")
 
 
 def build(controller: str = "none", alpha: float = 0.5, gamma: float = 1.5,
-          rho: float = 0.5, K: float = 1e4) -> ModelSpec:
+          rho: float = 0.5, K: float = 1e4,
+          twist: float = 0.0, trap: bool = False) -> ModelSpec:
     x, u, p = ca.SX.sym("x", 4), ca.SX.sym("u", 0), ca.SX.sym("p", 4)
     s, y, w, q = x[0], x[1], x[2], x[3]
     pal, pga, prho, pk = p[0], p[1], p[2], p[3]
 
-    def flow(name, ky, kw):
-        return ca.Function(name, [x, u, p], [ca.vertcat(1, ky * pal, kw * pga, 0)])
+    def flow(name, ky, kw):  # twist: a structural change of mKL's flow (not a parameter)
+        extra = twist if (ky, kw) == (1, 1) else 0.0
+        return ca.Function(name, [x, u, p], [ca.vertcat(1, ky * pal, kw * pga + extra, 0)])
 
     gk = ca.Function("gk", [x, p], [0.25 - s + y])
     gl = ca.Function("gl", [x, p], [0.25 - s + w])
@@ -49,13 +56,19 @@ def build(controller: str = "none", alpha: float = 0.5, gamma: float = 1.5,
         Mode("mK", flow("fK", 1, 0), (past_k, gl_k)),
         Mode("mL", flow("fL", 0, 1), (gk,)),
     )
+    trap_guards = ()
+    if trap:  # in mK a guard that is negative at entry (q != 0) and rising
+        gt = ca.Function("gt", [x, p], [s - 0.25 - y - 1e4 * q**2])
+        never = ca.Function("never", [x, p], [-1 + 0 * s])
+        modes += (Mode("mTrap", flow("fT", 0, 1), (never,)),)
+        trap_guards = (Guard("mK:trap", "mK", "mTrap", gt, "trap"),)
     guards = (
         Guard("m0:k", "m0", "mK", gk, "k"),
         Guard("m0:l", "m0", "mL", gl, "l"),
         Guard("mK:l", "mK", "mKL", gl_k, "l"),
         Guard("mL:k", "mL", "mKL", gk, "k"),
         Guard("mKL:wrap", "mKL", "m0", wrap, "wrap", reset),
-    )
+    ) + trap_guards
     values = (alpha, gamma, rho, K)
     system = HybridSystem("cascade", ("s", "y", "w", "q"), (), NAMES, modes=modes,
                           guards=guards, params=np.array(values))
@@ -65,3 +78,8 @@ def build(controller: str = "none", alpha: float = 0.5, gamma: float = 1.5,
                      ReturnSection("s", guess=start, value=0.5, direction="rising",
                                    modes=("mKL",)),
                      controller=controller, t_end=5.0)
+
+
+def build_trap(controller: str = "none") -> ModelSpec:
+    """:func:`build` with the trap guard in mK (module docstring) and no jump of l."""
+    return build(controller, alpha=0.02, gamma=0.05, rho=0.9, K=0.0, trap=True)
