@@ -99,31 +99,18 @@ def test_the_arb_backend_certifies_the_same_box_and_its_file_names_no_interval_c
     assert main(["verify", str(cert)]) == 0
 
 
-def test_the_hopper_on_the_events_path_certifies_a_jordan_parallelepiped(tmp_path, capsys):
-    """The level gait: four touchdowns and four lift-offs, each group in one window."""
+def test_the_hopper_on_the_events_path_is_refused_where_its_lift_off_guards_may_jump(
+        tmp_path):
+    """Each leg's lift-off guard carries its mode's law, so where one leg lifts off the
+    others' guards may jump; not proven to jump up, the lift-off window is refused (a
+    cascade there would need a saltation the window does not enclose) and no
+    certificate is written."""
     cert = tmp_path / "h.json"
     code, out = _run("hopper", cert, "--controller", "symhop", "--region-path", "events",
                      "--region-half", "1e-6")
-    assert code == 0 and out["certified"] and out["contraction_bound"] < 0.5, out
-    assert out["samples"]["inside"] == out["samples"]["samples"] > 0
-    problem = json.loads(cert.read_text())["problem"]
-    assert problem["kind"] == "hybrid" and any(e.startswith("window:") for e in problem["events"])
-    capsys.readouterr()
-    assert main(["verify", str(cert)]) == 0
-
-
-def test_a_gait_whose_dp_does_not_contract_in_the_box_axes_is_certified_in_its_jordan_norm(
-        tmp_path, capsys):
-    """Kd_phi = 0.0065: spectral radius 0.93; the contact path's axis box is not
-    certified, the events path's parallelepiped of the Jordan basis is."""
-    args = ("--controller", "symhop", "--param", "Kd_phi=0.0065")
-    code, out = _run("hopper", tmp_path / "box.json", *args)
-    assert code == 1 and not out["certified"]
-    cert = tmp_path / "jordan.json"
-    code, out = _run("hopper", cert, *args, "--region-path", "events", "--region-half", "2e-7")
-    assert code == 0 and out["certified"] and out["contraction_bound"] < 1, out
-    capsys.readouterr()
-    assert main(["verify", str(cert)]) == 0
+    assert code == 1 and not out["certified"] and out["certificate"] is None
+    assert "may jump below zero" in out["reason"] and "liftoff:" in out["reason"]
+    assert not cert.exists()
 
 
 @pytest.mark.parametrize("model, extra, message", [

@@ -278,7 +278,7 @@ def nap(k):
 
 
 if __name__ == "__main__":
-    from symhop.cli.region import _signals_end_workers
+    from symhop.cli.region_verify import _signals_end_workers
     with _signals_end_workers():
         run_tasks(nap, [0, 1], workers=2, progress=False)
 '''

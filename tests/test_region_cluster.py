@@ -66,26 +66,25 @@ def test_events_with_a_reset_are_not_crossed_together():
         cube(tp, mode, frozenset({label}))
 
 
-def test_the_level_gait_core_contracts_in_the_jordan_norm_through_two_windows(hopper):
+def test_the_touchdown_window_is_crossed_and_the_lift_off_window_refused(hopper):
+    """The touchdown guards are one expression in every mode (no jump); the lift-off
+    guards carry each mode's law, and their jump where another leg lifts off is not
+    proven >= 0, so the lift-off window is refused (a cascade there would need a
+    saltation along the other leg's guard, which the window does not enclose)."""
     fp = analyse_model(hopper, check_fd=False, check_step=False, certify=False).full
-    spec = HybridRegion.of(hopper, fp.y, region_chart(np.asarray(fp.jacobian)),
-                           settings=SETTINGS)
-    assert spec.events[1].startswith("window:touchdown:") and spec.events[2] == (
-        "window:" + "+".join(sorted(LIFTOFFS)))
-    r = 1e-6
-    res = enclose_hybrid_box(spec, [ball_of(-r, r)] * 5)
-    assert all(abs(v) < r for v in res.image)  # P(S) inside S
-    rows = [sum(abs(res.dp[i, j]) for j in range(5)) for i in range(5)]
-    assert all(row < 0.5 for row in rows)  # |DP|_inf in the T-norm
-    chk = sample_enclosures(hopper, spec.centre, spec.basis, _stored([(-r, r)] * 5, res), n=200)
-    assert chk.failed == 0 and chk.inside == chk.n == 200
+    with pytest.raises(CrossingError, match="'liftoff:.*may jump below zero where "
+                                            "'liftoff:"):
+        HybridRegion.of(hopper, fp.y, region_chart(np.asarray(fp.jacobian)),
+                        settings=SETTINGS)
 
 
-def test_a_far_drop_tile_returns_through_sections_and_a_lift_off_window(hopper):
-    """The drop (0.3, 0.3) rad +-1e-6 from 3.5 m: four separate touchdowns, then the
-    lift-offs within a microsecond, then the apex (the chart's axes: basis I)."""
+def test_a_far_drop_tile_returns_through_eight_sections(hopper):
+    """The drop (0.3, 0.3) rad +-1e-6 from 3.5 m: the four touchdowns come one by one,
+    and on a set this small the lift-offs, a microsecond apart, are ordered too: every
+    event is a section of its own, no window (the chart's axes: basis I)."""
     centre = (3.5, 0.3, 0.3, 0.0, 0.0)
     spec = HybridRegion.of(hopper, centre, np.eye(5), settings=SETTINGS)
+    assert not any(e.startswith("window:") for e in spec.events) and len(spec.events) == 10
     r = 1e-6
     box = [(0.0, 0.0), (-r, r), (-r, r), (0.0, 0.0), (0.0, 0.0)]
     res = enclose_hybrid_box(spec, [ball_of(a, b) for a, b in box])

@@ -1,6 +1,7 @@
-"""Hostile models for the event windows (bench/region_review/cascade_model.py; the
-findings are in FINDINGS.md of the review branch): each test states what a sound proof
-must do and is expected to fail until the window code handles the case."""
+"""Hostile models for the event windows (bench/region_review/cascade_model.py): a
+guard that jumps below zero where another event fires (the engine cascades, with a
+saltation the window's terms do not contain), a guard negative and rising where the set
+enters a mode, and a cycle whose own sequence of events cannot be enclosed."""
 
 from __future__ import annotations
 
@@ -13,7 +14,6 @@ import pytest
 
 flint = pytest.importorskip("flint")
 
-from certify.orbit.model import return_map  # noqa: E402
 from certify.region.crossing import CrossingError  # noqa: E402
 from certify.region.hybrid_map import HybridRegion, enclose_hybrid_box  # noqa: E402
 from certify.region.intervals import ball_of  # noqa: E402
@@ -34,29 +34,14 @@ def _problem(model):
     return HybridRegion.of(model, CENTRE, np.eye(3))
 
 
-@pytest.mark.xfail(strict=True, reason="F1: a pending guard that jumps down at another "
-                   "event (an engine cascade) is counted fired with the wrong saltation")
-def test_the_window_dp_contains_the_maps_jacobian_where_the_engine_cascades():
+def test_a_window_where_a_pending_guard_may_jump_below_zero_is_refused():
+    """Without the check the window certified this box with a DP that misses the
+    engine's (finite differences in the cascade wedge: -0.045 against +-1e-16)."""
     model = _model("build", alpha=0.02, gamma=0.05, rho=0.9, K=5e4)
-    res = enclose_hybrid_box(_problem(model), [ball_of(-R, R)] * 3)
-    lo = np.array([[float(res.dp[i, j].lower()) for j in range(3)] for i in range(3)])
-    hi = np.array([[float(res.dp[i, j].upper()) for j in range(3)] for i in range(3)])
-    rm = return_map(model)
-    ys = np.array(CENTRE)
-    rm.coords(np.insert(ys, 0, 0.5))
-
-    def p(z):
-        return rm.evaluate(ys + z, jacobian=False, guess=0.5).y1 - ys
-
-    eps = 5e4 * 0.9 * (0.9 * R) ** 2 / 3  # inside the cascade wedge
-    z = np.array([-0.5 * R, -0.5 * R + eps, 0.9 * R])
-    h = eps / 20
-    fd = np.column_stack([(p(z + h * e) - p(z - h * e)) / (2 * h) for e in np.eye(3)])
-    assert np.all((lo - 1e-6 <= fd) & (fd <= hi + 1e-6)), fd
+    with pytest.raises(CrossingError, match="may jump below zero"):
+        enclose_hybrid_box(_problem(model), [ball_of(-R, R)] * 3)
 
 
-@pytest.mark.xfail(strict=True, reason="F2: a guard negative and rising where the set "
-                   "enters a mode is quiet for the proof but fires in the engine")
 def test_a_box_whose_points_the_engine_sends_away_is_not_enclosed():
     model = _model("build_trap")
     start = np.array([0.5, CENTRE[0] - R, CENTRE[1] + 0.5 * R, 0.9 * R])
@@ -68,8 +53,6 @@ def test_a_box_whose_points_the_engine_sends_away_is_not_enclosed():
         enclose_hybrid_box(_problem(model), [ball_of(-R, R)] * 3)
 
 
-@pytest.mark.xfail(strict=True, reason="F3: a failed passage of the tiny box that fixes "
-                   "the event sequence is a traceback, not NOT CERTIFIED")
 def test_a_failed_sequence_box_is_reported_not_raised(tmp_path):
     out = subprocess.run(
         [sys.executable, "-c", CLI, "orbit", "--model", f"{MODEL}:build", "--no-fd",

@@ -23,7 +23,9 @@ with ``B``, ``V_B`` a priori enclosures over the step and ``S_l`` the saltation 
 pending, so each point crosses it once), and every other event of every possible mode
 quiet (as :func:`.events.classify`: ``g > 0``, or ``L_f g > 0``, or for the Poincare
 section ``g < 0``).  A label has fired for every point when its guard is proven
-negative on the step's end box in every mode where it is pending.
+negative on the step's end box in every mode where it is pending.  Where one event
+fires, no other pending event's guard may jump down (:func:`_check_no_jump_down`), so
+every point still meets each pending guard from above.
 
 Across a window the order of events varies over the set, so the map is piecewise C^1
 there; it is continuous (no resets, transversal crossings), and the interval Jacobian

@@ -18,7 +18,8 @@ the closed-loop law are the model's own CasADi functions replayed in ``arb`` bal
 the model's double parameters (the numbers CasADi computes with), nothing re-derived.
 
 The map is C^1 on a box on which the sequence of events is proven constant (each box
-of a tiling is decided on its own); over a union of boxes it is piecewise C^1, and the
+of a tiling is decided on its own) and no window was needed; across a window
+(:mod:`.cluster`) and over a union of boxes it is piecewise C^1 and continuous, and the
 interval ``DP`` of a box contains Clarke's generalized Jacobian of ``P`` there.
 """
 
@@ -116,8 +117,10 @@ class HybridRegion:
     ``max_events`` bounds the events of one passage.  ``events`` is the cycle's
     sequence (start mode, then each event fired up to the section): a C^1 enclosure of a
     box with another sequence is refused, so every box of a certified ``S`` has this one
-    and ``P`` is one composition of C^1 section maps on all of ``S`` (the mean-value
-    inequality of the contraction claim needs ``P`` C^1 on the convex ``S``).  Empty
+    and ``P`` is one composition of section maps and windows on all of ``S``: C^1, or,
+    with a window, continuous and piecewise C^1 with its interval ``DP`` containing
+    Clarke's generalized Jacobian, which is what the mean-value inequality of the
+    contraction claim needs on the convex ``S``.  Empty
     (:meth:`of` without it): the sequence of a tiny box around ``y*``."""
 
     loop: HybridLoop

@@ -36,7 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .region import region_file, run_merge, run_verify
+    from .region_verify import region_file, run_merge, run_verify
 
     if (args.certificate is None) == (args.merge is None):
         raise ValueError("symhop verify needs CERT.json or --merge SHARD.json ..., not "
