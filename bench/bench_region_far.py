@@ -45,8 +45,8 @@ from typing import Any, Sequence
 import numpy as np
 
 Z0 = 3.5  # drop height [m]
-DIAGONAL = (0.05, 0.1, 0.2, 0.3)
-OFF_DIAGONAL = ((0.3, 0.0), (0.0, 0.3))
+DIAGONAL = (0.05, 0.1, 0.15, 0.2, 0.25, 0.3)
+OFF_DIAGONAL = ((0.3, 0.0), (0.0, 0.3), (0.3, 0.15), (0.15, 0.3))
 
 
 @dataclass
@@ -152,12 +152,15 @@ def _fmt_time(sec: float) -> str:
 
 
 def main() -> None:
+    from certify.region.crossing import CrossingError
     from certify.region.hybrid_sampling import sample_enclosures
     from symhop.models import load_model
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true",
                     help="two centres, 4 trials, 20 samples, no off-diagonal centres")
+    ap.add_argument("--only", default="",
+                    help="measure only these centres: 'theta,phi;theta,phi;...'")
     ap.add_argument("--trials", type=int, default=7, help="bisection trials per centre")
     ap.add_argument("--lo", type=float, default=1e-8, help="smallest half-width tried")
     ap.add_argument("--hi", type=float, default=1e-2, help="largest half-width tried")
@@ -186,7 +189,16 @@ def main() -> None:
     if args.quick:
         diag, off, args.trials, args.samples = (0.1, 0.3), (), min(args.trials, 4), 20
     centres = [(t, t) for t in diag] + list(off)
-    if arb_c not in centres:
+    if args.only:
+        try:
+            centres = [(float(a), float(b)) for a, b in
+                       (c.split(",") for c in args.only.split(";"))]
+        except ValueError:
+            ap.error("--only must be 'theta,phi;theta,phi;...'")
+        diag = [a for a, b in centres if a == b]
+    if arb_c not in centres and args.only:
+        args.no_arb = True
+    elif arb_c not in centres:
         ap.error(f"--arb-centre {args.arb_centre} is not a measured centre {centres}")
 
     print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
@@ -195,20 +207,26 @@ def main() -> None:
     spec = load_model("hopper", {"controller": "symhop"})
     # warm-up: the compiled graphs and tapes of this process (not in any timing)
     t0, c0 = time.perf_counter(), time.process_time()
-    _run(_problem(spec, *centres[0], "compiled", args.order), args.lo)
+    _run(_problem(spec, 0.3, 0.3, "compiled", args.order), args.lo)  # a centre that passes
     print(f"warm-up (tapes, compiled graphs): wall {time.perf_counter() - t0:.1f} s, "
           f"CPU {time.process_time() - c0:.1f} s\n")
 
     found: dict[tuple[float, float], Trial | None] = {}
     for c in centres:
-        prob = _problem(spec, *c, "compiled", args.order)
-        best, log = _bisect(prob, args.lo, args.hi, args.trials)
         print(f"centre (theta0, phi0) = ({c[0]}, {c[1]}):")
+        try:  # the problem fixes the centre's event sequence from a tiny box around it
+            prob = _problem(spec, *c, "compiled", args.order)
+        except CrossingError as e:
+            print(f"  the centre's own passage is not proven: {' '.join(str(e).split())}")
+            found[c] = None
+            continue
+        best, log = _bisect(prob, args.lo, args.hi, args.trials)
         for t in log:
-            why = t.why if best is None else t.why[:100]
             state = (f"passes, image width {t.width:.2e}" if t.ok
-                     else f"fails: {why}")
+                     else f"fails: {t.why[:100]}")
             print(f"  w = {t.w:.3e}: {state}  (wall {t.wall:.2f} s, CPU {t.cpu:.2f} s)")
+        for why in dict.fromkeys(t.why for t in log if len(t.why) > 100):
+            print(f"  in full: {why}")
         if best is None:
             print(f"  largest passing w: below {args.lo:.0e} (not resolved)")
         else:
