@@ -11,7 +11,8 @@ tile centre ``(theta, phi)`` the bench
    and prints the image width there;
 2. times that tile's passage (CPU by ``time.process_time`` and wall), and for one centre
    (``--arb-centre``) the same tile with the arb backend in this process: the baseline
-   of the compiled speed-up;
+   of the compiled speed-up (the arb enclosure is wider: if it fails on the largest
+   passing tile, the next smaller passing trial is timed, so both runs pass);
 3. checks some passing tiles against float simulation
    (:func:`certify.region.hybrid_sampling.sample_enclosures`: random starts in the tile,
    simulated to the first apex, must land inside the image, time and DP enclosures);
@@ -27,7 +28,8 @@ carried into the proven core of the gait too (the chain), and their tiles' image
 much smaller than the drops' but not measured here; failed trials (splitting) are not
 counted either.  ``w`` is measured at the listed centres only; below the smallest
 measured ring the prediction uses that ring's ``w`` (drops close to upright, whose
-touchdowns are near-simultaneous, are not measured).
+touchdowns are near-simultaneous, are not measured).  The bisection assumes a tile that
+passes at ``w`` passes at every smaller ``w``.
 
 Run: ``nice .venv/bin/python bench/bench_region_far.py [--quick] [--trials 7]
 [--samples 100] [--no-offdiag] [--arb-centre 0.3,0.3]``.
@@ -212,6 +214,7 @@ def main() -> None:
           f"CPU {time.process_time() - c0:.1f} s\n")
 
     found: dict[tuple[float, float], Trial | None] = {}
+    logs: dict[tuple[float, float], list[Trial]] = {}
     for c in centres:
         print(f"centre (theta0, phi0) = ({c[0]}, {c[1]}):")
         try:  # the problem fixes the centre's event sequence from a tiny box around it
@@ -221,6 +224,7 @@ def main() -> None:
             found[c] = None
             continue
         best, log = _bisect(prob, args.lo, args.hi, args.trials)
+        logs[c] = log
         for t in log:
             state = (f"passes, image width {t.width:.2e}" if t.ok
                      else f"fails: {t.why[:100]}")
@@ -242,16 +246,23 @@ def main() -> None:
     if args.no_arb or b is None:
         print("  skipped" + ("" if args.no_arb else f": no passing tile at {arb_c}"))
     else:
-        comp = _run(_problem(spec, *arb_c, "compiled", args.order), b.w)
-        runs = [_run(_problem(spec, *arb_c, "arb", args.order), b.w) for _ in range(2)]
-        print(f"  centre {arb_c}, w = {b.w:.3e}: compiled "
-              f"{'passes' if comp.ok else 'fails'}, wall {comp.wall:.2f} s, CPU {comp.cpu:.2f} s,"
-              f" image width {comp.width:.2e}")
-        for name, slow in zip(("arb (first call)", "arb (again)"), runs):
-            print(f"  {name}: {'passes' if slow.ok else 'fails: ' + slow.why[:100]}, "
-                  f"wall {slow.wall:.2f} s, CPU {slow.cpu:.2f} s, image width {slow.width:.2e}")
-        arb_ratio = runs[1].cpu / comp.cpu
-        print(f"  arb (again) / compiled CPU: {arb_ratio:.1f}x")
+        # the largest passing tile first; the arb enclosure is wider, so it may fail
+        # there: then the next smaller passing trial, so both backends pass the tile
+        tried = sorted({t.w for t in logs[arb_c] if t.ok}, reverse=True)[:3]
+        for w in tried:
+            comp = _run(_problem(spec, *arb_c, "compiled", args.order), w)
+            slow = _run(_problem(spec, *arb_c, "arb", args.order), w)
+            print(f"  centre {arb_c}, w = {w:.3e}: compiled "
+                  f"{'passes' if comp.ok else 'fails'}, wall {comp.wall:.2f} s, "
+                  f"CPU {comp.cpu:.2f} s, image width {comp.width:.2e}; arb "
+                  f"{'passes' if slow.ok else 'fails: ' + slow.why[:60]}, wall "
+                  f"{slow.wall:.2f} s, CPU {slow.cpu:.2f} s, image width {slow.width:.2e}")
+            if comp.ok and slow.ok:
+                arb_ratio = slow.cpu / comp.cpu
+                print(f"  arb / compiled CPU on a tile both pass: {arb_ratio:.1f}x")
+                break
+        else:
+            print("  no tried tile passes with both backends: no ratio")
 
     print("\nfloat simulation of passing tiles (random starts to the first apex):")
     checked = [(c, t) for c, t in found.items() if t is not None][: args.check]
@@ -263,6 +274,10 @@ def main() -> None:
               f"(worst excess {chk.worst:.2e}, {chk.failed} stopped): {verdict}")
 
     print("\nprediction (first return only; chains need later returns into the core too):")
+    dead = [c for c in centres if found.get(c) is None]
+    if dead:
+        print(f"  NOT COVERABLE as the path is: no tile passes at {dead}; the counts below "
+              f"assume drops there pass at the w interpolated from the passing rings")
     diag_ok = [(t, found[(t, t)]) for t in diag if found.get((t, t)) is not None]
     if len(diag_ok) < 1:
         print("  no passing diagonal centre: no prediction")
