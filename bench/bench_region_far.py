@@ -153,11 +153,8 @@ def _fmt_time(sec: float) -> str:
     return f"{sec / (365 * 86400):.3g} years"
 
 
-def main() -> None:
-    from certify.region.crossing import CrossingError
-    from certify.region.hybrid_sampling import sample_enclosures
-    from symhop.models import load_model
-
+def _args() -> tuple[argparse.Namespace, list[tuple[float, float]], Sequence[float],
+                   tuple[float, float]]:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true",
                     help="two centres, 4 trials, 20 samples, no off-diagonal centres")
@@ -182,9 +179,9 @@ def main() -> None:
     if not args.returns > 0:
         ap.error("--returns must be > 0")
     try:
-        arb_c = tuple(float(v) for v in args.arb_centre.split(","))
-        assert len(arb_c) == 2
-    except (ValueError, AssertionError):
+        a, b = (float(v) for v in args.arb_centre.split(","))
+        arb_c = (a, b)
+    except ValueError:
         ap.error("--arb-centre must be 'theta,phi', two numbers")
     diag: Sequence[float] = DIAGONAL
     off: Sequence[tuple[float, float]] = () if args.no_offdiag else OFF_DIAGONAL
@@ -203,15 +200,13 @@ def main() -> None:
     elif arb_c not in centres:
         ap.error(f"--arb-centre {args.arb_centre} is not a measured centre {centres}")
 
-    print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
-    print(f"drops from rest at z = {Z0} m, tile theta0, phi0 in centre +- w, rates 0; "
-          f"first return (apex) only; order {args.order}, h0 0.02, tol 1e-15")
-    spec = load_model("hopper", {"controller": "symhop"})
-    # warm-up: the compiled graphs and tapes of this process (not in any timing)
-    t0, c0 = time.perf_counter(), time.process_time()
-    _run(_problem(spec, 0.3, 0.3, "compiled", args.order), args.lo)  # a centre that passes
-    print(f"warm-up (tapes, compiled graphs): wall {time.perf_counter() - t0:.1f} s, "
-          f"CPU {time.process_time() - c0:.1f} s\n")
+    return args, centres, diag, arb_c
+
+
+def _measure(spec: Any, centres: Sequence[tuple[float, float]], args: argparse.Namespace,
+             ) -> tuple[dict[tuple[float, float], Trial | None],
+                        dict[tuple[float, float], list[Trial]]]:
+    from certify.region.crossing import CrossingError
 
     found: dict[tuple[float, float], Trial | None] = {}
     logs: dict[tuple[float, float], list[Trial]] = {}
@@ -240,6 +235,11 @@ def main() -> None:
                   f"passage wall {best.wall:.2f} s, CPU {best.cpu:.2f} s")
         found[c] = best
 
+    return found, logs
+
+
+def _baseline(spec: Any, arb_c: tuple[float, float], found: dict[Any, Trial | None],
+              logs: dict[Any, list[Trial]], args: argparse.Namespace) -> float:
     print("\nbackend baseline (same tile, this process):")
     arb_ratio = math.nan
     b = found.get(arb_c)
@@ -264,6 +264,13 @@ def main() -> None:
         else:
             print("  no tried tile passes with both backends: no ratio")
 
+    return arb_ratio
+
+
+def _sample_check(spec: Any, found: dict[tuple[float, float], Trial | None],
+                  args: argparse.Namespace) -> None:
+    from certify.region.hybrid_sampling import sample_enclosures
+
     print("\nfloat simulation of passing tiles (random starts to the first apex):")
     checked = [(c, t) for c, t in found.items() if t is not None][: args.check]
     for c, t in checked:
@@ -273,6 +280,11 @@ def main() -> None:
         print(f"  centre {c}, w = {t.w:.3e}: {chk.inside}/{chk.n} inside image, time and DP "
               f"(worst excess {chk.worst:.2e}, {chk.failed} stopped): {verdict}")
 
+
+
+def _predict(found: dict[tuple[float, float], Trial | None],
+             centres: Sequence[tuple[float, float]], diag: Sequence[float],
+             args: argparse.Namespace, arb_ratio: float) -> None:
     print("\nprediction (first return only; chains need later returns into the core too):")
     dead = [c for c in centres if found.get(c) is None]
     if dead:
@@ -312,6 +324,25 @@ def main() -> None:
                   f"(their drops are not provable on this path at all): {skipped}")
         print("  w is the largest PASSING trial (a lower bound of the threshold, within the "
               "bisection's bracket), so the tile counts are upper bounds for this path")
+
+
+def main() -> None:
+    from symhop.models import load_model
+
+    args, centres, diag, arb_c = _args()
+    print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
+    print(f"drops from rest at z = {Z0} m, tile theta0, phi0 in centre +- w, rates 0; "
+          f"first return (apex) only; order {args.order}, h0 0.02, tol 1e-15")
+    spec = load_model("hopper", {"controller": "symhop"})
+    # warm-up: the compiled graphs and tapes of this process (not in any timing)
+    t0, c0 = time.perf_counter(), time.process_time()
+    _run(_problem(spec, 0.3, 0.3, "compiled", args.order), args.lo)  # a centre that passes
+    print(f"warm-up (tapes, compiled graphs): wall {time.perf_counter() - t0:.1f} s, "
+          f"CPU {time.process_time() - c0:.1f} s\n")
+    found, logs = _measure(spec, centres, args)
+    ratio = _baseline(spec, arb_c, found, logs, args)
+    _sample_check(spec, found, args)
+    _predict(found, centres, diag, args, ratio)
     print(f"\nload average at end: {os.getloadavg()[0]:.2f}")
 
 
