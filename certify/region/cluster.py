@@ -35,12 +35,13 @@ Lohner set and the contraction claim need (Clarke's mean-value theorem).
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, Sequence
 
 import casadi as ca
 
 from .crossing import CrossingError
-from .events import ClusterNeeded, EventTapes, _classify_on, _value
+from .events import ClusterNeeded, EventTapes, _classify_on, _value, lohner_start
 from .flow import Enclosure, mat_vec, to_mat
 from .tape import Tape
 
@@ -139,9 +140,8 @@ def _step(tp: Any, mode: str, enc: Enclosure, labels: frozenset[str], fired: fro
     proven ``g > 0``.  An event that every point crosses within that step is crossed
     exactly once by each, so its saltation enters with the factor 1 instead of
     ``[0, 1]``."""
-    from flint import arb, arb_mat
+    from flint import arb
 
-    from .flow import _split, eye
     from .window import _apriori, _hull, _hull_mat, _jacobian_apriori
 
     n, par = enc.n, tp.params
@@ -181,13 +181,8 @@ def _step(tp: Any, mode: str, enc: Enclosure, labels: frozenset[str], fired: fro
                for f, m in possible.items() if label not in f))
     if first and any(label in now for label in pending):  # valid for the [0, 1] box
         v, box = assemble([arb(1) if label in now else unit for label in pending])
-    w = arb_mat(n, n + 1)
-    for i in range(n):
-        w[i, 0] = p_new[i]
-        for j in range(n):
-            w[i, j + 1] = v[i, j]
-    base, err = _split(w)
-    return Enclosure(enc.t + ha, base, eye(n), err, enc.deviation, tuple(box)), now, frozenset()
+    out = lohner_start(p_new, v, enc.deviation, box)
+    return replace(out, t=enc.t + ha), now, frozenset()
 
 
 def _check_events(tp: Any, possible: dict[frozenset, str], labels: frozenset[str],

@@ -7,6 +7,7 @@ and its Jacobian advance by the first-order inclusion ``x' in hull f_m``,
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any, Sequence
 
 from .contacts import (
@@ -23,6 +24,7 @@ from .contacts import (
     value,
 )
 from .crossing import CrossingError
+from .events import lohner_start
 from .flow import Enclosure, mat_vec
 from .tape import Tape
 
@@ -53,9 +55,9 @@ def window_step(tp: ContactTapes, enc: Enclosure, status: dict[str, str],
     proven on the starting side of such a leg's guard and its window also ends with this
     step, every point crossed exactly once inside it, so its jump enters with the factor
     1 instead of ``[0, 1]``; otherwise with ``[0, 1]``."""
-    from flint import arb, arb_mat
+    from flint import arb
 
-    from .flow import _split, eye, to_mat
+    from .flow import to_mat
 
     n, par = enc.n, tp.params
     modes = possible_modes(status, tp.legs)
@@ -99,13 +101,8 @@ def window_step(tp: ContactTapes, enc: Enclosure, status: dict[str, str],
     once = [leg in fresh and new_status[leg] in (CONTACT, LEFT) for leg in window_legs]
     if any(once):  # the statuses were proven from the [0, 1] box, valid either way
         v_new, box = assemble([arb(1) if o else unit for o in once])
-    w = arb_mat(n, n + 1)
-    for i in range(n):
-        w[i, 0] = p_new[i]
-        for j in range(n):
-            w[i, j + 1] = v_new[i, j]
-    base, err = _split(w)
-    return Enclosure(enc.t + ha, base, eye(n), err, enc.deviation, tuple(box)), new_status
+    out = lohner_start(p_new, v_new, enc.deviation, box)
+    return replace(out, t=enc.t + ha), new_status
 
 
 def _apriori(fhull: Any, x0: Sequence[Any], span: Any) -> list[Any]:

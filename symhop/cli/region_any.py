@@ -20,7 +20,7 @@ __all__ = ["add_hybrid_options", "check_hybrid_args", "contact_path", "hybrid_pr
 def add_hybrid_options(g: Any, positive: Any) -> None:
     """The options of the generic path, added to the region option group ``g``."""
     g.add_argument("--region-half", type=positive, default=1e-4, metavar="R",
-                   help="any model but the hopper: half-width of S in the coordinates z, "
+                   help="events path: half-width of S in the coordinates z, "
                         "y = y* + L z (y the section's chart, L the real Jordan basis of the "
                         "float Jacobian; S is a parallelepiped in y; default 1e-4)")
     g.add_argument("--region-path", choices=("contact", "events"), default=None,
@@ -36,7 +36,7 @@ def add_hybrid_options(g: Any, positive: Any) -> None:
                         "compiled on the events path, arb on the contact path; verify "
                         "recomputes with the backend the certificate names")
     g.add_argument("--region-outer", default=None, metavar="LO:HI[,LO:HI...]",
-                   help="any model but the hopper: a further box D of z (one LO:HI for "
+                   help="events path: a further box D of z (one LO:HI for "
                         "every coordinate, or one for all) whose tiles are chained into S "
                         "(--region-drop-tiles tiles per side, --region-split, "
                         "--region-shrink)")
