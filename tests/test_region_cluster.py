@@ -1,10 +1,12 @@
 """Events that may fire in either order, crossed together (certify.region.cluster).
 
-The hopper's level gait touches down and lifts off with all four legs at once, so the
-generic events-as-sections path crosses each group in one window; far from level the
-legs touch down one by one (each a section of its own) and lift off within a
-microsecond of each other (a window).  Every enclosure is checked against float
-returns of random starts.
+The cube of a window is checked from the guard table (the hopper's four lift-offs
+reach flight in every order; an event with a reset, or a label a mode lacks, is
+refused).  Far from level the hopper's legs touch down one by one and, on a small set,
+lift off in a proven order too, so every event is a section of its own; that
+enclosure is checked against float returns of random starts.  The refusal of the
+level gait's lift-off window (its guards may jump) is tested on the command line
+(tests/test_region_any_cli.py).
 """
 
 from __future__ import annotations
@@ -14,14 +16,12 @@ import pytest
 
 flint = pytest.importorskip("flint")
 
-from certify.orbit.model import analyse_model  # noqa: E402
 from certify.region.cluster import cube  # noqa: E402
 from certify.region.crossing import CrossingError  # noqa: E402
 from certify.region.hybrid_map import (  # noqa: E402
     HybridRegion,
     enclose_hybrid_box,
     hybrid_loop,
-    region_chart,
 )
 from certify.region.hybrid_sampling import sample_enclosures  # noqa: E402
 from certify.region.intervals import ball_of, dump_ball  # noqa: E402
@@ -64,18 +64,6 @@ def test_events_with_a_reset_are_not_crossed_together():
     label = next(ev.label for ev in tp.modes[mode].events if ev.reset is not None)
     with pytest.raises(CrossingError, match="has a reset"):
         cube(tp, mode, frozenset({label}))
-
-
-def test_the_touchdown_window_is_crossed_and_the_lift_off_window_refused(hopper):
-    """The touchdown guards are one expression in every mode (no jump); the lift-off
-    guards carry each mode's law, and their jump where another leg lifts off is not
-    proven >= 0, so the lift-off window is refused (a cascade there would need a
-    saltation along the other leg's guard, which the window does not enclose)."""
-    fp = analyse_model(hopper, check_fd=False, check_step=False, certify=False).full
-    with pytest.raises(CrossingError, match="'liftoff:.*may jump below zero where "
-                                            "'liftoff:"):
-        HybridRegion.of(hopper, fp.y, region_chart(np.asarray(fp.jacobian)),
-                        settings=SETTINGS)
 
 
 def test_a_far_drop_tile_returns_through_eight_sections(hopper):
