@@ -228,36 +228,30 @@ def _check_no_jump_down(tp: Any, possible: dict[frozenset, str], labels: frozens
                                         "together")
 
 
-_GUARD_JUMPS: dict[tuple[int, str, str], Tape | None] = {}
-
-
 def _guard_jump(tp: Any, before: EventTapes, after: EventTapes) -> Tape | None:
     """``g_after - g_before`` (one label's guards in two modes) as one tape; ``None``
     when the two are the same expression (CasADi's structural equality: no jump)."""
-    key = (id(tp), before.name, after.name)
-    if key not in _GUARD_JUMPS:
+    key = ("guard jump", before.name, after.name)
+    if key not in tp.memo:
         ga, gb = after.sec.g.tape.function, before.sec.g.tape.function
         x = ca.SX.sym("x", ga.nnz_in(0))
         p = ca.SX.sym("p", ga.nnz_in(1))
         a, b = ga(x, p), gb(x, p)
-        _GUARD_JUMPS[key] = None if ca.is_equal(a, b, 64) else Tape(ca.Function(
+        tp.memo[key] = None if ca.is_equal(a, b, 64) else Tape(ca.Function(
             f"{gb.name()}_to_{ga.name()}", [x, p], [a - b]))
-    return _GUARD_JUMPS[key]
-
-
-_JUMPS: dict[tuple[int, str, str], Tape] = {}
+    return tp.memo[key]  # type: ignore[no-any-return]
 
 
 def _jump(tp: Any, before: str, after: str) -> Tape:
     """``f_after - f_before`` as one tape (the closed-loop flows' difference)."""
-    key = (id(tp), before, after)
-    if key not in _JUMPS:
+    key = ("flow jump", before, after)
+    if key not in tp.memo:
         fa, fb = tp.modes[after].field.f.tape.function, tp.modes[before].field.f.tape.function
         x = ca.SX.sym("x", fa.nnz_in(0))
         p = ca.SX.sym("p", fa.nnz_in(1))
-        _JUMPS[key] = Tape(ca.Function(f"{fb.name()}_to_{fa.name()}", [x, p],
+        tp.memo[key] = Tape(ca.Function(f"{fb.name()}_to_{fa.name()}", [x, p],
                                        [ca.densify(fa(x, p) - fb(x, p))]))
-    return _JUMPS[key]
+    return tp.memo[key]  # type: ignore[no-any-return]
 
 
 def _saltation(tp: Any, possible: dict[frozenset, str], label: str, bx: Sequence[Any]) -> Any:

@@ -11,7 +11,7 @@ makes every mode's Taylor steps in outward-rounded interval C
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 from typing import Any, Sequence
 
@@ -36,6 +36,8 @@ class SystemTapes:
     state: int  # the section's state x_j
     value: float
     params: tuple[Any, ...]  # arb of the model's double parameters (exact)
+    #: tapes built from these on demand (the windows' jumps), living as long as they do
+    memo: dict[Any, Any] = field(default_factory=dict, compare=False, repr=False)
 
 
 @lru_cache(maxsize=16)
