@@ -253,11 +253,17 @@ def compile_field(f: ca.Function, name: str | None = None) -> CompiledField:
     return CompiledField(compile_fields([src]), src.name)
 
 
-def compile_vectorfield(field: Any) -> tuple[CompiledField, CompiledField]:
-    """``(f, ext)`` compiled from a :class:`certify.region.flow.Vectorfield` (the same
-    CasADi functions its ball tapes replay), in one library."""
+def vectorfield_sources(field: Any) -> list[Any]:
+    """The interval C of ``f`` and ``ext`` of a :class:`certify.region.flow.Vectorfield`
+    (the same CasADi functions its ball tapes replay)."""
     fns = [field.f.tape.function, field.ext.tape.function]
-    srcs = [field_source(fn, _cname(fn.name())) for fn in fns]
+    return [field_source(fn, _cname(fn.name())) for fn in fns]
+
+
+def compile_vectorfield(field: Any) -> tuple[CompiledField, CompiledField]:
+    """``(f, ext)`` compiled from a :class:`certify.region.flow.Vectorfield`, in one
+    library."""
+    srcs = vectorfield_sources(field)
     lib = compile_fields(srcs)
     return CompiledField(lib, srcs[0].name), CompiledField(lib, srcs[1].name)
 

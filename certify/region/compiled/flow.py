@@ -22,7 +22,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .field import CompiledField, StepFailed, compile_vectorfield, intervals_of
+from .field import CompiledField, StepFailed, intervals_of
 
 __all__ = ["CompiledVectorfield", "compile_flow", "compile_flows", "with_compiled", "advance"]
 
@@ -43,23 +43,19 @@ class CompiledVectorfield:
 
 def compile_flow(field: Any) -> CompiledVectorfield:
     """Compile a :class:`certify.region.flow.Vectorfield` (cached on disk)."""
-    f, ext = compile_vectorfield(field)
-    return CompiledVectorfield(field.name, field.n, f, ext)
+    return compile_flows([field])[0]
 
 
 def compile_flows(fields: Sequence[Any]) -> list[CompiledVectorfield]:
     """Compile several :class:`certify.region.flow.Vectorfield` s into one library (one
     compiler run; cached on disk)."""
-    from .codegen import field_source
-    from .field import CompiledField, _cname
+    from .field import vectorfield_sources
     from .library import compile_fields
 
-    fns = [fn for v in fields for fn in (v.f.tape.function, v.ext.tape.function)]
-    srcs = [field_source(fn, _cname(fn.name())) for fn in fns]
-    lib = compile_fields(srcs)
-    return [CompiledVectorfield(v.name, v.n, CompiledField(lib, srcs[2 * i].name),
-                                CompiledField(lib, srcs[2 * i + 1].name))
-            for i, v in enumerate(fields)]
+    srcs = [vectorfield_sources(v) for v in fields]
+    lib = compile_fields([s for pair in srcs for s in pair])
+    return [CompiledVectorfield(v.name, v.n, CompiledField(lib, f.name), CompiledField(lib, e.name))
+            for v, (f, e) in zip(fields, srcs)]
 
 
 def with_compiled(fields: Sequence[Any]) -> list[Any]:
