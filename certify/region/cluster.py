@@ -91,13 +91,13 @@ def cross_cluster(tp: Any, mode: str, enc: Enclosure, labels: frozenset[str],
     from flint import arb
 
     elapsed, fired = arb(0), frozenset[str]()
-    cap = h
+    cap, cb = h, cube(tp, mode, labels)
     for k in range(MAX_WINDOW_STEPS):
         if fired == labels:
-            return enc, cube(tp, mode, labels)[labels], elapsed, labels
-        hw = _length(tp, mode, enc, labels, fired, cap, whole=k == 0)
+            return enc, cb[labels], elapsed, labels
+        hw = _length(tp, cb, enc, labels, fired, cap, whole=k == 0)
         try:
-            enc2, fired2, more = _step(tp, mode, enc, labels, fired, hw, first=k == 0)
+            enc2, fired2, more = _step(tp, cb, enc, labels, fired, hw, first=k == 0)
         except CrossingError:
             if hw <= 1e-9:
                 raise
@@ -105,6 +105,7 @@ def cross_cluster(tp: Any, mode: str, enc: Enclosure, labels: frozenset[str],
             continue
         if more:
             labels = labels | more
+            cb = cube(tp, mode, labels)
             continue
         enc, fired, elapsed, cap = enc2, fired2, elapsed + arb(hw), h
     raise CrossingError(f"the events {', '.join(sorted(labels))} not crossed within "
@@ -115,13 +116,13 @@ def _possible(cb: dict[frozenset[str], str], fired: frozenset[str]) -> dict[froz
     return {f: m for f, m in cb.items() if fired <= f}
 
 
-def _length(tp: Any, mode: str, enc: Enclosure, labels: frozenset[str],
+def _length(tp: Any, cb: dict[frozenset[str], str], enc: Enclosure, labels: frozenset[str],
             fired: frozenset[str], cap: float, whole: bool = False) -> float:
     """The window step [s], in ``[1e-9, cap]``: ``whole``, long enough for every point
     to cross every pending event (``1.5 max g / |L_f g|``: the window in one step);
     otherwise about the time the set takes to cross (``4 max rad(g) / |L_f g|``)."""
     out = 1e-9
-    for f, m in _possible(cube(tp, mode, labels), fired).items():
+    for f, m in _possible(cb, fired).items():
         for label in sorted(labels - f):
             ev = _event(tp, m, label)
             rate = abs(_value(ev.sec.lie, enc.box, tp.params))
@@ -132,8 +133,9 @@ def _length(tp: Any, mode: str, enc: Enclosure, labels: frozenset[str],
     return min(out, cap)
 
 
-def _step(tp: Any, mode: str, enc: Enclosure, labels: frozenset[str], fired: frozenset[str],
-          h: float, first: bool = False) -> tuple[Enclosure, frozenset[str], frozenset[str]]:
+def _step(tp: Any, cb: dict[frozenset[str], str], enc: Enclosure, labels: frozenset[str],
+          fired: frozenset[str], h: float, first: bool = False
+          ) -> tuple[Enclosure, frozenset[str], frozenset[str]]:
     """One window step: ``(set, labels fired for every point, labels to take in)``.
 
     ``first``: the window's first step, from a set on which every event of the window is
@@ -145,7 +147,7 @@ def _step(tp: Any, mode: str, enc: Enclosure, labels: frozenset[str], fired: fro
     from .window import _apriori, _hull, _hull_mat, _jacobian_apriori
 
     n, par = enc.n, tp.params
-    possible = _possible(cube(tp, mode, labels), fired)
+    possible = _possible(cb, fired)
     span = arb(0).union(arb(h))
 
     def fhull(box: Sequence[Any]) -> list[Any]:

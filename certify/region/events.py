@@ -76,12 +76,11 @@ class EventTapes:
 class ClusterNeeded(CrossingError):
     """Several events, each proven ``g > 0`` on the set ``enc``, may fire in either order
     (or one takes longer than a step to cross): :func:`.cluster.cross_cluster` crosses
-    them together from ``enc``; ``h`` is the step that was tried."""
+    them together from ``enc``."""
 
-    def __init__(self, message: str, labels: frozenset[str], enc: Enclosure, h: float
-                 ) -> None:
+    def __init__(self, message: str, labels: frozenset[str], enc: Enclosure) -> None:
         super().__init__(message)
-        self.labels, self.enc, self.h = labels, enc, h
+        self.labels, self.enc = labels, enc
 
 
 @dataclass(frozen=True)
@@ -168,7 +167,7 @@ def to_next_event(mode: ModeTapes, enc: Enclosure, params: Sequence[Any], s: Set
                 h *= 0.25
                 continue
             if not undecided:  # candidates, positive on the set: crossed together
-                raise _cluster(mode, set(unbracketed) | set(brackets), enc, h,
+                raise _cluster(mode, set(unbracketed) | set(brackets), enc,
                                f"{unbracketed[0]!r} not proven to cross alone")
             raise CrossingError(f"mode {mode.name!r}: {undecided[0]!r} neither proven to "
                                 "fire nor to stay quiet on the set (split the set)")
@@ -189,7 +188,7 @@ def to_next_event(mode: ModeTapes, enc: Enclosure, params: Sequence[Any], s: Set
             why = (f"{names[0]!r} and {names[1]!r} may fire in either order"
                    if len(names) > 1 and done else
                    f"the set takes longer than one step to cross {names[0]!r}")
-            raise _cluster(mode, set(brackets), enc, h, why)
+            raise _cluster(mode, set(brackets), enc, why)
         # stop before the earliest possible crossing: every candidate is still > 0 there
         # for every point (proven on [0, s_lo] by its bracket), and every quiet event was
         # proven on the whole longer step
@@ -199,15 +198,14 @@ def to_next_event(mode: ModeTapes, enc: Enclosure, params: Sequence[Any], s: Set
     raise CrossingError(f"mode {mode.name!r}: no event within {max_steps} steps")
 
 
-def _cluster(mode: ModeTapes, names: set[str], enc: Enclosure, h: float, why: str
-             ) -> CrossingError:
+def _cluster(mode: ModeTapes, names: set[str], enc: Enclosure, why: str) -> CrossingError:
     """The :class:`ClusterNeeded` of the events ``names`` of ``mode`` (each positive on
     ``enc``), or a plain error when one is the Poincare section or has a reset."""
     evs = [ev for ev in mode.events if ev.name in names]
     msg = f"mode {mode.name!r}: {why}"
     if any(ev.is_section or ev.reset is not None for ev in evs):
         return CrossingError(f"{msg} (split the set)")
-    return ClusterNeeded(msg, frozenset(ev.label for ev in evs), enc, h)
+    return ClusterNeeded(msg, frozenset(ev.label for ev in evs), enc)
 
 
 def _rejected(adv: Advance, tol: float, grow: float = 4.0) -> bool:

@@ -228,7 +228,6 @@ class Advance:
         return [_intersect(a, b) for a, b in zip(mv, ys[:n])], jac
 
     def end(self) -> Enclosure:
-
         n, enc = self.before.n, self.before
         pt, ja = self._w(self.h)
         base, local = _split(pt)

@@ -55,15 +55,11 @@ def _number(d: dict[str, Any], key: str, integer: bool = False) -> float:
     return v
 
 
-def _backend(d: dict[str, Any]) -> str:
-    """The file's backend (absent: ``arb``); a compiled one only with this symhop's own
-    interval code (verify recomputes with the code the proof was made with)."""
-    from .spec import BACKENDS
-
+def _backend(d: dict[str, Any]) -> Any:
+    """The file's backend (absent: ``arb``; :class:`.spec.Settings` checks its name); a
+    compiled one only with this symhop's own interval code (verify recomputes with the
+    code the proof was made with)."""
     backend = d.get("backend", "arb")
-    if backend not in BACKENDS:
-        raise ValueError(f"problem.backend must be one of {', '.join(BACKENDS)}, got "
-                         f"{backend!r}")
     if backend == "compiled":
         from .compiled.library import code_digest
 
@@ -72,7 +68,7 @@ def _backend(d: dict[str, Any]) -> str:
             raise ValueError(f"problem.interval_code {str(d.get('interval_code'))[:16]}... is "
                              f"not this symhop's interval code {mine[:16]}...: verify "
                              "recomputes only with the code the proof was made with")
-    return str(backend)
+    return backend
 
 
 def spec_from_dict(d: dict[str, Any], trust_model: bool = False) -> Any:

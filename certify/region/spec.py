@@ -26,7 +26,7 @@ class Settings:
 
     def __post_init__(self) -> None:
         if self.backend not in BACKENDS:
-            raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got "
+            raise ValueError(f"the backend must be one of {', '.join(BACKENDS)}, got "
                              f"{self.backend!r}")
 
     def as_dict(self) -> dict[str, Any]:

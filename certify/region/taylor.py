@@ -140,9 +140,10 @@ def validated_step(tape: Tape, x0: Sequence[Any], params: Sequence[Any], h: floa
     while h >= min_h:
         ha = arb(h)
         b = a_priori(tape, x0, params, ha)
-        if b is not None:
-            over_b = _coefficients(tape, b, params, order + 1)  # None: a shorter step
-            rem = [arb("nan")] if over_b is None else over_b[order + 1]
+        over_b = None if b is None else _coefficients(tape, b, params, order + 1)
+        if b is not None and over_b is not None:  # else a shorter step: no a priori box,
+            # or a quotient over it divides by a ball containing 0
+            rem = over_b[order + 1]
             if all(r.is_finite() for r in rem):
                 return Step(ha, tuple(tuple(r) for r in coeffs), tuple(rem), tuple(b))
         h *= 0.5
