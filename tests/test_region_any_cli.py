@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 
 import pytest
@@ -42,16 +43,28 @@ def test_any_model_certifies_samples_and_verifies(model, extra, tmp_path, capsys
     assert capsys.readouterr().out.startswith("verified: ")
 
 
-def test_a_moved_centre_is_rejected_by_verify(tmp_path, capsys):
-    cert = tmp_path / "w.json"
+@pytest.fixture(scope="module")
+def wheel_doc(tmp_path_factory):
+    """One certified rimless-wheel core (compiled backend), as its file's JSON."""
+    cert = tmp_path_factory.mktemp("wheel") / "w.json"
     code, _ = _run("rimless_wheel", cert, "--region-half", "0.01", "--region-boxes", "4")
     assert code == 0
-    doc = json.loads(cert.read_text())
-    doc["problem"]["centre"] = [(float.fromhex(doc["problem"]["centre"][0]) + 0.3).hex()]
+    return json.loads(cert.read_text())
+
+
+def _verify_changed(doc: dict, tmp_path, capsys) -> str:
+    """``symhop verify`` of ``doc`` written to a file: exit 1 and its output expected."""
+    cert = tmp_path / "changed.json"
     cert.write_text(json.dumps(doc))
     capsys.readouterr()
     assert main(["verify", str(cert)]) == 1
-    assert "rejected: " in capsys.readouterr().out
+    return capsys.readouterr().out
+
+
+def test_a_moved_centre_is_rejected_by_verify(wheel_doc, tmp_path, capsys):
+    doc = copy.deepcopy(wheel_doc)
+    doc["problem"]["centre"] = [(float.fromhex(doc["problem"]["centre"][0]) + 0.3).hex()]
+    assert "rejected: " in _verify_changed(doc, tmp_path, capsys)
 
 
 def test_rimless_wheel_outer_set_chained(tmp_path):
@@ -73,20 +86,14 @@ def test_bad_outer_set_exits_2(extra, message, capsys):
 
 
 def test_the_certificate_names_its_backend_and_verify_needs_the_same_interval_code(
-        tmp_path, capsys):
-    cert = tmp_path / "w.json"
-    code, _ = _run("rimless_wheel", cert, "--region-half", "0.01", "--region-boxes", "4")
-    assert code == 0
+        wheel_doc, tmp_path, capsys):
     from certify.region.compiled.library import code_digest
 
-    doc = json.loads(cert.read_text())
-    assert doc["problem"]["backend"] == "compiled"
-    assert doc["problem"]["interval_code"] == code_digest()
+    assert wheel_doc["problem"]["backend"] == "compiled"
+    assert wheel_doc["problem"]["interval_code"] == code_digest()
+    doc = copy.deepcopy(wheel_doc)
     doc["problem"]["interval_code"] = "0" * 64  # made by other interval code
-    cert.write_text(json.dumps(doc))
-    capsys.readouterr()
-    assert main(["verify", str(cert)]) == 1
-    assert "not this symhop's interval code" in capsys.readouterr().out
+    assert "not this symhop's interval code" in _verify_changed(doc, tmp_path, capsys)
 
 
 def test_the_arb_backend_certifies_the_same_box_and_its_file_names_no_interval_code(tmp_path):

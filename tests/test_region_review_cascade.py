@@ -1,7 +1,13 @@
 """Hostile models for the event windows (bench/region_review/cascade_model.py): a
 guard that jumps below zero where another event fires (the engine cascades, with a
-saltation the window's terms do not contain), a guard negative and rising where the set
-enters a mode, and a cycle whose own sequence of events cannot be enclosed."""
+saltation the window's terms do not contain), a model whose points the engine sends
+into a trap mode, and a cycle whose own sequence of events cannot be enclosed.
+
+The trap model's guard is negative and rising where the set enters a mode: the proof
+counts such a guard quiet (it does not fall through zero), the engine fires it at once.
+This model is refused by the window's jump check; the rule itself is unchanged
+(:func:`certify.region.events.classify`), and a model that meets it outside a window
+is not caught here."""
 
 from __future__ import annotations
 
@@ -42,14 +48,14 @@ def test_a_window_where_a_pending_guard_may_jump_below_zero_is_refused():
         enclose_hybrid_box(_problem(model), [ball_of(-R, R)] * 3)
 
 
-def test_a_box_whose_points_the_engine_sends_away_is_not_enclosed():
+def test_a_box_whose_points_the_engine_sends_away_is_refused_by_the_jump_check():
     model = _model("build_trap")
     start = np.array([0.5, CENTRE[0] - R, CENTRE[1] + 0.5 * R, 0.9 * R])
     from symhop.simulate import simulate
 
     traj = simulate(model.system, start, t_end=3.0)
     assert "mTrap" in {model.system.modes[m].name for m in np.unique(traj.mode)}
-    with pytest.raises(CrossingError):
+    with pytest.raises(CrossingError, match="may jump below zero"):
         enclose_hybrid_box(_problem(model), [ball_of(-R, R)] * 3)
 
 
