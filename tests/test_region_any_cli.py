@@ -106,18 +106,19 @@ def test_the_arb_backend_certifies_the_same_box_and_its_file_names_no_interval_c
     assert main(["verify", str(cert)]) == 0
 
 
-def test_the_hopper_on_the_events_path_is_refused_where_its_lift_off_guards_may_jump(
-        tmp_path):
+def test_the_hopper_on_the_events_path_crosses_its_lift_offs_with_their_cascades(tmp_path):
     """Each leg's lift-off guard carries its mode's law, so where one leg lifts off the
-    others' guards may jump; not proven to jump up, the lift-off window is refused (a
-    cascade there would need a saltation the window does not enclose) and no
-    certificate is written."""
+    others' guards may jump below zero (a cascade); the window encloses those saltations
+    too and proves each lifted leg's touchdown guard >= 0 where it enters the air, and
+    the core is certified, sampled and verified."""
     cert = tmp_path / "h.json"
     code, out = _run("hopper", cert, "--controller", "symhop", "--region-path", "events",
                      "--region-half", "1e-6")
-    assert code == 1 and not out["certified"] and out["certificate"] is None
-    assert "may jump below zero" in out["reason"] and "liftoff:" in out["reason"]
-    assert not cert.exists()
+    assert code == 0 and out["certified"], out
+    assert out["contraction_bound"] < 1
+    assert out["samples"]["inside"] == out["samples"]["samples"] > 0
+    assert "window:" in " ".join(json.loads(cert.read_text())["problem"]["events"])
+    assert main(["verify", str(cert)]) == 0
 
 
 @pytest.mark.parametrize("model, extra, message", [

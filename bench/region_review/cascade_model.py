@@ -34,7 +34,7 @@ NAMES = ("alpha", "gamma", "rho", "K")
 
 def build(controller: str = "none", alpha: float = 0.5, gamma: float = 1.5,
           rho: float = 0.5, K: float = 1e4,
-          twist: float = 0.0, trap: bool = False) -> ModelSpec:
+          twist: float = 0.0, trap: bool = False, s0: float = 0.0) -> ModelSpec:
     x, u, p = ca.SX.sym("x", 4), ca.SX.sym("u", 0), ca.SX.sym("p", 4)
     s, y, w, q = x[0], x[1], x[2], x[3]
     pal, pga, prho, pk = p[0], p[1], p[2], p[3]
@@ -47,7 +47,7 @@ def build(controller: str = "none", alpha: float = 0.5, gamma: float = 1.5,
     gl = ca.Function("gl", [x, p], [0.25 - s + w])
     gl_k = ca.Function("gl_K", [x, p], [0.25 - s + w - pk * q**2])
     wrap = ca.Function("wrap", [x, p], [1 - s])
-    reset = ca.Function("wrap_R", [x, p], [ca.vertcat(0 * s, prho * (y - 0.75 * pal),
+    reset = ca.Function("wrap_R", [x, p], [ca.vertcat(0 * s + s0, prho * (y - 0.75 * pal),
                                                       prho * (w - 0.75 * pga), prho * q)])
     past_k = ca.Function("past_k", [x, p], [s - 0.25 - y])
     modes = (  # mKL first: the section's points are taken as in mKL (mode_of)
@@ -78,6 +78,12 @@ def build(controller: str = "none", alpha: float = 0.5, gamma: float = 1.5,
                      ReturnSection("s", guess=start, value=0.5, direction="rising",
                                    modes=("mKL",)),
                      controller=controller, t_end=5.0)
+
+
+def build_late_reset(controller: str = "none") -> ModelSpec:
+    """:func:`build` whose wrap resets the phase to ``s0 = 0.3`` instead of 0: past
+    ``g_k = 0.25 - s + y``'s zero, so the engine fires k at once where the wrap lands."""
+    return build(controller, alpha=0.02, gamma=0.05, rho=0.9, K=0.0, s0=0.3)
 
 
 def build_trap(controller: str = "none") -> ModelSpec:

@@ -2,10 +2,11 @@
 
 Each leg's lift-off guard ``c_i = z0 + u_i(x) - z_i`` carries its mode's law, so where
 leg ``k`` lifts off from the four-leg stance, leg ``l``'s guard changes from the guard
-of mode ``l1+l2+r1+r2`` to the guard of the mode without ``k``.  The event windows
-refuse this group of events unless that jump is one expression or proven ``>= 0``
-(certify/region/cluster.py); this script measures it in floats at the level gait's
-lift-off state and at random states around it (a measurement, not a proof).
+of mode ``l1+l2+r1+r2`` to the guard of the mode without ``k``.  Where that jump is
+not proven ``>= 0`` the event windows enclose the cascade it allows
+(certify/region/saltation.py); this script measures how far it goes in floats at the
+level gait's lift-off state and at random states around it (a measurement, not a
+proof).
 
 Usage: ``.venv/bin/python bench/region_review/liftoff_jumps.py [N]`` (default 2000).
 """

@@ -24,8 +24,9 @@ pending, so each point crosses it once), and every other event of every possible
 quiet (as :func:`.events.classify`: ``g > 0``, or ``L_f g > 0``, or for the Poincare
 section ``g < 0``).  A label has fired for every point when its guard is proven
 negative on the step's end box in every mode where it is pending.  Where one event
-fires, no other pending event's guard may jump down (:func:`_check_no_jump_down`), so
-every point still meets each pending guard from above.
+fires, another pending event's guard may jump below zero with the mode's law, and the
+engine then fires it at once (a cascade): its saltation is then taken along the first
+event's crossing direction too (:mod:`.saltation`, which makes every ``S_l``).
 
 Across a window the order of events varies over the set, so the map is piecewise C^1
 there; it is continuous (no resets, transversal crossings), and the interval Jacobian
@@ -36,13 +37,16 @@ Lohner set and the contraction claim need (Clarke's mean-value theorem).
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import partial
 from typing import Any, Sequence
 
 import casadi as ca
 
 from .crossing import CrossingError
+from .entry import entered_nonnegative
 from .events import ClusterNeeded, EventTapes, _classify_on, _value, lohner_start
 from .flow import Enclosure, mat_vec, to_mat
+from .saltation import window_saltations
 from .tape import Tape
 
 __all__ = ["ClusterNeeded", "cross_cluster", "cube"]
@@ -144,7 +148,8 @@ def _step(tp: Any, cb: dict[frozenset[str], str], enc: Enclosure, labels: frozen
     ``[0, 1]``."""
     from flint import arb
 
-    from .window import _apriori, _hull, _hull_mat, _jacobian_apriori
+    from .saltation import hull_mat as _hull_mat
+    from .window import _apriori, _hull, _jacobian_apriori
 
     n, par = enc.n, tp.params
     possible = _possible(cb, fired)
@@ -155,14 +160,14 @@ def _step(tp: Any, cb: dict[frozenset[str], str], enc: Enclosure, labels: frozen
         return [_hull([v[i] for v in vals]) for i in range(n)]
 
     bx, bc = _apriori(fhull, enc.box, span), _apriori(fhull, enc.center, span)
-    more = _check_events(tp, possible, labels, enc.box, bx)
+    more = _check_events(tp, cb, fired, labels, enc.box, bx)
     if more:
         return enc, fired, more
-    _check_no_jump_down(tp, possible, labels, bx)
     amat = _hull_mat([to_mat(tp.modes[m].field.jac(bx, par)[0], n)
                       for m in possible.values()])
     pending = sorted(labels - fired)
-    jumps = [_saltation(tp, possible, label, bx) for label in pending]
+    jumps = window_saltations(cb, fired, pending, lambda m, lab: _event(tp, m, lab).sec,
+                              lambda a, b: _jump(tp, a, b), bx, par, tp.memo)
     vb = _jacobian_apriori(enc.jac, amat, jumps, span)
     ha, unit = arb(h), arb(0).union(arb(1))
     p_new = [c + ha * fi for c, fi in zip(enc.center, fhull(bc))]
@@ -187,13 +192,14 @@ def _step(tp: Any, cb: dict[frozenset[str], str], enc: Enclosure, labels: frozen
     return replace(out, t=enc.t + ha), now, frozenset()
 
 
-def _check_events(tp: Any, possible: dict[frozenset, str], labels: frozenset[str],
-                  start: Sequence[Any], bx: Sequence[Any]) -> frozenset[str]:
+def _check_events(tp: Any, cb: dict[frozenset[str], str], fired: frozenset[str],
+                  labels: frozenset[str], start: Sequence[Any], bx: Sequence[Any]
+                  ) -> frozenset[str]:
     """Every pending event transversal and every other event quiet on ``bx``, in every
     possible mode; returns the labels of events to take into the window (positive at the
     start in every mode where they are pending, without a reset), or raises."""
     par, more = tp.params, set()
-    for f, m in possible.items():
+    for f, m in _possible(cb, fired).items():
         for ev in tp.modes[m].events:
             pending = ev.label in labels and ev.label not in f
             if pending:
@@ -206,42 +212,20 @@ def _check_events(tp: Any, possible: dict[frozenset, str], labels: frozenset[str
                     raise CrossingError(f"mode {m!r}: {ev.name!r} neither quiet nor able to "
                                         "join the window")
                 more.add(ev.label)
+            elif f and not ev.is_section and not entered_nonnegative(
+                    cb, f, ev.sec, partial(_same_label, tp, ev=ev),
+                    lambda mode, b: _event(tp, mode, b).sec, bx, par, tp.memo):
+                raise CrossingError(f"mode {m!r}: {ev.name!r} is not proven >= 0 where the "
+                                    "window enters the mode (the engine fires a guard "
+                                    "already below zero at once)")
     return frozenset(more)
 
 
-def _check_no_jump_down(tp: Any, possible: dict[frozenset, str], labels: frozenset[str],
-                        bx: Sequence[Any]) -> None:
-    """Where event ``k`` fires (``g_k = 0`` in ``bx``), no other pending event's guard
-    may jump down: ``g_l`` of the mode after ``k`` minus ``g_l`` of the mode before is
-    proven ``>= 0`` there.  Otherwise a point could enter the next mode with ``g_l``
-    already at or below zero (the engine then fires ``l`` at once, a cascade, whose
-    saltation lies along ``grad g_k``, which the window's terms do not contain)."""
-    par = tp.params
-    for f, m in possible.items():
-        for k in sorted(labels - f):
-            ek = _event(tp, m, k)
-            on = _on_surface(ek, bx, par)
-            for lab in sorted(labels - f - {k}):
-                before, after = _event(tp, m, lab), _event(tp, ek.target, lab)
-                jump = _guard_jump(tp, before, after)
-                if jump is not None and not jump(on, par)[0][0] >= 0:
-                    raise CrossingError(f"the guard of {lab!r} may jump below zero where "
-                                        f"{k!r} fires in mode {m!r} (a cascade): not crossed "
-                                        "together")
-
-
-def _guard_jump(tp: Any, before: EventTapes, after: EventTapes) -> Tape | None:
-    """``g_after - g_before`` (one label's guards in two modes) as one tape; ``None``
-    when the two are the same expression (CasADi's structural equality: no jump)."""
-    key = ("guard jump", before.name, after.name)
-    if key not in tp.memo:
-        ga, gb = after.sec.g.tape.function, before.sec.g.tape.function
-        x = ca.SX.sym("x", ga.nnz_in(0))
-        p = ca.SX.sym("p", ga.nnz_in(1))
-        a, b = ga(x, p), gb(x, p)
-        tp.memo[key] = None if ca.is_equal(a, b, 64) else Tape(ca.Function(
-            f"{gb.name()}_to_{ga.name()}", [x, p], [a - b]))
-    return tp.memo[key]  # type: ignore[no-any-return]
+def _same_label(tp: Any, mode: str, *, ev: EventTapes) -> Any:
+    """The guard of ``mode`` with ``ev``'s label, or ``None``."""
+    found = [e.sec for e in tp.modes[mode].events
+             if ev.label and e.label == ev.label and not e.is_section]
+    return found[0] if len(found) == 1 else None
 
 
 def _jump(tp: Any, before: str, after: str) -> Tape:
@@ -254,44 +238,6 @@ def _jump(tp: Any, before: str, after: str) -> Tape:
         tp.memo[key] = Tape(ca.Function(f"{fb.name()}_to_{fa.name()}", [x, p],
                                        [ca.densify(fa(x, p) - fb(x, p))]))
     return tp.memo[key]  # type: ignore[no-any-return]
-
-
-def _saltation(tp: Any, possible: dict[frozenset, str], label: str, bx: Sequence[Any]) -> Any:
-    """``S_l - I`` over every possible mode pair that ``label`` separates (module
-    docstring)."""
-    from flint import arb_mat
-
-    from .window import _hull_mat
-
-    n, par, mats = len(bx), tp.params, []
-    for f, m in possible.items():
-        if label in f:
-            continue
-        ev = _event(tp, m, label)
-        on = _on_surface(ev, bx, par)
-        df = _jump(tp, m, ev.target)(on, par)[0]
-        dg = ev.sec.grad(on, par)[0]
-        lie = _value(ev.sec.lie, on, par)
-        mats.append(arb_mat(n, 1, df) * arb_mat(1, n, dg) / lie)
-    return _hull_mat(mats)
-
-
-def _on_surface(ev: EventTapes, box: Sequence[Any], par: Sequence[Any]) -> list[Any]:
-    """A box holding the points of ``box`` on ``g = 0``: the coordinate ``k`` with the
-    largest ``|dg/dx_k| rad(x_k)`` narrowed by the mean-value contractor
-    ``x_k in m - g(x | x_k = m) / (dg/dx_k)(box)``."""
-    from flint import arb
-
-    grad = ev.sec.grad(list(box), par)[0]
-    k = max(range(len(box)), key=lambda i: float(abs(grad[i]).upper()) * float(box[i].rad()))
-    if not (grad[k] > 0 or grad[k] < 0):
-        return list(box)
-    mid = arb(box[k].mid())
-    at_mid = list(box[:k]) + [mid] + list(box[k + 1:])
-    xk = mid - _value(ev.sec.g, at_mid, par) / grad[k]
-    if not xk.overlaps(box[k]):
-        raise CrossingError(f"{ev.name!r} cannot fire in this window: arithmetic error")
-    return list(box[:k]) + [xk.intersection(box[k])] + list(box[k + 1:])
 
 
 def _disjoint() -> Any:

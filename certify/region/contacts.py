@@ -47,6 +47,7 @@ class ContactTapes:
     _fields: dict[frozenset, Vectorfield] = field(default_factory=dict)
     _guards: dict[tuple[frozenset, str], tuple[Tape, Tape, Tape]] = field(default_factory=dict)
     _jumps: dict[tuple[frozenset, frozenset], Tape] = field(default_factory=dict)
+    memo: dict = field(default_factory=dict)  # the guards' jump tapes (.saltation)
 
     def law(self, contact: frozenset) -> ca.SX:
         """The loop's feedback ``u = k(x, p)`` of the contact set, as an expression."""

@@ -236,6 +236,36 @@ def after_event(ev: EventTapes, c: Crossing, deviation: Sequence[Any],
     return lohner_start(centre, jac, deviation, box)
 
 
+def check_start(mode: ModeTapes, box: Sequence[Any], params: Sequence[Any]) -> None:
+    """Every guard of the start mode is proven ``> 0`` on the start set ``box`` (the
+    section's), or a :class:`.crossing.CrossingError`: a start where one is not would
+    fire it at once in the engine."""
+    for e in mode.events:
+        if not e.is_section and not _value(e.sec.g, box, params) > 0:
+            raise CrossingError(f"mode {mode.name!r}: the guard {e.name!r} is not proven "
+                                "> 0 on the start set (the engine would fire it at once)")
+
+
+def check_entry(tp: Any, source: str, ev: EventTapes, box: Sequence[Any]) -> None:
+    """Every guard of the mode that ``ev`` enters is proven ``>= 0`` where the set enters
+    it (``box``: the set after the event and its reset), or a
+    :class:`.crossing.CrossingError`: the engine fires a guard already below zero at once
+    (a cascade this passage does not follow).  The routes: :mod:`.entry`."""
+    from .entry import enters_nonnegative
+
+    moved = ev.reset.tape.function if ev.reset is not None else None
+    for e in tp.modes[ev.target].events:
+        if e.is_section:
+            continue
+        found = [o.sec for o in tp.modes[source].events
+                 if e.label and o.label == e.label and not o.is_section]
+        same = found[0] if len(found) == 1 and moved is None else None
+        if not enters_nonnegative(tp.memo, e.sec, box, tp.params, same, ev.sec, moved):
+            raise CrossingError(f"mode {ev.target!r}: the guard {e.name!r} is not proven "
+                                f">= 0 where the set enters after {ev.name!r} (the engine "
+                                "fires a guard already below zero at once)")
+
+
 def _meet(a: Any, b: Any) -> Any:
     if not a.overlaps(b):
         raise CrossingError("disjoint enclosures of the reset set: arithmetic error")

@@ -35,7 +35,14 @@ import numpy as np
 
 from .cluster import cross_cluster
 from .crossing import Crossing, CrossingError
-from .events import ClusterNeeded, after_event, lohner_start, to_next_event
+from .events import (
+    ClusterNeeded,
+    after_event,
+    check_entry,
+    check_start,
+    lohner_start,
+    to_next_event,
+)
 from .flow import mat_vec
 from .jordan import region_chart
 from .spec import BoxImage, Settings
@@ -208,6 +215,7 @@ def passage(tp: SystemTapes, enc: Any, mode: str, s: Settings, max_events: int
     from flint import arb
 
     total, h, seq = arb(0), s.h0, []
+    check_start(tp.modes[mode], enc.box, tp.params)
     for _ in range(max_events + 1):
         try:
             ev, c, h = to_next_event(tp.modes[mode], enc, tp.params, s, h)
@@ -222,6 +230,7 @@ def passage(tp: SystemTapes, enc: Any, mode: str, s: Settings, max_events: int
         if ev.is_section:
             return c, total, seq
         enc = after_event(ev, c, enc.deviation, tp.params)
+        check_entry(tp, mode, ev, enc.box)
         mode = ev.target
     raise CrossingError(f"more than {max_events} events before the section")
 

@@ -8,6 +8,7 @@ and its Jacobian advance by the first-order inclusion ``x' in hull f_m``,
 from __future__ import annotations
 
 from dataclasses import replace
+from itertools import combinations
 from typing import Any, Sequence
 
 from .contacts import (
@@ -23,10 +24,12 @@ from .contacts import (
     unproven_legs,
     value,
 )
-from .crossing import CrossingError
+from .crossing import CrossingError, Section
+from .entry import entered_nonnegative
 from .events import lohner_start
 from .flow import Enclosure, mat_vec
-from .tape import Tape
+from .saltation import hull_mat as _hull_mat
+from .saltation import window_saltations
 
 __all__ = ["window_step"]
 
@@ -35,15 +38,6 @@ def _hull(values: Sequence[Any]) -> Any:
     out = values[0]
     for v in values[1:]:
         out = out.union(v)
-    return out
-
-
-def _hull_mat(mats: Sequence[Any]) -> Any:
-    out = mats[0]
-    for m in mats[1:]:
-        for i in range(out.nrows()):
-            for j in range(out.ncols()):
-                out[i, j] = out[i, j].union(m[i, j])
     return out
 
 
@@ -75,8 +69,9 @@ def window_step(tp: ContactTapes, enc: Enclosure, status: dict[str, str],
         # proved it), but not over this step: their windows start with this step, fresh
         return window_step(tp, enc, enter_windows(status, bad), h, fresh | frozenset(bad))
     _check_transversal(tp, status, modes, bx)
+    _check_entries(tp, status, bx)
     amat = _hull_mat([to_mat(tp.field(m).jac(bx, par)[0], n) for m in modes])
-    jumps = _saltations(tp, status, modes, bx)
+    jumps = _saltations(tp, status, bx)
     unit = arb(0).union(arb(1))
     vb = _jacobian_apriori(jac, amat, jumps, span)
     ha = arb(h)
@@ -184,45 +179,48 @@ def _disjoint() -> Any:
     raise CrossingError("disjoint enclosures in a contact window: arithmetic error")
 
 
-def _saltations(tp: ContactTapes, status: dict[str, str], modes: Sequence[frozenset],
-                box: Sequence[Any]) -> list[Any]:
-    """``S_i - I`` enclosures, one hull per leg in a window, over all mode pairs that
-    differ by that leg (``f_after - f_before`` over the box)."""
-    from flint import arb_mat
-
-    n, par = len(box), tp.params
-    out = []
-    for leg in tp.legs:
-        if status[leg] not in WINDOW:
-            continue
-        mats = []
-        for m in modes:
-            if leg in m:
-                continue
-            before, after = (m, m | {leg}) if status[leg] == TOUCHING else (m | {leg}, m)
-            g, lie, grad = tp.guard(before, leg)
-            on = _on_surface(g, grad, box, par)  # the jump happens on g = 0 only
-            df = tp.jump(before, after)(on, par)[0]
-            dg = grad(on, par)[0]
-            lv = value(lie, on, par)
-            mats.append(arb_mat(n, 1, df) * arb_mat(1, n, dg) / lv)
-        out.append(_hull_mat(mats))
-    return out
+def _cube(tp: ContactTapes, status: dict[str, str]) -> tuple[list[str], dict[frozenset, frozenset]]:
+    """The window's legs and their cube: the contact set of a point that has crossed the
+    legs ``F`` (touched down or lifted off) is ``cube[F]``."""
+    legs = [leg for leg in tp.legs if status[leg] in WINDOW]
+    base = frozenset(leg for leg in tp.legs if status[leg] in (CONTACT, LEAVING))
+    subsets = [frozenset(c) for r in range(len(legs) + 1) for c in combinations(legs, r)]
+    return legs, {f: base ^ f for f in subsets}
 
 
-def _on_surface(g: Tape, grad: Tape, box: Sequence[Any], par: Sequence[Any]) -> list[Any]:
-    """The points of ``box`` on ``g = 0`` lie in the returned box: the height ``z`` is
-    narrowed by the mean-value contractor ``z in zm - g(x|z=zm) / (dg/dz)(box)``."""
-    from flint import arb
-
-    zm = arb(box[0].mid())
-    at_mid = [zm] + list(box[1:])
-    dgdz = grad(list(box), par)[0][0]
-    if not (dgdz > 0 or dgdz < 0):
-        return list(box)
-    z = zm - value(g, at_mid, par) / dgdz
-    if not z.overlaps(box[0]):
-        raise CrossingError("a contact event cannot happen in this window: arithmetic error")
-    return [z.intersection(box[0])] + list(box[1:])
+def _section(tp: ContactTapes, mode: frozenset, leg: str) -> Section:
+    g, lie, grad = tp.guard(mode, leg)
+    return Section(g, grad, lie)
 
 
+def _saltations(tp: ContactTapes, status: dict[str, str], box: Sequence[Any]) -> list[Any]:
+    """``S_i - I`` enclosures, one hull per leg in a window (:mod:`.saltation`: the legs'
+    cube of contact sets, cascades included)."""
+    legs, cube = _cube(tp, status)
+    return window_saltations(cube, frozenset(), legs, lambda m, leg: _section(tp, m, leg),
+                             tp.jump, box, tp.params, tp.memo)
+
+
+def _check_entries(tp: ContactTapes, status: dict[str, str], box: Sequence[Any]) -> None:
+    """A leg that crosses in the window enters the other kind of mode with that mode's
+    guard ``>= 0`` (a lifted leg above the ground, a landed leg compressed under its
+    mode's law), wherever it enters on ``box``, from any mode, with a cascade or without
+    (:func:`.saltation.entered_nonnegative`); the engine would fire it again at once."""
+    legs, cube = _cube(tp, status)
+
+    def guard(mode: frozenset, leg: str) -> Section:
+        return _section(tp, mode, leg)
+
+    for f, mode in cube.items():
+        for leg in sorted(f):
+            def same(m: frozenset, leg: str = leg, landed: bool = leg in mode
+                     ) -> Section | None:
+                return guard(m, leg) if (leg in m) == landed else None
+
+            if not entered_nonnegative(cube, f, guard(mode, leg), same, guard, box,
+                                       tp.params, tp.memo):
+                what = "compressed" if status[leg] == TOUCHING else "above the ground"
+                raise CrossingError(f"leg {leg}: not proven {what} where it "
+                                    f"{'touches down' if status[leg] == TOUCHING else 'lifts off'}"
+                                    f" in contact set {sorted(mode) or 'flight'} (the engine "
+                                    "would fire its guard again at once)")
