@@ -9,6 +9,14 @@ contraction of ``S`` into itself, it has exactly one fixed point in ``S`` (Banac
 every orbit of ``P`` started in ``S`` converges to it geometrically.  The fixed point
 is the cycle's crossing, so every trajectory through ``S`` converges to the cycle.
 
+Where ``q < 1`` fails but ``P(S)`` is inside ``S``, the claim may be made of ``P^k``
+(``k <= MAX_POWER``): every factor of ``D(P^k)(x) = DP(P^{k-1} x) ... DP(x)`` lies in
+the hull ``H`` of the boxes' DP enclosures (``P^j x`` stays in ``S``), so for ``x`` in
+``B_i`` it lies in the ball product ``H^{k-1} DP_i``; with ``||T H^{k-1} DP_i T^-1||_inf
+< q < 1`` for every ``i``, ``P^k`` is a contraction of ``S`` into itself, its fixed
+point is ``P``'s (unique in ``S``), and every orbit of ``P`` converges to it.  The
+products are taken in ``T``'s coordinates, where ``T DP T^-1`` is near block-diagonal.
+
 The file stores every box with its enclosures as outward-rounded intervals.
 :func:`verify_region` re-checks it without trusting floats: the tiling is checked in
 rational arithmetic; containment and the norm bound are recomputed in ball arithmetic
@@ -24,6 +32,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import time
 from dataclasses import dataclass, field
 from typing import Any, Sequence
@@ -31,6 +40,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from .chain import ChainPlan, chain_links_inside
+from .contraction import MAX_POWER, norm_bound, norm_matrix, power_bounds
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 from .parts import shard_name, stored_tiling
 from .problems import BoxImage, enclose_box
@@ -41,40 +51,6 @@ __all__ = ["grid", "certify_region", "verify_region", "RegionResult", "norm_boun
            "box_task", "norm_matrix"]
 
 FORMAT = "symhop.region/3"  # /3: the problem names its origin and the digest of its loop
-
-
-def norm_matrix(a: np.ndarray) -> np.ndarray:
-    """``T`` with ``T A T^-1`` near block-diagonal (real Jordan basis of a float
-    estimate ``A`` of DP): then ``||T A T^-1||_inf`` is near the spectral radius."""
-    lam, vec = np.linalg.eig(a)
-    cols, done = [], set()
-    for i, z in enumerate(lam):
-        if i in done:
-            continue
-        if abs(z.imag) < 1e-12:
-            cols.append(vec[:, i].real)
-        else:
-            j = next(k for k in range(len(lam)) if k not in done and k != i
-                     and abs(lam[k] - z.conjugate()) < 1e-9)
-            done.add(j)
-            cols += [vec[:, i].real, vec[:, i].imag]
-        done.add(i)
-    basis = np.array(cols).T
-    return np.linalg.inv(basis)
-
-
-def norm_bound(dp: Any, t: np.ndarray) -> Any:
-    """An upper bound (arb) of ``||T M T^-1||_inf`` over the ball matrix ``M``; ``T``
-    is the exact matrix of its doubles, ``T^-1`` enclosed."""
-    from flint import arb, arb_mat
-
-    tm = arb_mat([[float(v) for v in row] for row in t])
-    prod = tm * dp * tm.inv()
-    best = arb(0)
-    for i in range(prod.nrows()):
-        row = sum((arb(prod[i, j].abs_upper()) for j in range(prod.ncols())), arb(0))
-        best = best.max(row)
-    return best
 
 
 def box_task(task: tuple[Any, list[tuple[float, float]]]) -> dict[str, Any]:
@@ -100,13 +76,19 @@ class RegionResult:
     norm: np.ndarray
     boxes: list[dict[str, Any]]
     certified: bool
-    contraction: float  # upper bound of the norm of DP over S (nan if a box failed)
+    contraction: float  # upper bound of the norm of DP (or D(P^k)) over S (nan: a box failed)
     reason: str
     seconds: float
     drops: ChainPlan | None = None  # the further set D pursued into S by chains
     chains: list[dict[str, Any]] = field(default_factory=list)  # one per tile of D
     chain_seconds: float = 0.0
     shard: dict[str, int] | None = None  # {"index", "count"}: a shard of D (.shards)
+
+    @property
+    def bounded(self) -> str:
+        """What :attr:`contraction` bounds: ``DP``, or ``D(P^k)`` for a claim on ``P^k``."""
+        found = re.search(r"D\(P\^\d+\)", self.reason)
+        return found.group(0) if found else "DP"
 
     @property
     def drops_ok(self) -> bool:
@@ -159,8 +141,7 @@ def _judge(boxes: list[dict[str, Any]], region: Sequence[tuple[float, float]],
     """Containment and contraction from stored intervals (ball arithmetic)."""
     from flint import arb_mat
 
-    worst = 0.0
-    n = len(region)
+    n, dps = len(region), []
     for k, b in enumerate(boxes):
         if "error" in b:
             return False, float("nan"), f"box {k}: {b['error']}"
@@ -176,12 +157,17 @@ def _judge(boxes: list[dict[str, Any]], region: Sequence[tuple[float, float]],
         if not (math.isfinite(t_lo) and math.isfinite(t_hi) and 0 <= t_lo <= t_hi):
             return False, float("nan"), (f"box {k}: its return time must be a finite "
                                          "interval of times >= 0")
-        dp = arb_mat([[load_ball(e) for e in row] for row in b["dp"]])
-        q = norm_bound(dp, t)
-        worst = max(worst, float(q.upper()))
-        if not q < 1:
-            return False, worst, f"box {k}: norm of DP not below 1 (bound {q.str(4)})"
-    return True, worst, "P(S) inside S and the norm of DP below 1 on S: a contraction"
+        dps.append(arb_mat([[load_ball(e) for e in row] for row in b["dp"]]))
+    power, bounds = power_bounds(dps, t)
+    worst = max(float(q.upper()) for q in bounds) if bounds else 0.0
+    if power == 1:
+        return True, worst, "P(S) inside S and the norm of DP below 1 on S: a contraction"
+    if power == 0:
+        bad = next(k for k, q in enumerate(bounds) if not q < 1)
+        return False, worst, (f"box {bad}: norm of DP not below 1 (bound "
+                              f"{bounds[bad].str(4)}), nor of D(P^k) for k <= {MAX_POWER}")
+    return True, worst, (f"P(S) inside S and the norm of D(P^{power}) below 1 on S: "
+                         f"P^{power} a contraction")
 
 
 def certify_region(spec: Any, lower: Sequence[float], upper: Sequence[float],

@@ -19,6 +19,10 @@ GOAL_R = 0.3
 #: the tilt beyond which the flight section z = z0 + 0.01 m lies below the first leg's
 #: touchdown (l |theta| + d |phi| > 0.01 m): every tile there fails before the section
 SECTION_LIMIT = 0.04
+#: the hopper on the events path: (label, law overrides, half-width, boxes per side)
+EVENTS_RUNS: tuple[tuple[str, dict[str, float], float, int], ...] = (
+    ("The default gait", {}, 1e-6, 1),
+    ("`Kd_phi = 0.0065` (spectral radius 0.93)", {"Kd_phi": 0.0065}, 1e-6, 2))
 # docs/certified-gait.md: the largest r proven, and how
 LONG_RUN = ("6e-4 (2 x 2 tiles of half-width 3e-4 chained into the same core in 2 "
             "returns, 22 min wall at load ~10 on 2 cores; `symhop verify` 23 min)")
@@ -165,7 +169,8 @@ def build(out: Path, progress: Progress) -> Section:
         f"`symhop verify`: {'verified' if ok else 'REJECTED'} ({why}). 1000 random "
         f"starts in S, simulated 8 periods (scipy, not part of the proof): largest "
         f"gap to the cycle (polar radius at equal angle) {far:.1e}.\n\n"
-        + _hopper_text(hop, hop_ok, hop_why, samples, drop_samples) +
+        + _hopper_text(hop, hop_ok, hop_why, samples, drop_samples) + "\n\n"
+        + _events_path(progress) +
         f"\n\n![{png}]({png})\n\n"
         f"Sampled basin ({BASIN_N} x {BASIN_N} drops, simulation, not a proof): "
         f"{100 * basin.fraction_converged:.0f} % of `[-1, 1]^2` converge.")
@@ -220,6 +225,46 @@ def _hopper(out: Path, progress: Progress) -> tuple:
     progress(f"  sampled basin {BASIN_N}x{BASIN_N} for the figure")
     basin = basin_map(spec, gait.full.x, n=BASIN_N, t_end=12.0, progress=False)
     return hop, hop_ok, hop_why, samples, drop_samples, basin
+
+
+def _events_path(progress: Progress) -> str:
+    """The hopper on the generic path: S a parallelepiped ``y* + L [-r, r]^5`` of the
+    float Jacobian's real Jordan basis ``L``, every event a section or a window."""
+    from dataclasses import replace
+
+    from certify.orbit.model import analyse_model
+    from certify.region import certify_region, verify_region
+    from certify.region.hybrid_map import DEFAULT_SETTINGS, HybridRegion, region_chart
+    from certify.region.hybrid_sampling import sample_enclosures
+
+    from ..models import load_model
+
+    lines = []
+    for label, law, half, boxes in EVENTS_RUNS:
+        progress(f"  hopper on the events path, {label} (compiled interval steps)")
+        spec = load_model("hopper", {"controller": "symhop"}, overrides=law)
+        fp = analyse_model(spec, check_fd=False, check_step=False, certify=False,
+                           subsystems=False).full
+        problem = HybridRegion.of(spec, fp.y, region_chart(np.asarray(fp.jacobian)),
+                                  settings=replace(DEFAULT_SETTINGS, backend="compiled"))
+        res = certify_region(problem, [-half] * 5, [half] * 5, [boxes] * 5, np.eye(5),
+                             workers=2, progress=False)
+        ok, _ = verify_region(res.as_dict(), workers=2, progress=False)
+        inside = total = 0
+        for b in res.boxes if res.certified else ():
+            chk = sample_enclosures(spec, problem.centre, problem.basis, b,
+                                    n=max(1, 1000 // len(res.boxes)))
+            inside, total = inside + chk.inside, total + chk.n
+        lines.append(
+            f"{label}: `+-{half:g}` in `z` ({boxes ** 5} box{'es' if boxes > 1 else ''}), "
+            f"{'CERTIFIED' if res.certified else 'NOT certified'} ({res.reason}), "
+            f"`|T {res.bounded} T^-1|_inf <= {res.contraction:.4g}`, {res.seconds:.0f} s; "
+            f"`symhop verify`: {'verified' if ok else 'REJECTED'}; float return maps "
+            f"(not part of the proof): {inside} of {total} inside every stated enclosure")
+    return ("**Hopper on the events path** (`symhop orbit --controller symhop "
+            "--certify-region --region-path events`): `S = y* + L [-r, r]^5` with `L` the "
+            "float Jacobian's real Jordan basis; the four lift-offs cross in one window "
+            "with their cascades. " + ". ".join(lines) + ".")
 
 
 def _hopper_text(hop, hop_ok: bool, hop_why: str, samples, drops) -> str:
