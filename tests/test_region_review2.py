@@ -1,0 +1,77 @@
+"""Hostile models for the event windows' cascade terms (bench/region_review/bag_model.py):
+two pending guards that the engine fires in one bag where a third event fires, with an
+interaction between the two in the flow (``z' = c`` once both have fired)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+flint = pytest.importorskip("flint")
+
+from certify.region.hybrid_map import HybridRegion, enclose_hybrid_box  # noqa: E402
+from certify.region.intervals import ball_of  # noqa: E402
+from symhop.models import load_model  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+MODEL = ROOT / "bench" / "region_review" / "bag_model.py"
+R = 1e-6
+ALPHA, BETA, C, RHO, K = 0.02, 0.03, 0.2, 0.5, 1e4  # build_twin's values (gamma = 0)
+CENTRE = (ALPHA / 4, 0.0, BETA / 4, C / 4, 0.0)  # the cycle on the section s = 0.5
+
+
+def _model():
+    return load_model(f"{MODEL}:build_twin")
+
+
+def _z_after(model, y, w, q):
+    from symhop.simulate import simulate
+
+    start = np.array([0.5, y, w, CENTRE[2], CENTRE[3], q])
+    traj = simulate(model.system, start, t_end=1.0 + 1e-9)
+    return float(traj.final_state[4])
+
+
+def test_the_engine_fires_the_bag_at_ks_crossing():
+    """In the wedge ``y0 < w0 < y0 + K q0^2`` the engine fires l and j in one bag at k's
+    crossing, so z grows from k's time: ``dz'/dy = -c rho``; outside it ``0``."""
+    model = _model()
+    q = 0.9e-6
+    wedge = K * (RHO * q) ** 2 / RHO  # in w, at y = y*
+    eps = 1e-11
+    for w, want in ((0.5 * wedge, -C * RHO), (-0.5 * wedge, 0.0)):
+        y = CENTRE[0]
+        dzdy = (_z_after(model, y + eps, w, q) - _z_after(model, y - eps, w, q)) / (2 * eps)
+        assert abs(dzdy - want) < 1e-4, (w, dzdy, want)
+
+
+@pytest.mark.xfail(strict=True, reason="a window's cascade terms pair each label's jump "
+                   "with the mode it cascades in (f(mKL) - f(mK), f(mKJ) - f(mK)), never "
+                   "with the other bag member fired first (f(mKLJ) - f(mKL)): a bag of "
+                   "two cascading guards whose flows interact is missed")
+def test_the_certified_dp_holds_the_bag():
+    model = _model()
+    dp = enclose_hybrid_box(HybridRegion.of(model, CENTRE, np.eye(5)),
+                            [ball_of(-R, R)] * 5).dp
+    assert dp[3, 0].contains(flint.arb(0.0))
+    assert dp[3, 0].contains(flint.arb(-C * RHO))
+
+
+@pytest.mark.xfail(strict=True, reason="as above: the CLI certifies and verify accepts a "
+                   "DP enclosure that the engine's Jacobian leaves in the wedge")
+def test_the_cli_certificate_holds_the_engines_jacobian(tmp_path):
+    cert = tmp_path / "c.json"
+    cli = "import sys; from symhop.cli import main; sys.exit(main())"
+    out = subprocess.run(
+        [sys.executable, "-c", cli, "orbit", "--model", f"{MODEL}:build_twin", "--no-fd",
+         "--certify-region", "--region-path", "events", "--region-half", "1e-6",
+         "--certificate", str(cert)], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert "CERTIFIED" in out.stdout and "NOT CERTIFIED" not in out.stdout, out.stdout
+    check = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "region_review" / "bag_check.py"), str(cert),
+         "build_twin"], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert "entries outside the certified DP: 0" in check.stdout, check.stdout
