@@ -75,3 +75,51 @@ def test_the_cli_certificate_holds_the_engines_jacobian(tmp_path):
         [sys.executable, str(ROOT / "bench" / "region_review" / "bag_check.py"), str(cert),
          "build_twin"], capture_output=True, text=True, cwd=ROOT, timeout=300)
     assert "entries outside the certified DP: 0" in check.stdout, check.stdout
+
+
+CLASH = ROOT / "bench" / "region_review" / "clash_model.py"
+
+
+def _orbit(target: str, cert: Path) -> str:
+    cli = "import sys; from symhop.cli import main; sys.exit(main())"
+    out = subprocess.run(
+        [sys.executable, "-c", cli, "orbit", "--model", target, "--no-fd", "--certify-region",
+         "--region-path", "events", "--region-half", "1e-6", "--certificate", str(cert)],
+        capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert "Traceback" not in out.stderr, out.stderr
+    return out.stdout + out.stderr
+
+
+def test_the_clash_models_engine_sends_points_of_s_to_the_trap():
+    """A start of S (k fires first, q != 0) enters mK with its guard t at -1e4 q^2: the
+    engine fires it at once and the point never returns."""
+    from symhop.simulate import simulate
+
+    model = load_model(f"{CLASH}:build")
+    start = np.array([0.5, 0.005 - 0.5e-6, 0.0125 + 0.5e-6, 0.008, 0.02, 0.9e-6])
+    traj = simulate(model.system, start, t_end=3.0)
+    assert "mTrap" in {model.system.modes[m].name for m in np.unique(traj.mode)}
+
+
+def test_without_the_decoy_the_trap_is_refused(tmp_path):
+    out = _orbit(f"{CLASH}:build_plain", tmp_path / "c.json")
+    assert "NOT CERTIFIED" in out and "not proven >= 0 where the window enters" in out
+
+
+@pytest.mark.xfail(strict=True, reason="the region memo (tp.memo: guard jumps, exact "
+                   "signs) is keyed by tape names, and system_tapes' names clash "
+                   "(mode m0_m0 guard t and mode m0 guard m0:t are both m0_m0_t_g): a "
+                   "decoy window's 'no jump' is reused for the trap's guard")
+def test_a_name_clash_does_not_certify_the_trap(tmp_path):
+    out = _orbit(f"{CLASH}:build", tmp_path / "c.json")
+    assert "NOT CERTIFIED" in out, out
+
+
+LOGZERO = ROOT / "bench" / "region_review" / "logzero_model.py"
+
+
+@pytest.mark.xfail(strict=True, reason="entry._exact_sign: bool(e >= 0) raises TypeError "
+                   "on a constant sympy cannot decide (log(6) - log(2) - log(3)); the "
+                   "CLI prints a traceback instead of a reason")
+def test_an_undecidable_exact_sign_is_a_reason_not_a_traceback(tmp_path):
+    _orbit(f"{LOGZERO}:build", tmp_path / "c.json")
