@@ -49,6 +49,32 @@ def test_the_engine_fires_the_bag_at_ks_crossing():
         assert abs(dzdy - want) < 1e-4, (w, dzdy, want)
 
 
+def test_a_chain_of_cascades_is_held():
+    """k -> l -> j in three cascades (j's guard lower in mKL, not mK): the window's terms
+    take j's jump from mKL, so the certified dz'/dy holds the engine's -c rho."""
+    alpha, gamma, beta, c, rho, k = 0.02, 0.05, 0.03, 0.5, 0.9, 5e4
+    model = load_model(f"{MODEL}:build_chain")
+    centre = (alpha / 4, gamma / 4, beta / 4, c / 4, 0.0)
+    dp = enclose_hybrid_box(HybridRegion.of(model, centre, np.eye(5)),
+                            [ball_of(-R, R)] * 5).dp
+    assert dp[3, 0].contains(flint.arb(-c * rho)) and dp[3, 0].contains(flint.arb(0.0))
+
+    from symhop.simulate import simulate
+
+    q = 0.9e-6
+    q0, y = rho * q, centre[0]
+    w = gamma / 4 + k * q0**2 / 2 / rho
+    v = beta / 4 + k * q0**2 / 3 / rho
+
+    def z_after(yy):
+        traj = simulate(model.system, np.array([0.5, yy, w, v, centre[3], q]),
+                        t_end=1.0 + 1e-9)
+        return float(traj.final_state[4])
+
+    eps = 1e-11
+    assert abs((z_after(y + eps) - z_after(y - eps)) / (2 * eps) + c * rho) < 1e-4
+
+
 @pytest.mark.xfail(strict=True, reason="a window's cascade terms pair each label's jump "
                    "with the mode it cascades in (f(mKL) - f(mK), f(mKJ) - f(mK)), never "
                    "with the other bag member fired first (f(mKLJ) - f(mKL)): a bag of "

@@ -28,14 +28,17 @@ LABELS = ("k", "l", "j")
 
 def build(controller: str = "none", alpha: float = 0.02, gamma: float = 0.05,
           beta: float = 0.03, c: float = 0.5, rho: float = 0.9, K: float = 5e4,
-          dl: float = 0.0, dj: float = 0.0, twin: bool = False) -> ModelSpec:
+          dl: float = 0.0, dj: float = 0.0, twin: bool = False, chain: bool = False
+          ) -> ModelSpec:
     """``dl``, ``dj``: l and j fire that much later than k on the cycle (their guards are
     ``0.25 + dl - s + w`` and ``0.25 + dj - s + v``), so the float analysis sees three
     separate events there (a differentiable fixed point) while the box still meets
     them in every order and, for ``K q0^2 > dl, dj``, in one bag.  ``twin``: j's guard is
     l's in every mode (``0.25 - s + w``, lower by ``K q^2`` in mK), so l and j always fire
     together and every order of the cycle's bag gives one saltation product (the float
-    analysis sees a differentiable fixed point)."""
+    analysis sees a differentiable fixed point).  ``chain``: j's guard is lower by
+    ``K q^2`` in mKL instead of mK, so j cascades only after l has (a chain k -> l -> j,
+    which the window's terms do follow)."""
     x, u, p = ca.SX.sym("x", 6), ca.SX.sym("u", 0), ca.SX.sym("p", 6)
     s, y, w, v, z, q = (x[i] for i in range(6))
     pal, pga, pbe, pc, prho, pk = (p[i] for i in range(6))
@@ -55,7 +58,8 @@ def build(controller: str = "none", alpha: float = 0.02, gamma: float = 0.05,
 
     def guard_fn(fired, lab):
         expr = base[lab]
-        if fired == frozenset("k") and lab in ("l", "j"):
+        lowered = {"l": frozenset("k"), "j": frozenset(("k", "l")) if chain else frozenset("k")}
+        if lab in lowered and fired == lowered[lab]:
             expr = expr - pk * q**2
         return ca.Function(f"g{lab}_{name(fired)}", [x, p], [expr])
 
@@ -95,3 +99,8 @@ def build_twin(controller: str = "none") -> ModelSpec:
     """:func:`build` with j's guard l's (``twin``): the cycle's fixed point is
     differentiable, so ``symhop orbit --certify-region`` runs the region proof."""
     return build(controller, gamma=0.0, c=0.2, rho=0.5, K=1e4, twin=True)
+
+
+def build_chain(controller: str = "none") -> ModelSpec:
+    """:func:`build` with ``chain``: k -> l -> j in three cascades (the terms hold)."""
+    return build(controller, chain=True)
