@@ -149,3 +149,21 @@ LOGZERO = ROOT / "bench" / "region_review" / "logzero_model.py"
                    "CLI prints a traceback instead of a reason")
 def test_an_undecidable_exact_sign_is_a_reason_not_a_traceback(tmp_path):
     _orbit(f"{LOGZERO}:build", tmp_path / "c.json")
+
+
+BAND = ROOT / "bench" / "region_review" / "band_model.py"
+
+
+@pytest.mark.xfail(strict=True, reason="the windows' entry and cascade arguments take a "
+                   "guard as firing at 0 (cascades: g in [lo, 0]); the engine's sh_bag "
+                   "fires a falling guard anywhere in its band (|g| <= event_tol |g'| + "
+                   "guard_tol), so a point whose l is 1e-10 s behind k enters mKL with "
+                   "e = -M g_l below e's band and is sent to the trap")
+def test_the_band_rules_bag_is_followed(tmp_path):
+    cert = tmp_path / "c.json"
+    out = _orbit(f"{BAND}:build", cert)
+    assert "NOT CERTIFIED" not in out, out
+    check = subprocess.run(
+        [sys.executable, str(ROOT / "bench" / "region_review" / "band_check.py"), str(cert)],
+        capture_output=True, text=True, cwd=ROOT, timeout=300)
+    assert "starts of S the engine traps: 0" in check.stdout, check.stdout
