@@ -75,10 +75,6 @@ def test_a_chain_of_cascades_is_held():
     assert abs((z_after(y + eps) - z_after(y - eps)) / (2 * eps) + c * rho) < 1e-4
 
 
-@pytest.mark.xfail(strict=True, reason="a window's cascade terms pair each label's jump "
-                   "with the mode it cascades in (f(mKL) - f(mK), f(mKJ) - f(mK)), never "
-                   "with the other bag member fired first (f(mKLJ) - f(mKL)): a bag of "
-                   "two cascading guards whose flows interact is missed")
 def test_the_certified_dp_holds_the_bag():
     model = _model()
     dp = enclose_hybrid_box(HybridRegion.of(model, CENTRE, np.eye(5)),
@@ -87,8 +83,6 @@ def test_the_certified_dp_holds_the_bag():
     assert dp[3, 0].contains(flint.arb(-C * RHO))
 
 
-@pytest.mark.xfail(strict=True, reason="as above: the CLI certifies and verify accepts a "
-                   "DP enclosure that the engine's Jacobian leaves in the wedge")
 def test_the_cli_certificate_holds_the_engines_jacobian(tmp_path):
     cert = tmp_path / "c.json"
     cli = "import sys; from symhop.cli import main; sys.exit(main())"
@@ -132,10 +126,6 @@ def test_without_the_decoy_the_trap_is_refused(tmp_path):
     assert "NOT CERTIFIED" in out and "not proven >= 0 where the window enters" in out
 
 
-@pytest.mark.xfail(strict=True, reason="the region memo (tp.memo: guard jumps, exact "
-                   "signs) is keyed by tape names, and system_tapes' names clash "
-                   "(mode m0_m0 guard t and mode m0 guard m0:t are both m0_m0_t_g): a "
-                   "decoy window's 'no jump' is reused for the trap's guard")
 def test_a_name_clash_does_not_certify_the_trap(tmp_path):
     out = _orbit(f"{CLASH}:build", tmp_path / "c.json")
     assert "NOT CERTIFIED" in out, out
@@ -144,9 +134,6 @@ def test_a_name_clash_does_not_certify_the_trap(tmp_path):
 LOGZERO = ROOT / "bench" / "region_review" / "logzero_model.py"
 
 
-@pytest.mark.xfail(strict=True, reason="entry._exact_sign: bool(e >= 0) raises TypeError "
-                   "on a constant sympy cannot decide (log(6) - log(2) - log(3)); the "
-                   "CLI prints a traceback instead of a reason")
 def test_an_undecidable_exact_sign_is_a_reason_not_a_traceback(tmp_path):
     _orbit(f"{LOGZERO}:build", tmp_path / "c.json")
 

@@ -65,9 +65,8 @@ def entered_nonnegative(cube: Mapping[frozenset, Any], f: frozenset, after: Sect
                 if before < m and b not in m and m <= f:
                     later = guard(mid, b)
                     rise = guard_jump(memo, sec.g, later.g)
-                    low = 0.0 if rise is None else min(
-                        float(rise(list(box), par)[0][0].lower()), 0.0)
-                    ways.append((later, arb(low).union(zero)))
+                    low = zero if rise is None else rise(list(box), par)[0][0].lower()
+                    ways.append((later, low.union(zero)))
             if all(_by_fired(memo, after, g, box, par, level) for g, level in ways):
                 break
         else:
@@ -158,8 +157,8 @@ def exact_where_fired(memo: dict, expr: Tape, fired: Sequence[Tape], par: Sequen
     """``expr`` (of the points after the reset ``moved``, if any) restricted to where
     every guard of ``fired`` is zero is, exactly, a constant ``>= 0`` at the model's
     parameters (module docstring); ``False`` where that cannot be decided."""
-    key = ("exact where fired", expr.name, tuple(t.name for t in fired),
-           moved.name() if moved else "")
+    # the tapes themselves and the reset's serialisation: names may clash
+    key = ("exact where fired", expr, tuple(fired), moved.serialize() if moved else "")
     if key not in memo:
         memo[key] = _exact_sign(expr.tape.function, [t.tape.function for t in fired], moved,
                                 [float(v.mid()) for v in par])
@@ -190,7 +189,12 @@ def _exact_sign(fe: ca.Function, fired: Sequence[ca.Function], moved: ca.Functio
         e, gs = _on_zero(e, g, xs, exact), [_on_zero(h, g, xs, exact) for h in gs]
         if e is None or any(h is None for h in gs):
             return False
-    return not (e.free_symbols & set(xs)) and bool(e.subs(exact) >= 0)
+    if e.free_symbols & set(xs):
+        return False
+    try:
+        return bool(e.subs(exact) >= 0)
+    except TypeError:  # sympy cannot decide the sign of this constant: not proven
+        return False
 
 
 def _on_zero(e: Any, g: Any, xs: Sequence[Any], exact: dict) -> Any:

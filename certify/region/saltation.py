@@ -16,14 +16,17 @@ another pending label ``l``'s guard may change where event ``k`` fires: from ``g
 zero, the engine fires ``l`` at once (a cascade, ``sh_transition`` in the engine), at
 ``k``'s time, so ``l``'s contribution lies along ``k``'s crossing direction:
 
-    s_l^k = (f_after_l - f_before_l) grad g_k^T / (grad g_k . f_cube[F]),
+    s_l^k = (f_cube[M+l] - f_cube[M]) grad g_k^T / (grad g_k . f_cube[F]),
 
-with ``f_after_l - f_before_l`` taken where ``g_l`` of ``cube[F']`` lies in
-``[lo, 0]`` (``lo`` the lower bound of the jump: ``g_l`` was ``>= 0`` before).  A
-chain of cascades fires every later event at ``k``'s time too, so every cascade's
-direction is that of a root event crossed on its own guard.  The term is added to the
-hull of ``l``'s saltations wherever the jump ``g_l(cube[F']) - g_l(cube[F])`` is not one
-expression (CasADi's structural equality) and not proven ``>= 0`` on ``k``'s surface.
+for every ``M >= F + k`` without ``l`` (the engine fires a bag of guards at once, so
+``l`` may join any set of other labels: the total jump ``f_final - f_cube[F+k]`` is a
+sum of such steps, one per label), with the flows taken where ``g_l`` of some
+``cube[F']`` lies in ``[lo, 0]`` (``lo`` the lower bound of the jump: ``g_l`` was
+``>= 0`` before).  A chain of cascades fires every later event at ``k``'s time too, so
+every cascade's direction is that of a root event crossed on its own guard.  The terms
+are added to the hull of ``l``'s saltations wherever the jump ``g_l(cube[F']) -
+g_l(cube[F])`` is not one expression (CasADi's structural equality) and not proven
+``>= 0`` on ``k``'s surface.
 Every point's Jacobian jump is then a sum of one term per label it fires, each in its
 label's hull, which is the form the windows' first-order inclusion encloses.
 """
@@ -61,45 +64,57 @@ def window_saltations(cube: Mapping[frozenset, Any], fired: frozenset, labels: S
             row = arb_mat(1, n, sec.grad(on, par)[0]) / sec.lie(on, par)[0][0]
             df = jump(before, cube[f | {k}])(on, par)[0]
             mats[k].append(arb_mat(n, 1, df) * row)
-            for later, mode in possible.items():
-                if not f | {k} <= later:
+            for lab in (lab for lab in labels if lab not in f and lab != k):
+                at = _cascade_box(guard, memo, before, possible, f | {k}, lab, on, par)
+                if at is None:
                     continue
-                for lab in (lab for lab in labels if lab not in later):
-                    col = _cascade_jump(guard, jump, memo, before, mode, cube[later | {lab}],
-                                        lab, on, par)
-                    if col is not None:
+                for m, mode in possible.items():  # the bag may hold any other labels
+                    if f | {k} <= m and lab not in m:
+                        col = jump(mode, cube[m | {lab}])(at, par)[0]
                         mats[lab].append(arb_mat(n, 1, col) * row)
     return [hull_mat(mats[label]) for label in labels]
 
 
-def _cascade_jump(guard: Guard, jump: Jump, memo: dict, before: Any, mode: Any,
-                  after: Any, lab: str, on: Sequence[Any], par: Sequence[Any]
-                  ) -> list[Any] | None:
-    """``f_after - f_mode`` where label ``lab`` may cascade in ``mode`` (its guard there
-    in ``[lo, 0]``) at points ``on`` another event's surface fired from ``before``; ``None``
-    where no cascade is possible."""
+def _cascade_box(guard: Guard, memo: dict, before: Any, possible: Mapping[frozenset, Any],
+                 fired: frozenset, lab: str, on: Sequence[Any], par: Sequence[Any]
+                 ) -> list[Any] | None:
+    """The points of ``on`` (another event's surface, fired from ``before``) where label
+    ``lab`` may cascade: its guard in some later mode ``cube[F']`` (``F' >= fired``,
+    ``lab`` not in ``F'``) in ``[lo, 0]``, ``lo`` the jump's lower bound (the hull of
+    those boxes); ``None`` where it cannot."""
     from flint import arb
 
-    g_before, g_mode = guard(before, lab), guard(mode, lab)
-    rise = guard_jump(memo, g_before.g, g_mode.g)
-    if rise is None:
+    g_before, boxes = guard(before, lab), []
+    for later, mode in possible.items():
+        if not fired <= later or lab in later:
+            continue
+        rise = guard_jump(memo, g_before.g, guard(mode, lab).g)
+        if rise is None:
+            continue
+        value = rise(list(on), par)[0][0]
+        if value >= 0:
+            continue
+        try:  # g_lab(mode) = g_lab(before) + rise >= rise there
+            boxes.append(on_level(guard(mode, lab), on, par, value.lower().union(arb(0))))
+        except CrossingError:  # no point of ``on`` has the guard in [lo, 0]
+            continue
+    if not boxes:
         return None
-    value = rise(list(on), par)[0][0]
-    if value >= 0:
-        return None
-    level = arb(min(float(value.lower()), 0.0)).union(arb(0))
-    try:
-        at = on_level(g_mode, on, par, level)
-    except CrossingError:  # no point of ``on`` has the guard in [lo, 0]: no cascade
-        return None
-    return list(jump(mode, after)(at, par)[0])
+    return [_hull([b[i] for b in boxes]) for i in range(len(on))]
+
+
+def _hull(values: Sequence[Any]) -> Any:
+    out = values[0]
+    for v in values[1:]:
+        out = out.union(v)
+    return out
 
 
 def guard_jump(memo: dict, before: Tape, after: Tape) -> Tape | None:
     """``g_after - g_before`` (one label's guards in two modes) as one tape; ``None``
     when the two are one expression (no jump)."""
     ga, gb = after.tape.function, before.tape.function
-    key = ("guard jump", gb.name(), ga.name())
+    key = ("guard jump", before, after)  # the tapes themselves: names may clash
     if key not in memo:
         x = ca.SX.sym("x", ga.nnz_in(0))
         p = ca.SX.sym("p", ga.nnz_in(1))

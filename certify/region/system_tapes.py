@@ -88,8 +88,10 @@ def system_tapes(loop: Any, backend: str = "arb") -> SystemTapes:
 
 def _c_name(name: str) -> str:
     """``name`` as a valid CasADi function name (letters, digits, single underscores):
-    guard names such as ``touchdown:l1`` become ``touchdown_l1``; tapes are named for
-    messages only, so a clash of two names is harmless."""
+    guard names such as ``touchdown:l1`` become ``touchdown_l1``.  Two names may clash
+    (``m0_m0`` with ``t`` and ``m0`` with ``m0:t``): the proof's memos key the tapes
+    themselves, never their names, and the compiled library refuses two fields of one
+    name."""
     out = re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9]", "_", name)).strip("_")
     return out if out[:1].isalpha() else f"m_{out}"
 

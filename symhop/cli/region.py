@@ -151,7 +151,6 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
     res = certify_region(problem, list(y - half), list(y + half), counts, t,
                          scheduler=args.scheduler, workers=args.workers,
                          progress=not args.json, drops=drops)
-    write_text(args.certificate, json.dumps(res.as_dict(), indent=1) + "\n")
     samples = drop_samples = None
     if res.certified and contact and args.region_samples:
         from certify.region.sampling import sample_region
@@ -165,6 +164,10 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
         from .region_any import hybrid_samples
 
         hybrid = hybrid_samples(spec, problem, res, args.region_samples)
+    against = _contradicted(samples, drop_samples, hybrid)
+    if against is not None:  # the proof and the engine disagree: a defect, not a claim
+        return _refused(args, against)
+    write_text(args.certificate, json.dumps(res.as_dict(), indent=1) + "\n")
     if args.json:
         json.dump({"certified": res.certified, "reason": res.reason,
                    "contraction_bound": res.contraction, "seconds": res.seconds,
@@ -186,8 +189,26 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
     return 0 if res.certified else 1
 
 
+def _contradicted(samples: Any, drop_samples: Any, hybrid: Any) -> str | None:
+    """Why the float samples contradict a certified proof, or ``None``: a start in S or
+    the drops that does not converge, or a float return map outside a stated
+    enclosure (or stopped).  The proof and the float engine then disagree, which is a
+    defect of one of them, so nothing is certified."""
+    for what, smp in (("S", samples), ("the drop square", drop_samples)):
+        if smp is not None and smp.passed < smp.n:
+            return (f"{smp.n - smp.passed} of {smp.n} plain simulations from {what} do not "
+                    "converge, against the proof: no certificate is written (please report "
+                    "this model)")
+    if hybrid is not None and hybrid["inside"] < hybrid["samples"]:
+        return (f"{hybrid['samples'] - hybrid['inside']} of {hybrid['samples']} float return "
+                "maps from the certified boxes leave a stated enclosure (or stop), against "
+                "the proof: no certificate is written (please report this model)")
+    return None
+
+
 def _refused(args: argparse.Namespace, reason: str) -> int:
-    """NOT CERTIFIED before any proof work: no file is written; exit 1."""
+    """NOT CERTIFIED without a claim (before any proof work, or a proof the float
+    samples contradict): no file is written; exit 1."""
     if args.json:
         json.dump({"certified": False, "reason": reason, "certificate": None}, sys.stdout)
         sys.stdout.write("\n")
