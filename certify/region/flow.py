@@ -20,6 +20,7 @@ enclosure from blowing up (Lohner 1987; Zgliczynski 2002, "C^1 Lohner algorithm"
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -281,16 +282,50 @@ def _frames(m: Any, error: Any) -> list[Any]:
     import numpy as np
 
     n = m.shape[0]
-    norms = np.linalg.norm(m, axis=0)
-    carried = np.array([sum(float(abs(error[i, j]).upper()) for j in range(error.ncols()))
-                        for i in range(n)])
-    order = np.argsort(-(norms * carried), kind="stable")
-    out = [np.linalg.qr(m[:, order])[0]]
-    if np.all(norms > 0) and np.all(np.isfinite(m)):
-        par = m / norms
-        if np.linalg.cond(par) < MAX_FRAME_CONDITION:
-            out.append(par)
+    cols = [[float(m[i, j]) for i in range(n)] for j in range(n)]
+    norms = [math.sqrt(math.fsum(v * v for v in c)) for c in cols]
+    carried = [sum(float(abs(error[i, j]).upper()) for j in range(error.ncols()))
+               for i in range(n)]
+    order = sorted(range(n), key=lambda j: -(norms[j] * carried[j]))  # stable
+    out = [np.array(_gram_schmidt([cols[j] for j in order])[0]).T]
+    if all(v > 0 for v in norms) and all(math.isfinite(v) for c in cols for v in c):
+        unit = [[v / nv for v in c] for c, nv in zip(cols, norms)]
+        diag = _gram_schmidt(unit)[1]
+        if min(diag) > 1.0 / MAX_FRAME_CONDITION:  # 1 / min R_ii <= cond: a lower bound
+            out.append(np.array(unit).T)
     return out
+
+
+def _gram_schmidt(cols: list[list[float]]) -> tuple[list[list[float]], list[float]]:
+    """``(Q columns, |R_ii|)`` of the columns ``cols`` by modified Gram-Schmidt, twice
+    (re-orthogonalised), in Python floats: the same frame on every machine (LAPACK's QR
+    may differ in its last bits between CPUs, and ``verify`` recomputes the prover's
+    enclosures exactly).  A column dependent on the ones before gets ``R_ii = 0`` and
+    the first coordinate axis that the columns before do not span."""
+    n = len(cols[0])
+    q: list[list[float]] = []
+    diag = []
+    for c in cols:
+        v = _orthogonal(q, c)
+        r = math.sqrt(math.fsum(a * a for a in v))
+        ok = r > 0 and math.isfinite(r)
+        diag.append(r if ok else 0.0)
+        if not ok:
+            axes = (_orthogonal(q, [float(i == k) for i in range(n)]) for k in range(n))
+            v = max(axes, key=lambda a: math.fsum(x * x for x in a))
+            r = math.sqrt(math.fsum(a * a for a in v))
+        q.append([a / r for a in v])
+    return q, diag
+
+
+def _orthogonal(q: list[list[float]], c: list[float]) -> list[float]:
+    """``c`` minus its projections on the orthonormal columns ``q`` (twice)."""
+    v = list(c)
+    for _ in range(2):
+        for u in q:
+            d = math.fsum(a * b for a, b in zip(u, v))
+            v = [a - d * b for a, b in zip(v, u)]
+    return v
 
 
 def _intersect(a: Any, b: Any) -> Any:
