@@ -241,7 +241,7 @@ def _events_path(progress: Progress) -> str:
 
     lines = []
     for label, law, half, boxes in EVENTS_RUNS:
-        progress(f"  hopper on the events path, {label} (compiled interval steps)")
+        progress(f"  hopper on the events path, {law or 'default gait'} (compiled interval steps)")
         spec = load_model("hopper", {"controller": "symhop"}, overrides=law)
         fp = analyse_model(spec, check_fd=False, check_step=False, certify=False,
                            subsystems=False).full
