@@ -261,7 +261,12 @@ def _newton(rmap: ReturnMap, y: np.ndarray, point: MapPoint, mode: str | None, t
             break
         assert point.jacobian is not None
         J = point.jacobian - np.eye(y.size)
-        dy = np.linalg.lstsq(J, -r, rcond=1e-12)[0]
+        # directions with a singular value of DP - I below 1e-9 of the largest are a
+        # neutral family (a multiplier within ~1e-9 of 1, far inside the verdict's
+        # tolerance): the least-squares step leaves them, instead of amplifying the
+        # noise in them (with rcond 1e-12 slip's energy family stalled Newton at
+        # |P(y) - y| = 6e-11 under one OpenBLAS kernel and converged under another)
+        dy = np.linalg.lstsq(J, -r, rcond=1e-9)[0]
         step, refused = 1.0, ""
         while True:
             target = _onto_domain(rmap, y + step * dy, scale)
