@@ -82,7 +82,10 @@ def decide_all(system: PolySystem, conds: Sequence[Condition], lookups: Sequence
         out = (decide_one(system, c, given, st, wcache, lk) for c, lk in zip(conds, lookups))
     results = []
     try:
-        for i, (c, r) in enumerate(zip(conds, out)):
+        # the results to their end (not zip with conds, which stops before asking for one
+        # more): the pool then shuts down and is joined as a finished pool, not an abandoned one
+        for i, r in enumerate(out):
+            c = conds[i]
             r = r if r.condition is c else replace(r, condition=c)  # a worker's copy: ours
             if done is not None:
                 done(i, r)
@@ -99,9 +102,9 @@ _WORK: dict[str, Any] = {}
 def _init_worker(system: PolySystem, given: Functions, st: Settings) -> None:
     from threadpoolctl import threadpool_limits
 
-    from .workers import die_with_parent
+    from .workers import worker_started
 
-    die_with_parent()
+    worker_started()
     threadpool_limits(1, user_api="blas")  # a forkserver worker does not inherit the limit
     _WORK.update(system=system, given=given, st=st, cache={})
 
@@ -113,22 +116,17 @@ def _work(task: tuple[Condition, Lookup]) -> ConditionResult:
 
 def _pool_map(system: PolySystem, conds: Sequence[Condition], lookups: Sequence[Lookup],
               given: Functions, st: Settings, jobs: int) -> Iterator[ConditionResult]:
-    from concurrent.futures import ProcessPoolExecutor
-
-    from .workers import end_workers, pool_context
+    from .workers import pool_context, worker_pool
 
     # fork: the workers inherit the imported modules (scipy, clarabel) instead of
     # re-importing them for ~1 s each, but only from a single-threaded process (workers.py)
     ctx = pool_context()
     workers = max(1, min(jobs, len(conds), os.cpu_count() or 1))
     chunk = max(1, len(conds) // (8 * workers))
-    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_init_worker,
-                             initargs=(system, given, st)) as pool:
-        try:
-            yield from pool.map(_work, list(zip(conds, lookups)), chunksize=chunk)
-        except BaseException:  # Ctrl-C, SIGTERM, an error, or the consumer left early
-            end_workers(pool)
-            raise
+    # left at its end, the pool is joined; left by an exception (Ctrl-C, SIGTERM, an
+    # error, the consumer leaving early) its workers are killed (workers.py)
+    with worker_pool(workers, ctx, _init_worker, (system, given, st)) as pool:
+        yield from pool.map(_work, list(zip(conds, lookups)), chunksize=chunk)
 
 
 # -- Dask ----------------------------------------------------------------------------------------

@@ -240,7 +240,7 @@ def from_hybrid(system: object, params: Sequence[float] | None = None,
 
     from symhop.hybrid import HybridSystem
 
-    from ..decide.workers import die_with_parent, fork_is_safe
+    from ..decide.workers import fork_is_safe, worker_pool
 
     if not isinstance(system, HybridSystem):
         raise ValueError(f"system must be a HybridSystem, got {type(system).__name__}")
@@ -252,9 +252,9 @@ def from_hybrid(system: object, params: Sequence[float] | None = None,
         # (which inherit ``system``; its CasADi functions need not be pickled) share it
         _EXTRACT.update(system=system, values=values, keep=set(keep))
         try:
-            # leaving the block terminates the workers; each dies with this process too
-            with mp.get_context("fork").Pool(len(parts), initializer=die_with_parent) as pool:
-                pieces = pool.map(_extract_part, parts)
+            # the block's end joins the pool; an exception kills its workers (workers.py)
+            with worker_pool(len(parts), mp.get_context("fork")) as pool:
+                pieces = list(pool.map(_extract_part, parts))
         finally:
             _EXTRACT.clear()
     else:
