@@ -96,20 +96,20 @@ def end_workers(pool: Any, wait: float = 10.0) -> None:
     The workers and the manager thread are taken before ``shutdown``, which forgets them.
     A worker killed while writing its result leaves a partial message that the manager
     thread would wait for the rest of forever: the pool's own end of that pipe is the last
-    writer left once the workers are dead, so it is closed, and the read ends there.
+    writer left once the workers are dead, so it is closed, and that read ends there.
     """
     procs = list((getattr(pool, "_processes", None) or {}).values())
     manager = getattr(pool, "_executor_manager_thread", None)
     results = getattr(pool, "_result_queue", None)
     pool.shutdown(wait=False, cancel_futures=True)
-    for proc in procs:
+    for proc in procs:  # first, and at once: a second Ctrl-C may cut the joins short
         if proc.exitcode is None:
             proc.kill()
+    writer = getattr(results, "_writer", None)  # unused here: only new workers get it
+    if writer is not None:
+        writer.close()
     for proc in procs:
         proc.join(wait)
-    writer = getattr(results, "_writer", None)
-    if writer is not None and not any(p.exitcode is None for p in procs):
-        writer.close()
     if manager is not None:
         manager.join(wait)
 
