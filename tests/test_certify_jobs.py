@@ -164,3 +164,43 @@ def test_claims_twice_in_one_run_fork_both_pools() -> None:
             print("/".join(r.status for r in res.results), clean())
         """)
     assert got == ["True", "certified/refuted/certified", "True"] * 2
+
+
+def test_ctrl_c_at_the_terminal_stops_certify_jobs_2_in_one_line(tmp_path) -> None:
+    """SIGINT to the whole process group (a terminal's Ctrl-C) while the workers run: exit
+    130 with the one-line message, no worker's traceback, no worker left, no file."""
+    import os
+    import signal
+    import time
+
+    from test_sos_workers import _alive, _children
+
+    out = tmp_path / "c.json"
+    argv = [sys.executable, "-c", "import sys; from symhop.cli import main; sys.exit(main())",
+            "certify", "--jobs", "2", "--no-cache", "--out", str(out)]
+    proc = subprocess.Popen(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True,
+                            env={**os.environ, "OPENBLAS_NUM_THREADS": "1"})
+    try:
+        kids: set[int] = set()
+        deadline = time.monotonic() + 120
+        while not kids and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.05)
+            kids = _children(proc.pid)
+        assert kids, "no worker was started"
+        time.sleep(0.3)  # the workers are past their start
+        kids |= _children(proc.pid)
+        os.killpg(proc.pid, signal.SIGINT)
+        err = proc.communicate(timeout=60)[1]
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert err.splitlines() == ["symhop certify: interrupted; files already in place are "
+                                "unchanged"], err
+    deadline = time.monotonic() + 20
+    while any(_alive(k) for k in kids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not [k for k in kids if _alive(k)]
+    assert not out.exists()
