@@ -70,6 +70,8 @@ class Try:
     intact: bool  # the earlier output byte-identical, no stray file beside it
     late: bool  # the output was replaced before the signal was sent: not a try
     early: bool = False  # killed before Python's handler existed, output intact: not a try
+    replaced: bool = False  # (why not intact) the output's inode or bytes changed
+    stray: tuple[str, ...] = ()  # (why not intact) names that appeared or vanished beside it
 
     @property
     def ok(self) -> bool:
@@ -116,7 +118,10 @@ def one_try(argv: Sequence[str], output: Path, cwd: Path, delay: float) -> Try:
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         _, err = proc.communicate()
-    intact = _identity(output) == before and sorted(os.listdir(output.parent)) == neighbours
+    replaced = _identity(output) != before
+    now = sorted(os.listdir(output.parent))
+    stray = tuple(sorted(set(now) ^ set(neighbours)))
+    intact = not replaced and not stray
     # replaced, and by the time of the signal: the run had finished its work (it was
     # faster than the calibrated window); the command says so, or had already returned
     # (exit 0, or -2: the signal came during the interpreter's exit, after main())
@@ -127,7 +132,7 @@ def one_try(argv: Sequence[str], output: Path, cwd: Path, delay: float) -> Try:
     # load): the default action killed it before symhop's handler was installed, and
     # nothing had been written; no Python program can answer such a signal
     early = intact and proc.returncode == -signal.SIGINT and err == ""
-    return Try(delay, proc.returncode, err, intact, late, early)
+    return Try(delay, proc.returncode, err, intact, late, early, replaced, stray)
 
 
 def tries(argv: Sequence[str], output: Path, cwd: Path, n: int,
