@@ -44,7 +44,7 @@ import casadi as ca
 
 from .crossing import CrossingError
 from .entry import entered_nonnegative
-from .events import ClusterNeeded, EventTapes, _classify_on, _value, lohner_start
+from .events import ClusterNeeded, EventTapes, _classify_on, _value, lohner_start, same_label
 from .flow import Enclosure, mat_vec, to_mat
 from .saltation import window_saltations
 from .tape import Tape
@@ -148,8 +148,9 @@ def _step(tp: Any, cb: dict[frozenset[str], str], enc: Enclosure, labels: frozen
     ``[0, 1]``."""
     from flint import arb
 
+    from .saltation import hull as _hull
     from .saltation import hull_mat as _hull_mat
-    from .window import _apriori, _hull, _jacobian_apriori
+    from .window import _apriori, _jacobian_apriori
 
     n, par = enc.n, tp.params
     possible = _possible(cb, fired)
@@ -213,7 +214,7 @@ def _check_events(tp: Any, cb: dict[frozenset[str], str], fired: frozenset[str],
                                         "join the window")
                 more.add(ev.label)
             elif f and not ev.is_section and not entered_nonnegative(
-                    cb, f, ev.sec, partial(_same_label, tp, ev=ev),
+                    cb, f, ev.sec, partial(_same, tp, ev),
                     lambda mode, b: _event(tp, mode, b).sec, bx, par, tp.memo):
                 raise CrossingError(f"mode {m!r}: {ev.name!r} is not proven >= 0 where the "
                                     "window enters the mode (the engine fires a guard "
@@ -221,11 +222,8 @@ def _check_events(tp: Any, cb: dict[frozenset[str], str], fired: frozenset[str],
     return frozenset(more)
 
 
-def _same_label(tp: Any, mode: str, *, ev: EventTapes) -> Any:
-    """The guard of ``mode`` with ``ev``'s label, or ``None``."""
-    found = [e.sec for e in tp.modes[mode].events
-             if ev.label and e.label == ev.label and not e.is_section]
-    return found[0] if len(found) == 1 else None
+def _same(tp: Any, ev: EventTapes, mode: str) -> Any:
+    return same_label(tp.modes[mode], ev)
 
 
 def _jump(tp: Any, before: str, after: str) -> Tape:

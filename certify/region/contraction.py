@@ -71,7 +71,7 @@ def power_bounds(dps: Sequence[Any], t: np.ndarray) -> tuple[int, list[Any]]:
     first = [_inf_norm(m) for m in frames]
     if all(q < 1 for q in first):
         return 1, first
-    hull = hull_mat([m * 1 for m in frames])  # copies: hull_mat fills its first
+    hull = hull_mat(frames)
     lead, bounds = hull, first
     for k in range(2, MAX_POWER + 1):
         bounds = [_inf_norm(lead * m) for m in frames]

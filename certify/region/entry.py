@@ -54,24 +54,29 @@ def entered_nonnegative(cube: Mapping[frozenset, Any], f: frozenset, after: Sect
     for before, mode in cube.items():
         if not before < f:
             continue
-        fired = sorted(f - before)
-        if _own_label(memo, after, same(mode), _at_zero(cube, before, f, guard, memo), box,
-                      par):
+        own = same(mode)
+        if own is not None and _own_label(memo, after, own, _at_zero(cube, before, f, guard,
+                                                                     memo), box, par):
             continue
-        for b in fired:
+        for b in sorted(f - before):
             sec = guard(mode, b)
             ways = [(sec, zero)]
-            for m, mid in cube.items():
-                if before < m and b not in m and m <= f:
-                    later = guard(mid, b)
-                    rise = guard_jump(memo, sec.g, later.g)
-                    low = zero if rise is None else rise(list(box), par)[0][0].lower()
-                    ways.append((later, low.union(zero)))
+            for later in (guard(mid, b) for mid in _between(cube, before, f, b)):
+                rise = guard_jump(memo, sec.g, later.g)
+                low = zero if rise is None else rise(list(box), par)[0][0].lower()
+                ways.append((later, low.union(zero)))
             if all(_by_fired(memo, after, g, box, par, level) for g, level in ways):
                 break
         else:
             return False
     return True
+
+
+def _between(cube: Mapping[frozenset, Any], before: frozenset, f: frozenset, b: str
+             ) -> list[Any]:
+    """The modes a point passes at one instant between ``cube[before]`` and ``cube[f]``
+    before label ``b`` fires (``before < M <= f``, ``b`` not in ``M``)."""
+    return [mode for m, mode in cube.items() if before < m and b not in m and m <= f]
 
 
 def _at_zero(cube: Mapping[frozenset, Any], before: frozenset, f: frozenset, guard: Guard,
@@ -83,10 +88,9 @@ def _at_zero(cube: Mapping[frozenset, Any], before: frozenset, f: frozenset, gua
     fired = sorted(f - before)
     mode = cube[before]
     for b in fired if len(fired) > 1 else ():
-        for m, mid in cube.items():
-            if (before < m and b not in m and m <= f
-                    and guard_jump(memo, guard(mode, b).g, guard(mid, b).g) is not None):
-                return None
+        if any(guard_jump(memo, guard(mode, b).g, guard(mid, b).g) is not None
+               for mid in _between(cube, before, f, b)):
+            return None
     return [guard(mode, b) for b in fired]
 
 
@@ -99,19 +103,19 @@ def enters_nonnegative(memo: dict, after: Section, box: Sequence[Any], par: Sequ
     docstring."""
     if after.g(list(box), par)[0][0] > 0:
         return True
+    from flint import arb
+
     if moved is None:
-        return (_own_label(memo, after, same, [fired], box, par)
-                or _by_fired(memo, after, fired, box, par, None))
+        return ((same is not None and _own_label(memo, after, same, [fired], box, par))
+                or _by_fired(memo, after, fired, box, par, arb(0)))
     return exact_where_fired(memo, after.g, [fired.g], par, moved)
 
 
-def _own_label(memo: dict, after: Section, same: Section | None,
-               fired: list[Section] | None, box: Sequence[Any], par: Sequence[Any]) -> bool:
+def _own_label(memo: dict, after: Section, same: Section, fired: list[Section] | None,
+               box: Sequence[Any], par: Sequence[Any]) -> bool:
     """``after`` is ``same`` (``>= 0`` before) plus a jump proven ``>= 0`` at the point:
     none, or ``>= 0`` on ``box``, or exactly ``>= 0`` where the guards ``fired`` are all
     zero (``None``: not known to be)."""
-    if same is None:
-        return False
     rise = guard_jump(memo, same.g, after.g)
     if rise is None or rise(list(box), par)[0][0] >= 0:
         return True
@@ -120,12 +124,10 @@ def _own_label(memo: dict, after: Section, same: Section | None,
 
 def _by_fired(memo: dict, after: Section, fired: Section, box: Sequence[Any],
               par: Sequence[Any], level: Any) -> bool:
-    """``after >= 0`` where ``fired``'s guard lies in ``level`` (``None``: is ``0``)."""
-    from flint import arb
-
-    if positive_on_level(after, fired, box, par, arb(0) if level is None else level):
+    """``after >= 0`` where ``fired``'s guard lies in ``level`` (a ball)."""
+    if positive_on_level(after, fired, box, par, level):
         return True
-    exact = level is None or (level.lower() == 0 and level.upper() == 0)
+    exact = level.lower() == 0 and level.upper() == 0  # on the guard itself
     return exact and exact_where_fired(memo, after.g, [fired.g], par)
 
 

@@ -236,6 +236,14 @@ def after_event(ev: EventTapes, c: Crossing, deviation: Sequence[Any],
     return lohner_start(centre, jac, deviation, box)
 
 
+def same_label(mode: ModeTapes, ev: EventTapes) -> Any:
+    """The guard (a :class:`.crossing.Section`) of ``mode`` with ``ev``'s label, or
+    ``None`` (no label, none or several)."""
+    found = [e.sec for e in mode.events if ev.label and e.label == ev.label
+             and not e.is_section]
+    return found[0] if len(found) == 1 else None
+
+
 def check_start(mode: ModeTapes, box: Sequence[Any], params: Sequence[Any]) -> None:
     """Every guard of the start mode is proven ``> 0`` on the start set ``box`` (the
     section's), or a :class:`.crossing.CrossingError`: a start where one is not would
@@ -257,9 +265,7 @@ def check_entry(tp: Any, source: str, ev: EventTapes, box: Sequence[Any]) -> Non
     for e in tp.modes[ev.target].events:
         if e.is_section:
             continue
-        found = [o.sec for o in tp.modes[source].events
-                 if e.label and o.label == e.label and not o.is_section]
-        same = found[0] if len(found) == 1 and moved is None else None
+        same = same_label(tp.modes[source], e) if moved is None else None
         if not enters_nonnegative(tp.memo, e.sec, box, tp.params, same, ev.sec, moved):
             raise CrossingError(f"mode {ev.target!r}: the guard {e.name!r} is not proven "
                                 f">= 0 where the set enters after {ev.name!r} (the engine "

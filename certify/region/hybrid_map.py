@@ -166,6 +166,16 @@ class HybridRegion:
         return replace(out, events=seq)
 
     @classmethod
+    def at_cycle(cls, model: Any, fixed_point: Any, backend: str = "compiled"
+                 ) -> "HybridRegion":
+        """:meth:`of` around the float fixed point ``fixed_point`` (its ``y`` and
+        ``jacobian``) in the real Jordan basis of its Jacobian, with the default settings
+        and the Taylor steps' ``backend``."""
+        chart = region_chart(np.asarray(fixed_point.jacobian, dtype=float))
+        return cls.of(model, fixed_point.y, chart,
+                      settings=replace(DEFAULT_SETTINGS, backend=backend))
+
+    @classmethod
     def from_dict(cls, d: dict[str, Any], model: Any, settings: Settings) -> "HybridRegion":
         """The problem a certificate's ``problem`` states, for the rebuilt ``model``
         (shapes and ranges checked; the caller compares the digest)."""

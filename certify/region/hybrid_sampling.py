@@ -13,7 +13,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-__all__ = ["EnclosureCheck", "sample_enclosures"]
+__all__ = ["EnclosureCheck", "sample_boxes", "sample_enclosures"]
 
 
 @dataclass(frozen=True)
@@ -74,3 +74,19 @@ def sample_enclosures(model: Any, centre: Sequence[float], basis: Any,
         worst = max(worst, e)
         inside += e <= slack
     return EnclosureCheck(n, inside, float(worst), failed)
+
+
+def sample_boxes(model: Any, problem: Any, boxes: Sequence[dict[str, Any]], n: int
+                 ) -> dict[str, Any]:
+    """:func:`sample_enclosures` of every box of a certificate (``n`` samples in all, at
+    least one per box) in ``problem``'s coordinates (a :class:`.hybrid_map.HybridRegion`):
+    ``{"samples", "inside", "failed", "worst_excess"}``."""
+    per = max(1, n // max(1, len(boxes)))
+    total = inside = failed = 0
+    worst = -np.inf
+    for b in boxes:
+        chk = sample_enclosures(model, problem.centre, problem.basis, b, n=per)
+        total, inside, failed = total + chk.n, inside + chk.inside, failed + chk.failed
+        worst = max(worst, chk.worst)
+    return {"samples": total, "inside": inside, "failed": failed,
+            "worst_excess": float(worst)}

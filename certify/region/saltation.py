@@ -40,7 +40,7 @@ import casadi as ca
 from .crossing import CrossingError, Section
 from .tape import Tape
 
-__all__ = ["guard_jump", "hull_mat", "on_level", "window_saltations"]
+__all__ = ["guard_jump", "hull", "hull_mat", "on_level", "window_saltations"]
 
 Guard = Callable[[Any, str], Section]  # (mode, label) -> that label's guard there
 Jump = Callable[[Any, Any], Tape]  # (before, after) -> f_after - f_before
@@ -51,7 +51,7 @@ def window_saltations(cube: Mapping[frozenset, Any], fired: frozenset, labels: S
                       memo: dict) -> list[Any]:
     """``s_l`` enclosures (module docstring), one hull per label of ``labels``, over the
     modes ``cube[F]`` with ``F >= fired`` (the possible ones) and the a priori box
-    ``box``; ``memo`` keeps the guards' jump tapes (keyed by the guards' names)."""
+    ``box``; ``memo`` keeps the guards' jump tapes (keyed by the tapes themselves)."""
     from flint import arb_mat
 
     n = len(box)
@@ -100,10 +100,11 @@ def _cascade_box(guard: Guard, memo: dict, before: Any, possible: Mapping[frozen
             continue
     if not boxes:
         return None
-    return [_hull([b[i] for b in boxes]) for i in range(len(on))]
+    return [hull([b[i] for b in boxes]) for i in range(len(on))]
 
 
-def _hull(values: Sequence[Any]) -> Any:
+def hull(values: Sequence[Any]) -> Any:
+    """The hull of balls."""
     out = values[0]
     for v in values[1:]:
         out = out.union(v)
@@ -146,8 +147,8 @@ def on_level(sec: Section, box: Sequence[Any], par: Sequence[Any], level: Any = 
 
 
 def hull_mat(mats: Sequence[Any]) -> Any:
-    """The entrywise hull of interval matrices (into the first)."""
-    out = mats[0]
+    """The entrywise hull of interval matrices (a new matrix)."""
+    out = mats[0] * 1
     for m in mats[1:]:
         for i in range(out.nrows()):
             for j in range(out.ncols()):

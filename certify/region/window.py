@@ -28,17 +28,11 @@ from .crossing import CrossingError, Section
 from .entry import entered_nonnegative
 from .events import lohner_start
 from .flow import Enclosure, mat_vec
+from .saltation import hull as _hull
 from .saltation import hull_mat as _hull_mat
 from .saltation import window_saltations
 
 __all__ = ["window_step"]
-
-
-def _hull(values: Sequence[Any]) -> Any:
-    out = values[0]
-    for v in values[1:]:
-        out = out.union(v)
-    return out
 
 
 def window_step(tp: ContactTapes, enc: Enclosure, status: dict[str, str],

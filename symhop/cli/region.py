@@ -161,9 +161,9 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
                                          np.array(drops.upper), n=args.region_samples)
     hybrid = None
     if res.certified and not contact and args.region_samples:
-        from .region_any import hybrid_samples
+        from certify.region.hybrid_sampling import sample_boxes
 
-        hybrid = hybrid_samples(spec, problem, res, args.region_samples)
+        hybrid = sample_boxes(spec, problem, res.boxes, args.region_samples)
     against = _contradicted(samples, drop_samples, hybrid)
     if against is not None:  # the proof and the engine disagree: a defect, not a claim
         return _refused(args, against)

@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import argparse
 import math
-from dataclasses import replace
 from typing import Any
 
 __all__ = ["add_hybrid_options", "check_hybrid_args", "contact_path", "hybrid_problem",
-           "hybrid_samples", "parse_outer"]
+           "parse_outer"]
 
 
 def add_hybrid_options(g: Any, positive: Any) -> None:
@@ -91,12 +90,9 @@ def hybrid_problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[An
     import numpy as np
 
     from certify.region.chain import ChainPlan
-    from certify.region.hybrid_map import DEFAULT_SETTINGS, HybridRegion, region_chart
+    from certify.region.hybrid_map import HybridRegion
 
-    fp = result.full
-    settings = replace(DEFAULT_SETTINGS, backend=args.region_backend or "compiled")
-    problem = HybridRegion.of(spec, fp.y, region_chart(np.asarray(fp.jacobian, dtype=float)),
-                              settings=settings)
+    problem = HybridRegion.at_cycle(spec, result.full, args.region_backend or "compiled")
     k = len(problem.centre)
     outer = parse_outer(args.region_outer, k)
     drops = None
@@ -107,18 +103,3 @@ def hybrid_problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[An
                           shrink=args.region_shrink)
     return (problem, np.zeros(k), np.full(k, args.region_half), [args.region_boxes] * k,
             np.eye(k), drops)
-
-
-def hybrid_samples(spec: Any, problem: Any, res: Any, n: int) -> dict[str, Any]:
-    """Float samples of every certified box (``n`` in all, at least one per box) checked
-    against its stored enclosures (:mod:`certify.region.hybrid_sampling`)."""
-    from certify.region.hybrid_sampling import sample_enclosures
-
-    per = max(1, n // max(1, len(res.boxes)))
-    total = inside = failed = 0
-    worst = -math.inf
-    for b in res.boxes:
-        chk = sample_enclosures(spec, problem.centre, problem.basis, b, n=per)
-        total, inside, failed = total + chk.n, inside + chk.inside, failed + chk.failed
-        worst = max(worst, chk.worst)
-    return {"samples": total, "inside": inside, "failed": failed, "worst_excess": worst}

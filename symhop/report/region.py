@@ -230,12 +230,10 @@ def _hopper(out: Path, progress: Progress) -> tuple:
 def _events_path(progress: Progress) -> str:
     """The hopper on the generic path: S a parallelepiped ``y* + L [-r, r]^5`` of the
     float Jacobian's real Jordan basis ``L``, every event a section or a window."""
-    from dataclasses import replace
-
     from certify.orbit.model import analyse_model
     from certify.region import certify_region, verify_region
-    from certify.region.hybrid_map import DEFAULT_SETTINGS, HybridRegion, region_chart
-    from certify.region.hybrid_sampling import sample_enclosures
+    from certify.region.hybrid_map import HybridRegion
+    from certify.region.hybrid_sampling import sample_boxes
 
     from ..models import load_model
 
@@ -245,16 +243,13 @@ def _events_path(progress: Progress) -> str:
         spec = load_model("hopper", {"controller": "symhop"}, overrides=law)
         fp = analyse_model(spec, check_fd=False, check_step=False, certify=False,
                            subsystems=False).full
-        problem = HybridRegion.of(spec, fp.y, region_chart(np.asarray(fp.jacobian)),
-                                  settings=replace(DEFAULT_SETTINGS, backend="compiled"))
+        problem = HybridRegion.at_cycle(spec, fp)
         res = certify_region(problem, [-half] * 5, [half] * 5, [boxes] * 5, np.eye(5),
                              workers=2, progress=False)
         ok, _ = verify_region(res.as_dict(), workers=2, progress=False)
-        inside = total = 0
-        for b in res.boxes if res.certified else ():
-            chk = sample_enclosures(spec, problem.centre, problem.basis, b,
-                                    n=max(1, 1000 // len(res.boxes)))
-            inside, total = inside + chk.inside, total + chk.n
+        smp = (sample_boxes(spec, problem, res.boxes, 1000) if res.certified
+               else {"inside": 0, "samples": 0})
+        inside, total = smp["inside"], smp["samples"]
         lines.append(
             f"{label}: `+-{half:g}` in `z` ({boxes ** 5} box{'es' if boxes > 1 else ''}), "
             f"{'CERTIFIED' if res.certified else 'NOT certified'} ({res.reason}), "
