@@ -129,3 +129,12 @@ def test_a_path_the_model_cannot_take_exits_2(model, extra, message, capsys):
     assert main(["orbit", "--model", model, "--certify-region", *extra]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
+
+
+def test_float_maps_outside_a_stated_enclosure_withdraw_the_certificate():
+    from symhop.cli.region import _contradicted
+
+    assert _contradicted(None) is None
+    assert _contradicted({"samples": 40, "inside": 40, "failed": 0}) is None
+    why = _contradicted({"samples": 40, "inside": 37, "failed": 1})
+    assert why is not None and why.startswith("3 of 40 float return maps")

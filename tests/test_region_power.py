@@ -53,3 +53,4 @@ def test_the_stored_claim_names_the_power():
     ok, _, reason = _judge(_boxes([[[1.0, 0.1], [0.0, 1.0]]]), [(-0.5, 0.5)] * 2,
                            np.eye(2))
     assert not ok and f"nor of D(P^k) for k <= {MAX_POWER}" in reason
+

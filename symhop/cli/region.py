@@ -164,7 +164,7 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
         from certify.region.hybrid_sampling import sample_boxes
 
         hybrid = sample_boxes(spec, problem, res.boxes, args.region_samples)
-    against = _contradicted(samples, drop_samples, hybrid)
+    against = _contradicted(hybrid)
     if against is not None:  # the proof and the engine disagree: a defect, not a claim
         return _refused(args, against)
     write_text(args.certificate, json.dumps(res.as_dict(), indent=1) + "\n")
@@ -189,16 +189,13 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
     return 0 if res.certified else 1
 
 
-def _contradicted(samples: Any, drop_samples: Any, hybrid: Any) -> str | None:
-    """Why the float samples contradict a certified proof, or ``None``: a start in S or
-    the drops that does not converge, or a float return map outside a stated
-    enclosure (or stopped).  The proof and the float engine then disagree, which is a
-    defect of one of them, so nothing is certified."""
-    for what, smp in (("S", samples), ("the drop square", drop_samples)):
-        if smp is not None and smp.passed < smp.n:
-            return (f"{smp.n - smp.passed} of {smp.n} plain simulations from {what} do not "
-                    "converge, against the proof: no certificate is written (please report "
-                    "this model)")
+def _contradicted(hybrid: Any) -> str | None:
+    """Why the float return maps contradict a certified proof, or ``None``: a map from a
+    certified box outside a stated enclosure (beyond the float map's own slack), or
+    stopped.  The proof and the float engine then disagree, which is a defect of one of
+    them, so nothing is certified.  (A start of the contact path's check that has not
+    converged within its simulated time is reported, not a contradiction: a slowly
+    contracting gait may need longer.)"""
     if hybrid is not None and hybrid["inside"] < hybrid["samples"]:
         return (f"{hybrid['samples'] - hybrid['inside']} of {hybrid['samples']} float return "
                 "maps from the certified boxes leave a stated enclosure (or stop), against "
