@@ -30,21 +30,14 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any, Sequence
 
-import casadi as ca
 import numpy as np
 
-from .cluster import cross_cluster
-from .crossing import Crossing, CrossingError
-from .events import (
-    ClusterNeeded,
-    after_event,
-    check_entry,
-    check_start,
-    lohner_start,
-    to_next_event,
-)
+from .crossing import CrossingError
+from .events import lohner_start
 from .flow import mat_vec
 from .jordan import region_chart
+from .loop import HybridLoop, hybrid_loop
+from .passage import passage, start_set
 from .spec import BoxImage, Settings
 from .system_tapes import SECTION_EVENT, SystemTapes, start_mode, system_tapes
 
@@ -54,64 +47,6 @@ __all__ = ["DEFAULT_SETTINGS", "HybridLoop", "HybridRegion", "SystemTapes",
 #: the enclosure settings of a problem unless given others
 DEFAULT_SETTINGS = Settings(order=12, h0=0.05, tol=1e-14)
 MAX_EVENTS = 1000  # events of one passage a certificate may ask for
-
-
-@dataclass(frozen=True)
-class HybridLoop:
-    """The closed loop a region proof is about, extracted from the user's own model
-    object: per mode its closed-loop flow ``F(x, p) = f(x, k(x, p), p)`` (every gain of
-    the law is inside it) and domain functions, per guard its function and reset (each
-    keyed by source and target mode), the section, all as CasADi serialisations; and
-    the parameter doubles.  :attr:`digest` names it exactly."""
-
-    functions: tuple[tuple[str, str], ...]  # (key, serialisation), in the system's order
-    modes: tuple[str, ...]
-    guards: tuple[tuple[str, str, str, str], ...]  # (name, source, target, label)
-    domains: tuple[int, ...]  # domain functions per mode
-    section: tuple[int, float, str, tuple[str, ...] | None]  # state, value, direction, modes
-    params: tuple[float, ...]
-    state_names: tuple[str, ...]
-
-    TAG = "symhop.region.hybrid-loop/2"
-
-    @property
-    def digest(self) -> str:
-        from .binding import digest
-
-        state, value, direction, modes = self.section
-        meta = json.dumps({"modes": self.modes, "guards": self.guards,
-                           "domains": self.domains, "states": self.state_names,
-                           "section": [state, float(value).hex(), direction,
-                                       None if modes is None else list(modes)]})
-        return digest(f"{self.TAG} {meta}", self.functions, self.params)
-
-    def function(self, key: str) -> ca.Function:
-        return ca.Function.deserialize(dict(self.functions)[key])
-
-
-def hybrid_loop(model: Any) -> HybridLoop:
-    """The :class:`HybridLoop` of the model spec ``model`` (its system's own functions);
-    ``ValueError`` when it has no state section the proof can use."""
-    system, sec = model.system, model.section
-    if sec is None:
-        raise ValueError(f"model {model.name!r} defines no return-map section")
-    if sec.eliminate not in (None, sec.state):
-        raise ValueError(f"model {model.name!r}: the chart must eliminate the section's "
-                         f"state {sec.state!r}, not {sec.eliminate!r}")
-    funcs: list[tuple[str, str]] = []
-    for m in system.modes:
-        funcs.append((f"flow:{m.name}", system.closed_loop_flow(m).serialize()))
-        funcs += [(f"domain:{m.name}:{i}", h.serialize()) for i, h in enumerate(m.domain)]
-    for g in system.guards:
-        funcs.append((f"guard:{g.name}", g.function.serialize()))
-        if g.reset is not None:
-            funcs.append((f"reset:{g.name}", g.reset.serialize()))
-    return HybridLoop(tuple(funcs), tuple(m.name for m in system.modes),
-                      tuple((g.name, g.source, g.target, g.label) for g in system.guards),
-                      tuple(len(m.domain) for m in system.modes),
-                      (system.state_names.index(sec.state), float(sec.value), sec.direction,
-                       None if sec.modes is None else tuple(sec.modes)),
-                      tuple(float(v) for v in system.params), tuple(system.state_names))
 
 
 @dataclass(frozen=True)
@@ -138,8 +73,14 @@ class HybridRegion:
     max_events: int = 40
     events: tuple[str, ...] = ()
     kind: str = "hybrid"
+    dp_method: str = "lohner"  # a DP_METHODS entry (certify.region.variational)
 
     def __post_init__(self) -> None:
+        from .variational import DP_METHODS
+
+        if self.dp_method not in DP_METHODS:
+            raise ValueError(f"dp_method must be one of {', '.join(DP_METHODS)}, got "
+                             f"{self.dp_method!r}")
         k = len(self.loop.state_names) - 1
         if len(self.centre) != k or len(self.basis) != k or any(
                 len(r) != k for r in self.basis):
@@ -166,14 +107,19 @@ class HybridRegion:
         return replace(out, events=seq)
 
     @classmethod
-    def at_cycle(cls, model: Any, fixed_point: Any, backend: str = "compiled"
-                 ) -> "HybridRegion":
+    def at_cycle(cls, model: Any, fixed_point: Any, backend: str = "compiled",
+                 dp_method: str | None = None) -> "HybridRegion":
         """:meth:`of` around the float fixed point ``fixed_point`` (its ``y`` and
         ``jacobian``) in the real Jordan basis of its Jacobian, with the default settings
-        and the Taylor steps' ``backend``."""
+        and the Taylor steps' ``backend``.  ``dp_method`` ``None``: the variational lift
+        where the cycle crosses no window, else the C^1 Lohner set."""
         chart = region_chart(np.asarray(fixed_point.jacobian, dtype=float))
-        return cls.of(model, fixed_point.y, chart,
-                      settings=replace(DEFAULT_SETTINGS, backend=backend))
+        settings = replace(DEFAULT_SETTINGS, backend=backend)
+        out = cls.of(model, fixed_point.y, chart, settings=settings)
+        if dp_method is None:
+            window = any(e.startswith("window:") for e in out.events)
+            dp_method = "lohner" if window else "variational"
+        return replace(out, dp_method=dp_method)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any], model: Any, settings: Settings) -> "HybridRegion":
@@ -181,7 +127,9 @@ class HybridRegion:
         (shapes and ranges checked; the caller compares the digest)."""
         k = model.system.nx - 1
         centre, basis, me = d.get("centre"), d.get("basis"), d.get("max_events")
-        events = d.get("events")
+        events, dpm = d.get("events"), d.get("dp_method", "lohner")
+        if not isinstance(dpm, str):
+            raise ValueError("problem.dp_method must be a string")
         if not (isinstance(events, list) and 2 <= len(events) <= MAX_EVENTS + 2
                 and all(isinstance(e, str) for e in events)):
             raise ValueError("problem.events must be a list of mode and event names")
@@ -194,7 +142,7 @@ class HybridRegion:
                              f"got {me!r}")
         return cls.of(model, [float.fromhex(v) for v in centre],
                       [[float.fromhex(v) for v in r] for r in basis], settings=settings,
-                      max_events=me, events=tuple(events))
+                      max_events=me, events=tuple(events), dp_method=dpm)
 
     @property
     def digest(self) -> str:
@@ -215,55 +163,7 @@ class HybridRegion:
                 "chart": list(self.chart), "centre": [v.hex() for v in self.centre],
                 "basis": [[v.hex() for v in r] for r in self.basis],
                 **self.settings.as_dict(), "max_events": self.max_events,
-                "events": list(self.events)}
-
-
-def passage(tp: SystemTapes, enc: Any, mode: str, s: Settings, max_events: int
-            ) -> tuple[Crossing, Any, list[str]]:
-    """Carry the Lohner set ``enc`` from ``mode`` through its events to the Poincare
-    section: ``(crossing at the section, return time, event names)``."""
-    from flint import arb
-
-    total, h, seq = arb(0), s.h0, []
-    check_start(tp.modes[mode], enc.box, tp.params)
-    for _ in range(max_events + 1):
-        try:
-            ev, c, h = to_next_event(tp.modes[mode], enc, tp.params, s, h)
-        except ClusterNeeded as many:  # crossed together, then events as sections again
-            enc, mode, dt, labels = cross_cluster(tp, mode, many.enc, many.labels)
-            total = total + many.enc.t + dt
-            seq.append("window:" + "+".join(sorted(labels)))
-            enc = replace(enc, t=arb(0))
-            continue
-        total = total + c.time
-        seq.append(ev.name)
-        if ev.is_section:
-            return c, total, seq
-        enc = after_event(ev, c, enc.deviation, tp.params)
-        check_entry(tp, mode, ev, enc.box)
-        mode = ev.target
-    raise CrossingError(f"more than {max_events} events before the section")
-
-
-def _lift(spec: HybridRegion, tp: SystemTapes, box: Sequence[Any]) -> tuple[Any, ...]:
-    """``(x_c, V0, deviation, L, y*)`` of the parallelepiped ``y* + L box`` on the section."""
-    from flint import arb, arb_mat
-
-    k, j = len(spec.centre), tp.state
-    n = k + 1
-    lm = arb_mat([list(r) for r in spec.basis])
-    ystar = [arb(v) for v in spec.centre]
-    zc = [arb(b.mid()) for b in box]
-    dev = [arb(0, b.rad()) for b in box]
-    yc = [a + b for a, b in zip(ystar, mat_vec(lm, zc))]
-    xc = yc[:j] + [arb(tp.value)] + yc[j:]
-    v0 = arb_mat(n, n)
-    rows = [i for i in range(n) if i != j]
-    for c in range(k):
-        for r, i in enumerate(rows):
-            v0[i, c] = lm[r, c]
-    v0[j, k] = arb(1)
-    return xc, v0, dev + [arb(0)], lm, ystar
+                "events": list(self.events), "dp_method": self.dp_method}
 
 
 def enclose_hybrid_box(spec: HybridRegion, box: Sequence[Any], derivative: bool = True,
@@ -326,11 +226,15 @@ def _halves(box: Sequence[Any]) -> list[list[Any]]:
 def _enclose_one(spec: HybridRegion, box: Sequence[Any]) -> tuple[BoxImage, tuple[str, ...]]:
     from flint import arb_mat
 
+    if spec.dp_method == "variational":
+        from .variational import enclose_variational
+
+        return enclose_variational(spec, box)
     tp = system_tapes(spec.loop, spec.settings.backend)
     k, j = len(spec.centre), tp.state
     if len(box) != k:
         raise ValueError(f"a box of {k} coordinates, got {len(box)}")
-    xc, v0, dev, lm, ystar = _lift(spec, tp, box)
+    xc, v0, dev, lm, ystar = start_set(spec.centre, spec.basis, tp, box)
     enc = lohner_start(xc, v0, dev)
     mode = start_mode(tp, enc.box)
     c, total, seq = passage(tp, enc, mode, spec.settings, spec.max_events)
