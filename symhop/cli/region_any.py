@@ -34,6 +34,11 @@ def add_hybrid_options(g: Any, positive: Any) -> None:
                         "python-flint balls replaying them (arb, 10-20x slower); default "
                         "compiled on the events path, arb on the contact path; verify "
                         "recomputes with the backend the certificate names")
+    g.add_argument("--region-dp", choices=("variational", "lohner"), default=None,
+                   help="events path: how DP of a box is enclosed: through the return map of "
+                        "the variational lift (x, Dx/dz), a second-order enclosure, or by the "
+                        "C^1 Lohner set alone; default variational where the cycle crosses "
+                        "no window")
     g.add_argument("--region-outer", default=None, metavar="LO:HI[,LO:HI...]",
                    help="events path: a further box D of z (one LO:HI for "
                         "every coordinate, or one for all) whose tiles are chained into S "
@@ -92,7 +97,8 @@ def hybrid_problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[An
     from certify.region.chain import ChainPlan
     from certify.region.hybrid_map import HybridRegion
 
-    problem = HybridRegion.at_cycle(spec, result.full, args.region_backend or "compiled")
+    problem = HybridRegion.at_cycle(spec, result.full, args.region_backend or "compiled",
+                                    args.region_dp)
     k = len(problem.centre)
     outer = parse_outer(args.region_outer, k)
     drops = None
