@@ -78,7 +78,9 @@ def lift(loop: Any) -> Lift:
     funcs: list[tuple[str, str]] = []
 
     def add(key: str, expr: Any) -> None:
-        funcs.append((key, ca.Function(key.replace(":", "_"), [xt, p],
+        # the key names the function; a mode or guard name ("heel-strike", "swing leg")
+        # need not make a valid CasADi name, so the function itself is numbered
+        funcs.append((key, ca.Function(f"lift{len(funcs)}", [xt, p],
                                        [ca.densify(expr)]).serialize()))
 
     dp_at: dict[str, tuple[Tape, Tape]] = {}
