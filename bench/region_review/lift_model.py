@@ -33,7 +33,8 @@ NAMES = ("k1", "k2", "rho", "c", "y0", "w0", "delta", "e")
 
 def build(controller: str = "none", k1: float = 0.8, k2: float = 0.5, rho: float = 0.5,
           c: float = 0.3, y0: float = 0.1, w0: float = -0.2, delta: float = 0.02,
-          e: float = 0.01, hit: str = "hit", mode_c: str = "C") -> ModelSpec:
+          e: float = 0.01, hit: str = "hit", mode_c: str = "C",
+          late: bool = False) -> ModelSpec:
     x, u, p = ca.SX.sym("x", 3), ca.SX.sym("u", 1), ca.SX.sym("p", 8)
     s, y, w = x[0], x[1], x[2]
     pk1, pk2, prho, pc, py0, pw0, pdelta, pe = (p[i] for i in range(8))
@@ -73,6 +74,9 @@ def build(controller: str = "none", k1: float = 0.8, k2: float = 0.5, rho: float
         Guard("switch", "B", mode_c, g_switch, "switch"),
         Guard("wrap", mode_c, "A", g_wrap, "wrap", r_wrap),
     )
+    if late:  # in A2 a guard 1e-7 (1 + w^2) above 0 where near fires, rising after it
+        g_late = ca.Function("g_late", [x, p], [s - 0.2 - pdelta - pe * y + 1e-7 * (1 + w**2)])
+        guards += (Guard("late", "A2", "B", g_late, "late"),)
     values = (k1, k2, rho, c, y0, w0, delta, e)
     system = HybridSystem("lift_review", ("s", "y", "w"), ("u",), NAMES, modes=modes,
                           guards=guards, params=np.array(values))
@@ -95,3 +99,11 @@ def build_names(controller: str = "none") -> ModelSpec:
     """:func:`build` with a guard and a mode named as users name them, ``heel-strike`` and
     ``swing leg``: names that are no valid CasADi function names."""
     return build(controller, hit="heel-strike", mode_c="swing leg")
+
+
+def build_late(controller: str = "none") -> ModelSpec:
+    """:func:`build` with a guard ``late`` in A2, ``-g_near + 1e-7 (1 + w^2)``: 1e-7 above
+    zero where the identity event ``near`` enters A2 (then rising, so it never fires).
+    Plain evaluation on the entering set does not prove it ``>= 0``; its mean-value form
+    on ``g_near = 0`` does, and its exact restriction there is no constant."""
+    return build(controller, late=True)
