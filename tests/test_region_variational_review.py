@@ -114,6 +114,31 @@ def test_the_lift_holds_the_float_map_through_flow_changing_events(loop):
     assert chk.failed == 0 and chk.inside == chk.n
 
 
+def test_a_c0_tile_far_from_the_cycle_holds_the_float_images(loop):
+    """A chain's C^0 enclosure (``derivative=False``) of a tile 10 to 300 times the core's
+    side away: the image is the mean-value form with the lift's DP of the tile."""
+    model, _, var = loop
+    side = (0.02, 0.03)
+    res = enclose_hybrid_box(var, [ball_of(*side)] * 2, derivative=False)
+    stored = {"box": [side] * 2, "image": [dump_ball(v) for v in res.image],
+              "time": dump_ball(res.time)}
+    chk = sample_enclosures(model, var.centre, var.basis, stored, n=60)
+    assert chk.failed == 0 and chk.inside == chk.n  # measured worst excess -5e-5
+
+
+def test_a_parameterised_law_off_its_defaults():
+    """``with_params`` moves the law's gains and the reset's contraction: the lift is
+    built from the loop's own parameter doubles (multipliers 0.32 and 0.975)."""
+    model = load_model(f"{MODEL}:build").with_params({"k1": 2.0, "k2": -0.7, "rho": 0.8})
+    fp = analyse_model(model, check_fd=False, check_step=False, certify=False).full
+    var = HybridRegion.at_cycle(model, fp, "arb")
+    assert var.loop.params[:3] == (2.0, -0.7, 0.8) and var.dp_method == "variational"
+    a = enclose_hybrid_box(var, _box(1e-3))
+    b = enclose_hybrid_box(replace(var, dp_method="lohner"), _box(1e-3))
+    assert all(a.dp[i, j].overlaps(b.dp[i, j]) for i in range(2) for j in range(2))
+    assert _dp_margin(_float_map(model, var), a, 1e-3) > 0
+
+
 @pytest.mark.parametrize("half", [1e-3])
 def test_each_enclosure_the_lift_intersects_holds_the_float_dp(loop, monkeypatch, half):
     """The mean-value form ``DP_y(c) + J (DX d)`` and the direct ``DP_y(X)`` are met into
