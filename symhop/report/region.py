@@ -23,6 +23,10 @@ SECTION_LIMIT = 0.04
 EVENTS_RUNS: tuple[tuple[str, dict[str, float], float, int], ...] = (
     ("The default gait", {}, 1e-6, 1),
     ("`Kd_phi = 0.0065` (spectral radius 0.93)", {"Kd_phi": 0.0065}, 1e-6, 2))
+#: zoo models on the events path, DP through the variational lift: (model, half-width,
+#: boxes per side)
+ZOO_RUNS: tuple[tuple[str, float, int], ...] = (("van_der_pol", 1.0, 100),
+                                                ("compass_gait", 1e-3, 4))
 # docs/certified-gait.md: the largest r proven, and how
 LONG_RUN = ("6e-4 (2 x 2 tiles of half-width 3e-4 chained into the same core in 2 "
             "returns, 22 min wall at load ~10 on 2 cores; `symhop verify` 23 min)")
@@ -170,7 +174,7 @@ def build(out: Path, progress: Progress) -> Section:
         f"starts in S, simulated 8 periods (scipy, not part of the proof): largest "
         f"gap to the cycle (polar radius at equal angle) {far:.1e}.\n\n"
         + _hopper_text(hop, hop_ok, hop_why, samples, drop_samples) + "\n\n"
-        + _events_path(progress) +
+        + _events_path(progress) + "\n\n" + _zoo_events(progress) +
         f"\n\n![{png}]({png})\n\n"
         f"Sampled basin ({BASIN_N} x {BASIN_N} drops, simulation, not a proof): "
         f"{100 * basin.fraction_converged:.0f} % of `[-1, 1]^2` converge.")
@@ -260,6 +264,39 @@ def _events_path(progress: Progress) -> str:
             "--certify-region --region-path events`): `S = y* + L [-r, r]^5` with `L` the "
             "float Jacobian's real Jordan basis; the four lift-offs cross in one window "
             "with their cascades. " + ". ".join(lines) + ".")
+
+
+def _zoo_events(progress: Progress) -> str:
+    """Zoo cores on the generic path, ``DP`` through the variational lift."""
+    from certify.orbit.model import analyse_model
+    from certify.region import certify_region, verify_region
+    from certify.region.hybrid_map import HybridRegion
+    from certify.region.hybrid_sampling import sample_boxes
+
+    from ..models import load_model
+
+    lines = []
+    for name, half, boxes in ZOO_RUNS:
+        progress(f"  {name} on the events path (variational lift, compiled interval steps)")
+        spec = load_model(name)
+        fp = analyse_model(spec, check_fd=False, check_step=False, certify=False).full
+        problem = HybridRegion.at_cycle(spec, fp)
+        k = len(problem.centre)
+        res = certify_region(problem, [-half] * k, [half] * k, [boxes] * k, np.eye(k),
+                             workers=2, progress=False)
+        ok, _ = verify_region(res.as_dict(), workers=2, progress=False)
+        smp = (sample_boxes(spec, problem, res.boxes, 1000) if res.certified
+               else {"inside": 0, "samples": 0})
+        lines.append(
+            f"`{name}`: `+-{half:g}` in `z` ({boxes ** k} boxes, DP by "
+            f"{problem.dp_method}), {'CERTIFIED' if res.certified else 'NOT certified'} "
+            f"({res.reason}), `|T {res.bounded} T^-1|_inf <= {res.contraction:.4g}`, "
+            f"{res.seconds:.0f} s on 2 workers; `symhop verify`: "
+            f"{'verified' if ok else 'REJECTED'}; float return maps (not part of the "
+            f"proof): {smp['inside']} of {smp['samples']} inside every stated enclosure")
+    return ("**Zoo cycles on the events path** (`symhop orbit --model NAME "
+            "--certify-region --region-half R --region-boxes N`), `DP` enclosed through the "
+            "model's variational lift (`docs/region-events.md`). " + ". ".join(lines) + ".")
 
 
 def _hopper_text(hop, hop_ok: bool, hop_why: str, samples, drops) -> str:
