@@ -316,8 +316,10 @@ def _print(args: argparse.Namespace, problem: Any, res: Any, samples: Any,
               f"({', '.join(f'{v:.10g}' for v in problem.centre)}), L the real Jordan "
               "basis of the float Jacobian (in the certificate)")
     if res.contraction == res.contraction:
+        how = {"variational": "; DP through the variational lift",
+               "lohner": "; DP by the C^1 Lohner set"}.get(getattr(problem, "dp_method", ""), "")
         print(f"  norm of {res.bounded} on S <= {res.contraction:.4g} (|T x|_inf, T from the "
-              "float Jacobian; the bound itself is rigorous)")
+              f"float Jacobian; the bound itself is rigorous{how})")
     drops = res.drops
     if drops is not None and getattr(problem, "kind", "") == "hybrid":
         word = "PROVEN" if res.drops_ok else "NOT proven"
