@@ -106,6 +106,7 @@ def test_the_arb_backend_certifies_the_same_box_and_its_file_names_no_interval_c
     assert main(["verify", str(cert)]) == 0
 
 
+@pytest.mark.slow  # 45 s; the report's region page runs, samples and verifies the same core
 def test_the_hopper_on_the_events_path_crosses_its_lift_offs_with_their_cascades(tmp_path):
     """Each leg's lift-off guard carries its mode's law, so where one leg lifts off the
     others' guards may jump below zero (a cascade); the window encloses those saltations

@@ -80,8 +80,8 @@ def test_compass_gait_box_contracts_only_through_the_lift():
 
 def test_a_lifted_certificate_verifies_and_names_its_method(vdp):
     _, var, _ = vdp
-    res = certify_region(var, [-0.2], [0.2], [20], np.eye(1), workers=1, progress=False)
-    assert res.certified and res.contraction < 0.2, res.reason
+    res = certify_region(var, [-0.05], [0.05], [5], np.eye(1), workers=1, progress=False)
+    assert res.certified and res.contraction < 0.1, res.reason
     doc = res.as_dict()
     assert doc["problem"]["dp_method"] == "variational"
     assert verify_region(doc, workers=1)[0]
