@@ -234,32 +234,13 @@ def _hopper(out: Path, progress: Progress) -> tuple:
 def _events_path(progress: Progress) -> str:
     """The hopper on the generic path: S a parallelepiped ``y* + L [-r, r]^5`` of the
     float Jacobian's real Jordan basis ``L``, every event a section or a window."""
-    from certify.orbit.model import analyse_model
-    from certify.region import certify_region, verify_region
-    from certify.region.hybrid_map import HybridRegion
-    from certify.region.hybrid_sampling import sample_boxes
-
     from ..models import load_model
 
     lines = []
     for label, law, half, boxes in EVENTS_RUNS:
         progress(f"  hopper on the events path, {law or 'default gait'} (compiled interval steps)")
         spec = load_model("hopper", {"controller": "symhop"}, overrides=law)
-        fp = analyse_model(spec, check_fd=False, check_step=False, certify=False,
-                           subsystems=False).full
-        problem = HybridRegion.at_cycle(spec, fp)
-        res = certify_region(problem, [-half] * 5, [half] * 5, [boxes] * 5, np.eye(5),
-                             workers=2, progress=False)
-        ok, _ = verify_region(res.as_dict(), workers=2, progress=False)
-        smp = (sample_boxes(spec, problem, res.boxes, 1000) if res.certified
-               else {"inside": 0, "samples": 0})
-        inside, total = smp["inside"], smp["samples"]
-        lines.append(
-            f"{label}: `+-{half:g}` in `z` ({boxes ** 5} box{'es' if boxes > 1 else ''}), "
-            f"{'CERTIFIED' if res.certified else 'NOT certified'} ({res.reason}), "
-            f"`|T {res.bounded} T^-1|_inf <= {res.contraction:.4g}`, {res.seconds:.0f} s; "
-            f"`symhop verify`: {'verified' if ok else 'REJECTED'}; float return maps "
-            f"(not part of the proof): {inside} of {total} inside every stated enclosure")
+        lines.append(f"{label}: " + _core_line(spec, half, boxes))
     return ("**Hopper on the events path** (`symhop orbit --controller symhop "
             "--certify-region --region-path events`): `S = y* + L [-r, r]^5` with `L` the "
             "float Jacobian's real Jordan basis; the four lift-offs cross in one window "
@@ -268,35 +249,41 @@ def _events_path(progress: Progress) -> str:
 
 def _zoo_events(progress: Progress) -> str:
     """Zoo cores on the generic path, ``DP`` through the variational lift."""
-    from certify.orbit.model import analyse_model
-    from certify.region import certify_region, verify_region
-    from certify.region.hybrid_map import HybridRegion
-    from certify.region.hybrid_sampling import sample_boxes
-
     from ..models import load_model
 
     lines = []
     for name, half, boxes in ZOO_RUNS:
         progress(f"  {name} on the events path (variational lift, compiled interval steps)")
-        spec = load_model(name)
-        fp = analyse_model(spec, check_fd=False, check_step=False, certify=False).full
-        problem = HybridRegion.at_cycle(spec, fp)
-        k = len(problem.centre)
-        res = certify_region(problem, [-half] * k, [half] * k, [boxes] * k, np.eye(k),
-                             workers=2, progress=False)
-        ok, _ = verify_region(res.as_dict(), workers=2, progress=False)
-        smp = (sample_boxes(spec, problem, res.boxes, 1000) if res.certified
-               else {"inside": 0, "samples": 0})
-        lines.append(
-            f"`{name}`: `+-{half:g}` in `z` ({boxes ** k} boxes, DP by "
-            f"{problem.dp_method}), {'CERTIFIED' if res.certified else 'NOT certified'} "
-            f"({res.reason}), `|T {res.bounded} T^-1|_inf <= {res.contraction:.4g}`, "
-            f"{res.seconds:.0f} s on 2 workers; `symhop verify`: "
-            f"{'verified' if ok else 'REJECTED'}; float return maps (not part of the "
-            f"proof): {smp['inside']} of {smp['samples']} inside every stated enclosure")
+        lines.append(f"`{name}`: " + _core_line(load_model(name), half, boxes))
     return ("**Zoo cycles on the events path** (`symhop orbit --model NAME "
             "--certify-region --region-half R --region-boxes N`), `DP` enclosed through the "
             "model's variational lift (`docs/region-events.md`). " + ". ".join(lines) + ".")
+
+
+def _core_line(spec, half: float, boxes: int) -> str:
+    """Certify, verify and sample the events-path core ``|z|_inf <= half`` of ``spec``
+    (``boxes`` per side) on 2 workers: one sentence of results."""
+    from certify.orbit.model import analyse_model
+    from certify.region import certify_region, verify_region
+    from certify.region.hybrid_map import HybridRegion
+    from certify.region.hybrid_sampling import sample_boxes
+
+    fp = analyse_model(spec, check_fd=False, check_step=False, certify=False,
+                       subsystems=False).full
+    problem = HybridRegion.at_cycle(spec, fp)
+    k = len(problem.centre)
+    res = certify_region(problem, [-half] * k, [half] * k, [boxes] * k, np.eye(k),
+                         workers=2, progress=False)
+    ok, _ = verify_region(res.as_dict(), workers=2, progress=False)
+    smp = (sample_boxes(spec, problem, res.boxes, 1000) if res.certified
+           else {"inside": 0, "samples": 0})
+    return (f"`+-{half:g}` in `z` ({boxes ** k} box{'es' if boxes ** k > 1 else ''}, DP by "
+            f"{'the variational lift' if problem.dp_method == 'variational' else 'C^1 Lohner'}"
+            f"), {'CERTIFIED' if res.certified else 'NOT certified'} ({res.reason}), "
+            f"`|T {res.bounded} T^-1|_inf <= {res.contraction:.4g}`, {res.seconds:.0f} s on 2 "
+            f"workers; `symhop verify`: {'verified' if ok else 'REJECTED'}; float return maps "
+            f"(not part of the proof): {smp['inside']} of {smp['samples']} inside every "
+            "stated enclosure")
 
 
 def _hopper_text(hop, hop_ok: bool, hop_why: str, samples, drops) -> str:
