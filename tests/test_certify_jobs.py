@@ -31,7 +31,10 @@ PRELUDE = textwrap.dedent("""\
     def children():
         out = set()
         for task in Path("/proc/self/task").glob("*"):
-            out |= {int(c) for c in (task / "children").read_text().split()}
+            try:  # a thread that ends between the listing and the read takes its folder
+                out |= {int(c) for c in (task / "children").read_text().split()}
+            except FileNotFoundError:
+                pass
         return out
 
     def clean():

@@ -69,11 +69,11 @@ def test_lifted_rimless_wheel_multiplier_is_the_closed_form():
 
 def test_compass_gait_box_contracts_only_through_the_lift():
     """On a box of half-width 1.25e-4 the C^1 enclosure's norm bound is 1.9; the lift's is
-    0.78 (the float DP's norm there is about 0.75)."""
+    0.754 (the float DP's norm there is 0.747)."""
     model, var, loh = _problems("compass_gait")
     box = [ball_of(-1.25e-4, 1.25e-4)] * 3
     a, b = enclose_hybrid_box(var, box), enclose_hybrid_box(loh, box)
-    assert norm_bound(b.dp, np.eye(3)) > 1 > 0.8 > norm_bound(a.dp, np.eye(3))
+    assert norm_bound(b.dp, np.eye(3)) > 1 > 0.76 > norm_bound(a.dp, np.eye(3))
     chk = sample_enclosures(model, var.centre, var.basis, _stored(1.25e-4, 3, a), n=200)
     assert chk.failed == 0 and chk.inside == chk.n == 200
 
@@ -92,3 +92,16 @@ def test_a_lifted_certificate_verifies_and_names_its_method(vdp):
     doc["problem"]["dp_method"] = "taylor"
     ok, why = verify_region(doc, workers=1)
     assert not ok and "dp_method" in why, why
+
+
+def test_the_lift_asked_of_a_cycle_with_a_window_is_refused_with_the_way_out():
+    """The bag model's cycle crosses two events together: the lift (whose every event
+    jumps V) cannot, and at_cycle says which option can."""
+    from pathlib import Path
+
+    model = load_model(f"{Path(__file__).parents[1]}/bench/region_review/bag_model.py"
+                       ":build_twin")
+    fp = analyse_model(model, check_fd=False, check_step=False, certify=False).full
+    assert HybridRegion.at_cycle(model, fp, "arb").dp_method == "lohner"
+    with pytest.raises(ValueError, match="a window.*use --region-dp lohner"):
+        HybridRegion.at_cycle(model, fp, "arb", "variational")

@@ -189,11 +189,10 @@ def test_user_style_mode_and_guard_names_do_not_break_the_lift(loop):
     assert _stored(1e-4, a) == _stored(1e-4, b)
 
 
-@pytest.mark.xfail(strict=True, reason="the lift's identity events carry the jump of V as "
-                   "a reset, so events.check_entry proves the entered guards by the exact "
-                   "route only (moved is not None): a guard 1e-7 above zero at entry, "
-                   "proven by its mean-value form on the C^1 path, is refused by the lift")
 def test_the_lift_proves_entry_where_the_c1_path_does():
+    """The lift's identity events carry the jump of V as a reset that no guard reads, so
+    the entered guards take every route of the C^1 path: a guard 1e-7 above zero at
+    entry is proven by its mean-value form on both."""
     model, fp = _model("build_late")
     var = HybridRegion.at_cycle(model, fp, "arb")
     enclose_hybrid_box(replace(var, dp_method="lohner"), _box(1e-4))  # proven
@@ -241,7 +240,7 @@ def test_a_removed_method_is_not_read_as_the_lift(certificates):
     doc = copy.deepcopy(certificates["variational"])
     del doc["problem"]["dp_method"]
     ok, why = _verify(doc)
-    assert not ok and "not its parsed form" in why, why
+    assert not ok and "dp_method must be a string" in why, why
 
 
 def test_a_lohner_file_read_as_the_lift_holds_its_claim(certificates):

@@ -71,6 +71,10 @@ class EventTapes:
     is_section: bool = False
     label: str = ""  # the event's label (symhop.hybrid.Guard.event); guards of several
     # modes share it (``liftoff:l1``)
+    #: the reset changes no state that a guard, a domain or the section reads (the
+    #: variational lift's jump of ``V`` at an event without a reset): for the guards
+    #: the event is then one without a reset
+    reset_unseen: bool = False
 
 
 class ClusterNeeded(CrossingError):
@@ -261,7 +265,7 @@ def check_entry(tp: Any, source: str, ev: EventTapes, box: Sequence[Any]) -> Non
     (a cascade this passage does not follow).  The routes: :mod:`.entry`."""
     from .entry import enters_nonnegative
 
-    moved = ev.reset.tape.function if ev.reset is not None else None
+    moved = None if ev.reset is None or ev.reset_unseen else ev.reset.tape.function
     for e in tp.modes[ev.target].events:
         if e.is_section:
             continue

@@ -47,6 +47,9 @@ __all__ = ["DEFAULT_SETTINGS", "HybridLoop", "HybridRegion", "SystemTapes",
 #: the enclosure settings of a problem unless given others
 DEFAULT_SETTINGS = Settings(order=12, h0=0.05, tol=1e-14)
 MAX_EVENTS = 1000  # events of one passage a certificate may ask for
+#: the largest model the variational lift is the default for: the lift has n^2 states,
+#: and its passage costs 5 times the model's at n = 3, 36 to 50 times at n = 7
+LIFT_MAX_STATES = 6
 
 
 @dataclass(frozen=True)
@@ -112,13 +115,20 @@ class HybridRegion:
         """:meth:`of` around the float fixed point ``fixed_point`` (its ``y`` and
         ``jacobian``) in the real Jordan basis of its Jacobian, with the default settings
         and the Taylor steps' ``backend``.  ``dp_method`` ``None``: the variational lift
-        where the cycle crosses no window, else the C^1 Lohner set."""
+        where the cycle crosses no window and the model has at most
+        :data:`LIFT_MAX_STATES` states, else the C^1 Lohner set; ``ValueError`` for the
+        lift at a cycle with a window."""
         chart = region_chart(np.asarray(fixed_point.jacobian, dtype=float))
         settings = replace(DEFAULT_SETTINGS, backend=backend)
         out = cls.of(model, fixed_point.y, chart, settings=settings)
+        window = next((e for e in out.events if e.startswith("window:")), None)
         if dp_method is None:
-            window = any(e.startswith("window:") for e in out.events)
-            dp_method = "lohner" if window else "variational"
+            small = len(out.loop.state_names) <= LIFT_MAX_STATES
+            dp_method = "variational" if window is None and small else "lohner"
+        elif dp_method == "variational" and window is not None:
+            raise ValueError(f"--region-dp variational: the cycle crosses the events "
+                             f"{window[7:]} together (a window), which the variational lift "
+                             "cannot; use --region-dp lohner")
         return replace(out, dp_method=dp_method)
 
     @classmethod
@@ -127,7 +137,7 @@ class HybridRegion:
         (shapes and ranges checked; the caller compares the digest)."""
         k = model.system.nx - 1
         centre, basis, me = d.get("centre"), d.get("basis"), d.get("max_events")
-        events, dpm = d.get("events"), d.get("dp_method", "lohner")
+        events, dpm = d.get("events"), d.get("dp_method")
         if not isinstance(dpm, str):
             raise ValueError("problem.dp_method must be a string")
         if not (isinstance(events, list) and 2 <= len(events) <= MAX_EVENTS + 2

@@ -54,6 +54,7 @@ def system_tapes(loop: Any, backend: str = "arb") -> SystemTapes:
     sigma = sign * (x[j] - value)
     modes: dict[str, ModeTapes] = {}
     domains = []
+    read = _read_states(loop, x, p, sigma)
     for m, ndom in zip(loop.modes, loop.domains):
         f = loop.function(f"flow:{m}")(x, p)
         tag = _c_name(m)
@@ -64,12 +65,15 @@ def system_tapes(loop: Any, backend: str = "arb") -> SystemTapes:
             gtag = f"{tag}_{_c_name(name)}"
             sg = section(gtag, x, p, loop.function(f"guard:{name}")(x, p), f)
             reset = dreset = None
+            unseen = False
             if any(k == f"reset:{name}" for k, _ in loop.functions):
                 r = ca.densify(loop.function(f"reset:{name}")(x, p))
                 reset = Tape(ca.Function(f"{gtag}_R", [x, p], [r]))
                 dreset = Tape(ca.Function(f"{gtag}_DR", [x, p],
                                           [ca.vec(ca.densify(ca.jacobian(r, x)))]))
-            events.append(EventTapes(name, sg, target, reset, dreset, label=label))
+                unseen = all(ca.is_equal(r[i], x[i]) for i in read)
+            events.append(EventTapes(name, sg, target, reset, dreset, label=label,
+                                     reset_unseen=unseen))
         if sec_modes is None or m in sec_modes:
             events.append(EventTapes(SECTION_EVENT, section(f"{tag}_section", x, p, sigma, f),
                                      "", is_section=True, label=SECTION_EVENT))
@@ -84,6 +88,15 @@ def system_tapes(loop: Any, backend: str = "arb") -> SystemTapes:
         modes = {k: replace(mt, field=fc) for (k, mt), fc in zip(modes.items(), fields)}
     return SystemTapes(modes, tuple(domains), j, float(value),
                        tuple(arb(float(v)) for v in loop.params))
+
+
+def _read_states(loop: Any, x: ca.SX, p: ca.SX, sigma: ca.SX) -> list[int]:
+    """The states that some guard, domain or the section of ``loop`` depends on."""
+    exprs = [sigma] + [loop.function(f"guard:{g[0]}")(x, p) for g in loop.guards] + [
+        loop.function(f"domain:{m}:{i}")(x, p)
+        for m, nd in zip(loop.modes, loop.domains) for i in range(nd)]
+    return [i for i in range(x.numel())
+            if any(ca.depends_on(e, x[i]) for e in exprs)]
 
 
 def _c_name(name: str) -> str:

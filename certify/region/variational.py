@@ -152,7 +152,7 @@ def enclose_variational(spec: Any, box: Sequence[Any]) -> tuple[BoxImage, tuple[
     direct = dpt(list(c.image), tp.params)[0]
     centre = dpt(list(c.center_image), tp.params)[0]
     slope = _column_major(ddpt(list(c.image), tp.params)[0], k * k, big)
-    moved = mat_vec(slope, mat_vec(c.dp, ldev))
+    moved = mat_vec(slope * c.dp, ldev)  # the product first: its cancellations kept
     dpy_flat = [_meet(a + b, d) for a, b, d in zip(centre, moved, direct)]
     dpy = _column_major(dpy_flat, k, k)
     linv = lm.inv()

@@ -38,7 +38,7 @@ def add_hybrid_options(g: Any, positive: Any) -> None:
                    help="events path: how DP of a box is enclosed: through the return map of "
                         "the variational lift (x, Dx/dz), a second-order enclosure, or by the "
                         "C^1 Lohner set alone; default variational where the cycle crosses "
-                        "no window")
+                        "no window and the model has at most 6 states")
     g.add_argument("--region-outer", default=None, metavar="LO:HI[,LO:HI...]",
                    help="events path: a further box D of z (one LO:HI for "
                         "every coordinate, or one for all) whose tiles are chained into S "

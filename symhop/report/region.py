@@ -26,7 +26,7 @@ EVENTS_RUNS: tuple[tuple[str, dict[str, float], float, int], ...] = (
 #: zoo models on the events path, DP through the variational lift: (model, half-width,
 #: boxes per side)
 ZOO_RUNS: tuple[tuple[str, float, int], ...] = (("van_der_pol", 1.0, 100),
-                                                ("compass_gait", 1e-3, 4))
+                                                ("compass_gait", 2e-3, 4))
 # docs/certified-gait.md: the largest r proven, and how
 LONG_RUN = ("6e-4 (2 x 2 tiles of half-width 3e-4 chained into the same core in 2 "
             "returns, 22 min wall at load ~10 on 2 cores; `symhop verify` 23 min)")
