@@ -3,8 +3,8 @@
 The C^1 Lohner set of :mod:`.flow` encloses the Jacobian ``V = D phi`` of the flow over
 the whole set in one interval matrix.  Its width grows linearly with the set, with a
 constant that the wrapping of the variational equation and the crossing-time windows
-multiply: on the compass gait it is 0.53 per entry on a box of half-width ``1.25e-4``,
-where the float ``DP`` varies by about 0.002.
+multiply: on the compass gait its radius is 0.53 per entry on a box of half-width
+``1.25e-4``, where the float ``DP``'s entries vary by at most +-0.0016.
 
 The *variational lift* of a hybrid loop is the hybrid loop whose state is ``(x, V)``,
 ``V`` the ``n x k`` derivative of the state with respect to the chart coordinates ``z``:
@@ -23,8 +23,7 @@ The lift is carried through its events by the same C^1 Lohner machinery as any m
 Its Lohner set holds ``V`` as ``V(c) + W d`` with ``W`` enclosing the second
 derivative over the set, which is a C^2 Lohner set for the loop.  ``DP`` is then the
 mean-value form of ``DP_y`` in that set, intersected with the direct enclosure.  On
-the compass gait that encloses ``DP`` 0.0155 wide instead of 0.53
-(``bench/bench_region_variational.py``).
+that box of the compass gait its radius is 0.0038 (``bench/bench_region_variational.py``).
 
 The lift is built from the loop's CasADi serialisations alone, so a certificate names
 it by the loop's digest and ``dp_method``.  A lifted event always has a reset (the jump
