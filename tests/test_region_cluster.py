@@ -66,6 +66,7 @@ def test_events_with_a_reset_are_not_crossed_together():
         cube(tp, mode, frozenset({label}))
 
 
+@pytest.mark.slow  # bench/bench_region_far.py proves and samples tiles at (0.3, 0.3)
 def test_a_far_drop_tile_returns_through_eight_sections(hopper):
     """The drop (0.3, 0.3) rad +-1e-6 from 3.5 m: the four touchdowns come one by one,
     and on a set this small the lift-offs, a microsecond apart, are ordered too: every

@@ -88,8 +88,7 @@ def test_the_contact_window_refuses_a_landing_it_cannot_prove(monkeypatch):
 
     monkeypatch.setattr(entry, "positive_on_level", lambda *a, **k: False)
     monkeypatch.setattr(entry, "exact_where_fired", lambda *a, **k: False)
-    problem = ContactRegion.of(load_model("hopper", {"controller": "symhop"}),
-                               backend="compiled")
+    problem = ContactRegion.of(load_model("hopper", {"controller": "symhop"}))  # arb
     tilt = ball_of(-1e-7, 1e-7)
     box = [ball_of(3.5, 3.5), tilt, tilt, ball_of(0, 0), ball_of(0, 0)]
     with pytest.raises(CrossingError, match="not proven compressed where it touches down"):
