@@ -34,10 +34,9 @@ import numpy as np
 
 from .crossing import CrossingError
 from .events import lohner_start
-from .flow import mat_vec
 from .jordan import region_chart
 from .loop import HybridLoop, hybrid_loop
-from .passage import passage, start_set
+from .passage import chart_image, passage, start_set
 from .spec import BoxImage, Settings
 from .system_tapes import SECTION_EVENT, SystemTapes, start_mode, system_tapes
 
@@ -127,7 +126,7 @@ class HybridRegion:
             dp_method = "variational" if window is None and small else "lohner"
         elif dp_method == "variational" and window is not None:
             raise ValueError(f"--region-dp variational: the cycle crosses the events "
-                             f"{window[7:]} together (a window), which the variational lift "
+                             f"{window.removeprefix('window:')} together (a window), which the variational lift "
                              "cannot; use --region-dp lohner")
         return replace(out, dp_method=dp_method)
 
@@ -249,17 +248,5 @@ def _enclose_one(spec: HybridRegion, box: Sequence[Any]) -> tuple[BoxImage, tupl
     mode = start_mode(tp, enc.box)
     c, total, seq = passage(tp, enc, mode, spec.settings, spec.max_events)
     keep = [i for i in range(k + 1) if i != j]
-    linv = lm.inv()
-    dpx = arb_mat([[c.dp[i, col] for col in range(k)] for i in keep])
-    dpz = linv * dpx
-    yc = [c.center_image[i] - ystar[r] for r, i in enumerate(keep)]
-    yi = [c.image[i] - ystar[r] for r, i in enumerate(keep)]
-    zc = mat_vec(linv, yc)
-    mv = [a + b for a, b in zip(zc, mat_vec(dpz, dev[:k]))]
-    direct = mat_vec(linv, yi)
-    image = tuple(a.intersection(b) if a.overlaps(b) else _fail() for a, b in zip(mv, direct))
-    return BoxImage(image, dpz, total), (mode, *seq)
-
-
-def _fail() -> Any:
-    raise CrossingError("disjoint enclosures of P(box): arithmetic error")
+    dpz = lm.inv() * arb_mat([[c.dp[i, col] for col in range(k)] for i in keep])
+    return BoxImage(chart_image(c, dpz, dev, lm, ystar, j), dpz, total), (mode, *seq)

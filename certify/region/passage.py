@@ -2,7 +2,8 @@
 
 :func:`start_set` lifts a box of the chart coordinates ``z`` to the section
 (``x_j = value`` exactly); :func:`passage` carries it event by event (:mod:`.events`,
-windows by :mod:`.cluster`) until the section fires.
+windows by :mod:`.cluster`) until the section fires; :func:`chart_image` reads the
+crossing back in ``z``.
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from .flow import mat_vec
 from .spec import Settings
 from .system_tapes import SystemTapes
 
-__all__ = ["passage", "start_set"]
+__all__ = ["chart_image", "passage", "start_set"]
 
 
 def passage(tp: SystemTapes, enc: Any, mode: str, s: Settings, max_events: int
@@ -68,3 +69,21 @@ def start_set(centre: Sequence[float], basis: Sequence[Sequence[float]], tp: Sys
             v0[i, c] = lm[r, c]
     v0[j, k] = arb(1)
     return xc, v0, dev + [arb(0)], lm, ystar
+
+
+def chart_image(c: Crossing, dpz: Any, dev: Sequence[Any], lm: Any, ystar: Sequence[Any],
+                j: int) -> tuple[Any, ...]:
+    """``P(box)`` in ``z`` from the crossing ``c`` at the section ``x_j = value`` (the
+    chart: its first ``len(ystar) + 1`` states but ``x_j``): the mean-value form
+    ``P(c) + DP dz``, ``dpz`` enclosing ``DP`` in ``z`` over the box and ``dev`` the
+    box's deviation, intersected with the direct enclosure."""
+    rows = [i for i in range(len(ystar) + 1) if i != j]
+    linv = lm.inv()
+    zc = mat_vec(linv, [c.center_image[i] - ystar[r] for r, i in enumerate(rows)])
+    mv = [a + b for a, b in zip(zc, mat_vec(dpz, dev[:len(ystar)]))]
+    direct = mat_vec(linv, [c.image[i] - ystar[r] for r, i in enumerate(rows)])
+    return tuple(a.intersection(b) if a.overlaps(b) else _disjoint() for a, b in zip(mv, direct))
+
+
+def _disjoint() -> Any:
+    raise CrossingError("disjoint enclosures of P(box): arithmetic error")

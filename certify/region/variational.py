@@ -119,7 +119,7 @@ def enclose_variational(spec: Any, box: Sequence[Any]) -> tuple[BoxImage, tuple[
     from flint import arb, arb_mat
 
     from .events import lohner_start
-    from .passage import passage, start_set
+    from .passage import chart_image, passage, start_set
     from .system_tapes import start_mode, system_tapes
 
     lf = lift(spec.loop)
@@ -129,13 +129,8 @@ def enclose_variational(spec: Any, box: Sequence[Any]) -> tuple[BoxImage, tuple[
     if len(box) != k:
         raise ValueError(f"a box of {k} coordinates, got {len(box)}")
     xc, v0, dev, lm, ystar = start_set(spec.centre, spec.basis, tp, box)
-    j = tp.state
-    rows = [i for i in range(n) if i != j]
-    # V(0) = dx/dz = E L: the basis' exact doubles in the chart's rows
-    vstart = [arb(0)] * (n * k)
-    for col in range(k):
-        for r, i in enumerate(rows):
-            vstart[col * n + i] = lm[r, col]
+    # V(0) = dx/dz = E L: the first k columns of the set's Jacobian, column-major
+    vstart = [v0[i, col] for col in range(k) for i in range(n)]
     jac = arb_mat(big, big)
     for a in range(n):
         for b in range(n):
@@ -154,13 +149,8 @@ def enclose_variational(spec: Any, box: Sequence[Any]) -> tuple[BoxImage, tuple[
     moved = mat_vec(slope * c.dp, ldev)  # the product first: its cancellations kept
     dpy_flat = [_meet(a + b, d) for a, b, d in zip(centre, moved, direct)]
     dpy = _column_major(dpy_flat, k, k)
-    linv = lm.inv()
-    dpz = linv * dpy
-    zc = mat_vec(linv, [c.center_image[i] - ystar[r] for r, i in enumerate(rows)])
-    mv = [a + b for a, b in zip(zc, mat_vec(dpz, dev[:k]))]
-    direct_z = mat_vec(linv, [c.image[i] - ystar[r] for r, i in enumerate(rows)])
-    image = tuple(_meet(a, b) for a, b in zip(mv, direct_z))
-    return BoxImage(image, dpz, total), (mode, *seq)
+    dpz = lm.inv() * dpy
+    return BoxImage(chart_image(c, dpz, dev, lm, ystar, tp.state), dpz, total), (mode, *seq)
 
 
 def _column_major(flat: Sequence[Any], nrows: int, ncols: int) -> Any:
