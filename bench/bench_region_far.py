@@ -117,12 +117,9 @@ def _bisect(prob: Any, lo: float, hi: float, trials: int) -> tuple[Trial | None,
 
 
 def _stored(w: float, res: Any) -> dict[str, Any]:
-    from certify.region.intervals import dump_ball
+    from certify.region.certificate import box_record
 
-    k = 5
-    return {"box": _box(w), "image": [dump_ball(v) for v in res.image],
-            "time": dump_ball(res.time),
-            "dp": [[dump_ball(res.dp[i, j]) for j in range(k)] for i in range(k)]}
+    return box_record(_box(w), res)
 
 
 def _interp(s: float, rings: Sequence[float], vals: Sequence[float]) -> float:

@@ -3,8 +3,8 @@
 For each model and half-width ``r`` it encloses the return map over the box
 ``|z|_inf <= r`` around the float cycle (``z`` the events path's Jordan coordinates)
 both ways, and prints the widest radius of an entry of the ``DP`` enclosure, the
-rigorous bound on ``|DP|_inf`` that the contraction claim uses, and the CPU time of one
-passage.  The float column is the best any enclosure could do: the largest norm and
+rigorous bound on ``|DP|_inf`` that the contraction claim uses, and the CPU and wall
+time of one passage.  The float column is the best any enclosure could do: the largest norm and
 half the widest spread of one entry of the float ``DP`` at 40 random points of the box
 (a measurement, not a proof).  A ``-`` marks a box that one passage could not take
 whole (a certificate splits it).
@@ -48,20 +48,22 @@ def float_dp(spec, fp, problem, r: float, n: int = 40) -> tuple[float, float]:
 
 def one(problem, r: float) -> str:
     k = len(problem.centre)
-    t = time.process_time()
+    t, w = time.process_time(), time.perf_counter()
     try:
         res = enclose_hybrid_box(problem, [arb(0, r)] * k, split=0)
     except CrossingError:
-        return f"{'-':>9} {'-':>8} {'-':>7}"
+        return f"{'-':>9} {'-':>8} {'-':>13}"
+    cpu, wall = time.process_time() - t, time.perf_counter() - w
     rad = max(float(res.dp[a, b].rad()) for a in range(k) for b in range(k))
     bound = float(norm_bound(res.dp, np.eye(k)).upper())
-    return f"{rad:9.3g} {bound:8.4f} {time.process_time() - t:6.2f}s"
+    return f"{rad:9.3g} {bound:8.4f} {cpu:5.2f}/{wall:5.2f}s"
 
 
 def main(names: list[str]) -> None:
-    print(f"load {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs; CPU time per passage")
+    print(f"load {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs; CPU/wall time per passage")
     print(f"{'model':14s} {'r':>8} | {'float |DP|':>10} {'spread':>8} | "
-          f"{'Lohner rad':>9} {'bound':>8} {'CPU':>7} | {'lift rad':>9} {'bound':>8} {'CPU':>7}")
+          f"{'Lohner rad':>9} {'bound':>8} {'CPU/wall':>13} | {'lift rad':>9} {'bound':>8} "
+          f"{'CPU/wall':>13}")
     for name in names:
         spec = load_model(name)
         fp = analyse_model(spec, check_fd=False, check_step=False, certify=False).full

@@ -17,6 +17,7 @@ flint = pytest.importorskip("flint")
 
 from certify.orbit.model import analyse_model  # noqa: E402
 from certify.region import certify_region  # noqa: E402
+from certify.region.certificate import box_record  # noqa: E402
 from certify.region.crossing import CrossingError  # noqa: E402
 from certify.region.hybrid_map import (  # noqa: E402
     HybridRegion,
@@ -24,7 +25,7 @@ from certify.region.hybrid_map import (  # noqa: E402
     region_chart,
 )
 from certify.region.hybrid_sampling import sample_enclosures  # noqa: E402
-from certify.region.intervals import ball_of, dump_ball  # noqa: E402
+from certify.region.intervals import ball_of  # noqa: E402
 from symhop.models import load_model  # noqa: E402
 from symhop.models.rimless_wheel import closed_form  # noqa: E402
 
@@ -35,13 +36,6 @@ def _problem(name: str, basis: np.ndarray | None = None, **overrides: float):
     assert fp.converged
     b = region_chart(fp.jacobian) if basis is None else basis
     return model, fp, HybridRegion.of(model, fp.y, b)
-
-
-def _stored(box, res) -> dict:
-    k = len(box)
-    return {"box": box, "image": [dump_ball(v) for v in res.image],
-            "time": dump_ball(res.time),
-            "dp": [[dump_ball(res.dp[i, j]) for j in range(k)] for i in range(k)]}
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +78,7 @@ def test_compass_gait_core_certified_in_the_jordan_norm():
     # the float DP's spectral radius is 0.58; its real Jordan block has norm 0.74
     assert q < 1
     assert all(abs(v) < 1e-6 for v in res.image)
-    chk = sample_enclosures(model, spec.centre, spec.basis, _stored(box, res), n=300)
+    chk = sample_enclosures(model, spec.centre, spec.basis, box_record(box, res), n=300)
     assert chk.failed == 0 and chk.inside == chk.n
 
 
@@ -187,5 +181,5 @@ def test_compiled_and_arb_backends_enclose_the_same_compass_gait_map():
     assert a.time.overlaps(c.time)
     k = len(box)
     chk = sample_enclosures(model, spec.centre, spec.basis,
-                            _stored([(-1e-6, 1e-6)] * k, c), n=100)
+                            box_record([(-1e-6, 1e-6)] * k, c), n=100)
     assert chk.failed == 0 and chk.n == chk.inside == 100

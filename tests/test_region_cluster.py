@@ -16,6 +16,7 @@ import pytest
 
 flint = pytest.importorskip("flint")
 
+from certify.region.certificate import box_record  # noqa: E402
 from certify.region.cluster import cube  # noqa: E402
 from certify.region.crossing import CrossingError  # noqa: E402
 from certify.region.hybrid_map import (  # noqa: E402
@@ -24,7 +25,7 @@ from certify.region.hybrid_map import (  # noqa: E402
     hybrid_loop,
 )
 from certify.region.hybrid_sampling import sample_enclosures  # noqa: E402
-from certify.region.intervals import ball_of, dump_ball  # noqa: E402
+from certify.region.intervals import ball_of  # noqa: E402
 from certify.region.spec import Settings  # noqa: E402
 from certify.region.system_tapes import system_tapes  # noqa: E402
 from symhop.models import load_model  # noqa: E402
@@ -36,13 +37,6 @@ LIFTOFFS = frozenset(f"liftoff:{leg}" for leg in ("l1", "l2", "r1", "r2"))
 @pytest.fixture(scope="module")
 def hopper():
     return load_model("hopper", {"controller": "symhop"})
-
-
-def _stored(box, res) -> dict:
-    k = len(box)
-    return {"box": box, "image": [dump_ball(v) for v in res.image],
-            "time": dump_ball(res.time),
-            "dp": [[dump_ball(res.dp[i, j]) for j in range(k)] for i in range(k)]}
 
 
 def test_the_lift_off_cube_reaches_flight_in_every_order(hopper):
@@ -78,5 +72,5 @@ def test_a_far_drop_tile_returns_through_eight_sections(hopper):
     box = [(0.0, 0.0), (-r, r), (-r, r), (0.0, 0.0), (0.0, 0.0)]
     res = enclose_hybrid_box(spec, [ball_of(a, b) for a, b in box])
     assert max(float(v.rad()) for v in res.image) < 1e-5
-    chk = sample_enclosures(hopper, spec.centre, spec.basis, _stored(box, res), n=100)
+    chk = sample_enclosures(hopper, spec.centre, spec.basis, box_record(box, res), n=100)
     assert chk.failed == 0 and chk.inside == chk.n == 100

@@ -15,10 +15,10 @@ flint = pytest.importorskip("flint")
 
 from certify.orbit.model import analyse_model  # noqa: E402
 from certify.region import certify_region, verify_region  # noqa: E402
-from certify.region.certificate import norm_bound  # noqa: E402
+from certify.region.certificate import box_record, norm_bound  # noqa: E402
 from certify.region.hybrid_map import HybridRegion, enclose_hybrid_box  # noqa: E402
 from certify.region.hybrid_sampling import sample_enclosures  # noqa: E402
-from certify.region.intervals import ball_of, dump_ball  # noqa: E402
+from certify.region.intervals import ball_of  # noqa: E402
 from symhop.models import load_model  # noqa: E402
 from symhop.models.rimless_wheel import closed_form  # noqa: E402
 
@@ -29,12 +29,6 @@ def _problems(name: str):
     fp = analyse_model(model, check_fd=False, check_step=False, certify=False).full
     var = HybridRegion.at_cycle(model, fp, "compiled")
     return model, var, replace(var, dp_method="lohner")
-
-
-def _stored(half: float, k: int, res) -> dict:
-    return {"box": [(-half, half)] * k, "image": [dump_ball(v) for v in res.image],
-            "time": dump_ball(res.time),
-            "dp": [[dump_ball(res.dp[i, j]) for j in range(k)] for i in range(k)]}
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +49,7 @@ def test_lifted_dp_is_inside_lohners_and_holds_the_float_dp(vdp):
     assert a.dp[0, 0].overlaps(b.dp[0, 0]) and a.time.overlaps(b.time)
     # measured: radius 0.003 against 0.115
     assert float(a.dp[0, 0].rad()) < float(b.dp[0, 0].rad()) / 10
-    chk = sample_enclosures(model, var.centre, var.basis, _stored(4e-3, 1, a), n=200)
+    chk = sample_enclosures(model, var.centre, var.basis, box_record([(-4e-3, 4e-3)], a), n=200)
     assert chk.failed == 0 and chk.inside == chk.n == 200
 
 
@@ -74,7 +68,8 @@ def test_compass_gait_box_contracts_only_through_the_lift():
     box = [ball_of(-1.25e-4, 1.25e-4)] * 3
     a, b = enclose_hybrid_box(var, box), enclose_hybrid_box(loh, box)
     assert norm_bound(b.dp, np.eye(3)) > 1 > 0.76 > norm_bound(a.dp, np.eye(3))
-    chk = sample_enclosures(model, var.centre, var.basis, _stored(1.25e-4, 3, a), n=200)
+    stored = box_record([(-1.25e-4, 1.25e-4)] * 3, a)
+    chk = sample_enclosures(model, var.centre, var.basis, stored, n=200)
     assert chk.failed == 0 and chk.inside == chk.n == 200
 
 

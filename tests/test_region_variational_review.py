@@ -22,9 +22,10 @@ flint = pytest.importorskip("flint")
 import certify.region.variational as variational  # noqa: E402
 from certify.orbit.model import analyse_model, return_map  # noqa: E402
 from certify.region import certify_region, verify_region  # noqa: E402
+from certify.region.certificate import box_record  # noqa: E402
 from certify.region.hybrid_map import HybridRegion, enclose_hybrid_box  # noqa: E402
 from certify.region.hybrid_sampling import sample_enclosures  # noqa: E402
-from certify.region.intervals import ball_of, dump_ball  # noqa: E402
+from certify.region.intervals import ball_of  # noqa: E402
 from symhop.models import load_model  # noqa: E402
 
 MODEL = Path(__file__).resolve().parents[1] / "bench" / "region_review" / "lift_model.py"
@@ -82,10 +83,7 @@ def _dp_margin(fmap, res, half: float) -> float:
 
 
 def _stored(half: float, res) -> dict:
-    k = res.dp.nrows()
-    return {"box": [(-half, half)] * k, "image": [dump_ball(v) for v in res.image],
-            "time": dump_ball(res.time),
-            "dp": [[dump_ball(res.dp[i, j]) for j in range(k)] for i in range(k)]}
+    return box_record([(-half, half)] * res.dp.nrows(), res)
 
 
 def test_the_cycle_takes_every_hostile_event_and_the_lift_is_the_default(loop):
@@ -120,8 +118,7 @@ def test_a_c0_tile_far_from_the_cycle_holds_the_float_images(loop):
     model, _, var = loop
     side = (0.02, 0.03)
     res = enclose_hybrid_box(var, [ball_of(*side)] * 2, derivative=False)
-    stored = {"box": [side] * 2, "image": [dump_ball(v) for v in res.image],
-              "time": dump_ball(res.time)}
+    stored = box_record([side] * 2, res)
     chk = sample_enclosures(model, var.centre, var.basis, stored, n=60)
     assert chk.failed == 0 and chk.inside == chk.n  # measured worst excess -5e-5
 

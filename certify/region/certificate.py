@@ -47,7 +47,7 @@ from .problems import BoxImage, enclose_box
 from .schema import plan_checked, spec_from_dict, too_large
 from .workers import die_with_parent
 
-__all__ = ["grid", "certify_region", "verify_region", "RegionResult", "norm_bound",
+__all__ = ["box_record", "grid", "certify_region", "verify_region", "RegionResult", "norm_bound",
            "box_task", "norm_matrix"]
 
 FORMAT = "symhop.region/3"  # /3: the problem names its origin and the digest of its loop
@@ -61,10 +61,17 @@ def box_task(task: tuple[Any, list[tuple[float, float]]]) -> dict[str, Any]:
         res: BoxImage = enclose_box(spec, [ball_of(a, b) for a, b in box])
     except (RuntimeError, ValueError) as exc:  # a failed proof step, not a crash
         return {"box": box, "error": str(exc)}
-    n = res.dp.nrows()
-    return {"box": box, "image": [dump_ball(v) for v in res.image],
-            "dp": [[dump_ball(res.dp[i, j]) for j in range(n)] for i in range(n)],
-            "time": dump_ball(res.time)}
+    return box_record(box, res)
+
+
+def box_record(box: Any, res: BoxImage) -> dict[str, Any]:
+    """A box and its enclosures as a certificate stores them (``dp`` left out of a C^0
+    enclosure)."""
+    out: dict[str, Any] = {"box": box, "image": [dump_ball(v) for v in res.image]}
+    if res.dp is not None:
+        n = res.dp.nrows()
+        out["dp"] = [[dump_ball(res.dp[i, j]) for j in range(n)] for i in range(n)]
+    return out | {"time": dump_ball(res.time)}
 
 
 @dataclass(frozen=True)
