@@ -126,8 +126,8 @@ class HybridRegion:
             dp_method = "variational" if window is None and small else "lohner"
         elif dp_method == "variational" and window is not None:
             raise ValueError(f"--region-dp variational: the cycle crosses the events "
-                             f"{window.removeprefix('window:')} together (a window), which the variational lift "
-                             "cannot; use --region-dp lohner")
+                             f"{window.removeprefix('window:')} together (a window), which "
+                             "the variational lift cannot; use --region-dp lohner")
         return replace(out, dp_method=dp_method)
 
     @classmethod
