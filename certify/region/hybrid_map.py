@@ -181,10 +181,13 @@ def enclose_hybrid_box(spec: HybridRegion, box: Sequence[Any], derivative: bool 
     ``z``, ``DP`` in ``z`` (``L^-1 C DP_x L``) and the return time.
 
     Where a proof step fails on the box (two events in an undecided order, a crossing
-    spread over more than one step) or, for a C^0 enclosure (``derivative=False``), the
-    image is wider than 0.8 times the box, the box is halved along its widest side and
-    each half is decided on its own, at most ``split`` times: the image and the time are
-    hulls over the pieces.  ``DP`` is their hull only if every piece has the same
+    spread over more than one step) or, for a C^0 enclosure (``derivative=False``) from
+    the C^1 Lohner set, the image is wider than 0.8 times the box, the box is halved
+    along its widest side and each half is decided on its own, at most ``split`` times:
+    the image and the time are hulls over the pieces.  (Through the variational lift the
+    image is already the mean-value form with a second-order ``DP``: halving the
+    compass gait's tiles of half-width 5e-4 four times narrowed their images by 3-13%
+    for 10 times the time, so the lift's images are not split for width.)  ``DP`` is their hull only if every piece has the same
     sequence of events (then ``P`` is one composition of C^1 section maps on the whole
     box); otherwise the box is refused for a C^1 enclosure."""
     res, seqs = _enclose_split(spec, list(box), derivative, split)
@@ -203,8 +206,8 @@ def _enclose_split(spec: HybridRegion, box: list[Any], derivative: bool, split: 
                    ) -> tuple[BoxImage, list[tuple[str, ...]]]:
     try:
         res, seq = _enclose_one(spec, box)
-        wide = max(float(v.rad()) for v in res.image) > 0.8 * max(
-            float(b.rad()) for b in box)
+        wide = spec.dp_method == "lohner" and max(float(v.rad()) for v in res.image) > (
+            0.8 * max(float(b.rad()) for b in box))
         if derivative or split <= 0 or not wide:
             return res, [seq]
     except CrossingError as exc:
