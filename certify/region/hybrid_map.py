@@ -187,9 +187,10 @@ def enclose_hybrid_box(spec: HybridRegion, box: Sequence[Any], derivative: bool 
     the image and the time are hulls over the pieces.  (Through the variational lift the
     image is already the mean-value form with a second-order ``DP``: halving the
     compass gait's tiles of half-width 5e-4 four times narrowed their images by 3-13%
-    for 10 times the time, so the lift's images are not split for width.)  ``DP`` is their hull only if every piece has the same
-    sequence of events (then ``P`` is one composition of C^1 section maps on the whole
-    box); otherwise the box is refused for a C^1 enclosure."""
+    for 10 times the time, so the lift's images are not split for width.)  ``DP`` is
+    their hull only if every piece has the same sequence of events (then ``P`` is one
+    composition of C^1 section maps on the whole box); otherwise the box is refused for
+    a C^1 enclosure."""
     res, seqs = _enclose_split(spec, list(box), derivative, split)
     if derivative and spec.events and any(q != spec.events for q in seqs):
         other = next(q for q in seqs if q != spec.events)
