@@ -23,9 +23,11 @@ rational arithmetic; containment and the norm bound are recomputed in ball arith
 from the stored intervals; and every enclosure is recomputed from the model and must lie
 inside the stored one (so a shrunk enclosure, a moved or enlarged box is rejected).
 
-A further set ``D`` (the hopper's level drops) is proven to converge by chains of sets
-into ``S`` (:mod:`.chain`); the file stores every tile of ``D`` with its chain, and
-``verify`` re-checks the tiling of ``D`` exactly and recomputes every link.
+A further set ``D`` (the hopper's level drops, a box of ``z``, or a box of the chart held
+by a box of ``z``) is proven to converge by chains of sets into ``S`` (:mod:`.chain`);
+the file stores every tile with its chain (or as proven outside a chart set), and
+``verify`` re-checks the tiling exactly, re-proves every outside tile and recomputes
+every link.
 """
 
 from __future__ import annotations
@@ -39,12 +41,12 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .chain import ChainPlan, chain_links_inside
+from .chain import ChainPlan, chain_links_inside, chart_checked
 from .contraction import MAX_POWER, norm_bound, norm_matrix, power_bounds
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 from .parts import shard_name, stored_tiling
 from .problems import BoxImage, enclose_box
-from .schema import plan_checked, spec_from_dict, too_large
+from .schema import fields_checked, plan_checked, plan_json, spec_from_dict, too_large
 from .workers import die_with_parent
 
 __all__ = ["box_record", "grid", "certify_region", "verify_region", "RegionResult", "norm_bound",
@@ -100,13 +102,19 @@ class RegionResult:
     @property
     def drops_ok(self) -> bool:
         """``S`` is certified and every tile of ``D`` has a chain into it."""
-        return (self.certified and self.drops is not None and bool(self.chains)
+        return (self.certified and self.drops is not None and bool(self.proven_tiles)
                 and all("error" not in c for c in self.chains))
 
     @property
     def proven_tiles(self) -> list[dict[str, Any]]:
         """The tiles of ``D`` proven to converge (all of them only if :attr:`drops_ok`)."""
-        return [c for c in self.chains if "error" not in c] if self.certified else []
+        return [c for c in self.chains if "error" not in c and not c.get("outside")
+                ] if self.certified else []
+
+    @property
+    def outside_tiles(self) -> int:
+        """Grid tiles of the plan's box proven outside a chart set ``D`` (no chain)."""
+        return sum(1 for c in self.chains if c.get("outside"))
 
     def as_dict(self) -> dict[str, Any]:
         out = {**head_json(self.spec, self.region, self.norm),
@@ -129,12 +137,6 @@ def head_json(spec: Any, region: Sequence[tuple[float, float]],
             "coordinates": list(spec.coordinates),
             "region": [[float(a).hex(), float(b).hex()] for a, b in region],
             "norm_T": [[float(v).hex() for v in row] for row in np.asarray(norm, dtype=float)]}
-
-
-def plan_json(p: ChainPlan) -> dict[str, Any]:
-    return {"lower": [v.hex() for v in p.lower], "upper": [v.hex() for v in p.upper],
-            "counts": list(p.counts), "max_links": p.max_links, "min_side": p.min_side,
-            "shrink": p.shrink}
 
 
 def _box_json(b: dict[str, Any]) -> dict[str, Any]:
@@ -273,10 +275,12 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
             or stated != worst):
         return False, (f"the file's contraction_bound {stated!r} is not the re-derived "
                        f"{worst!r}")
-    why = _fields(doc, spec, boxes, chains)
+    why = fields_checked(doc, spec, boxes, chains)
     if why is not None:
         return False, why
     proven, why = _stored_chains(doc, drops, chains, region)
+    if why is None and drops is not None:
+        why = chart_checked(getattr(spec, "basis", None), drops, chains)
     if why is not None:
         return False, why
     from certify.orbit.sweep import run_tasks
@@ -292,17 +296,23 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
     for k, bad in enumerate(again):
         if bad is not None:
             return False, f"chain {k}: {bad}"
-    extra = ""
-    if drops is not None:
-        part = "the set D" if "shard" not in doc else f"shard {shard_name(doc)} of the set D"
-        extra = (f"; {part}: {len(proven)} of {len(chains)} tiles proven to enter S by "
-                 f"chains of up to {max((len(c['links']) for c in proven), default=0)} "
-                 "returns, every link recomputed")
+    extra = "" if drops is None else _chains_text(doc, chains, proven)
     origin = json.loads(spec.origin)
     return True, ("tiling exact, claim re-derived from the stored enclosures, every "
                   "enclosure recomputed from the model and inside the stored one" + extra
                   + f"; bound to model {origin['model']!r} ({origin['target']}, controller "
                   f"{origin['controller']!r}), loop digest {spec.digest[:16]}")
+
+
+def _chains_text(doc: dict[str, Any], chains: list[dict[str, Any]],
+                 proven: list[dict[str, Any]]) -> str:
+    """What a verified file's chains prove, for verify's message."""
+    part = "the set D" if "shard" not in doc else f"shard {shard_name(doc)} of the set D"
+    out = sum(1 for c in chains if c.get("outside"))
+    return (f"; {part}: {len(proven)} of {len(chains) - out} tiles proven to enter S by "
+            f"chains of up to {max((len(c['links']) for c in proven), default=0)} returns, "
+            "every link recomputed"
+            + (f" ({out} tiles of the box that holds D proven outside it)" if out else ""))
 
 
 def _recomputed(spec: Any, boxes: list[dict[str, Any]], *, scheduler: Any,
@@ -323,38 +333,6 @@ def _recomputed(spec: Any, boxes: list[dict[str, Any]], *, scheduler: Any,
         for o, nw in pairs:
             if not within(nw, o):
                 return f"box {k}: a stored enclosure does not contain the recomputed one"
-    return None
-
-
-TOP_KEYS = frozenset({"format", "problem", "coordinates", "region", "norm_T", "boxes",
-                      "drops", "chains", "drops_converge", "certified", "contraction_bound",
-                      "reason", "seconds", "chain_seconds"})
-BOX_KEYS = frozenset({"box", "image", "dp", "time"})
-CHAIN_KEYS = (frozenset({"box", "links"}), frozenset({"box", "links", "error"}))
-
-
-def _fields(doc: dict[str, Any], spec: Any, boxes: list[dict[str, Any]],
-            chains: list[dict[str, Any]]) -> str | None:
-    """The file holds exactly the fields :meth:`RegionResult.as_dict` writes, its problem
-    is the parsed one written back, and its timings are times: nothing a reader sees is
-    left unchecked (rejected: added keys such as ``"claim"``, edited problems, negative
-    seconds)."""
-    keys = TOP_KEYS | {"shard"} if "shard" in doc else TOP_KEYS
-    if set(doc) != keys:
-        extra, missing = sorted(set(doc) - keys), sorted(keys - set(doc))
-        return f"the file's fields differ from a certificate's: extra {extra}, missing {missing}"
-    if doc["problem"] != spec.as_dict():
-        return f"the file's problem {doc['problem']!r} is not its parsed form {spec.as_dict()!r}"
-    for k, b in enumerate(boxes):
-        if set(b) != BOX_KEYS:
-            return f"box {k}: fields {sorted(b)}, a certified box has {sorted(BOX_KEYS)}"
-    for k, c in enumerate(chains):
-        if frozenset(c) not in CHAIN_KEYS:
-            return f"chain {k}: fields {sorted(c)}, a chain has box, links (and error)"
-    for key in ("seconds", "chain_seconds"):
-        v = doc[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v < math.inf:
-            return f"the file's {key!r} must be a finite number of seconds >= 0, got {v!r}"
     return None
 
 
@@ -381,11 +359,15 @@ def _stored_chains(doc: dict[str, Any], drops: ChainPlan | None,
         if any(b - a < drops.min_side * f * (1 - 1e-9) for (a, b), f in zip(c["box"], full)
                if f > 0):
             return [], f"chain {k}: its tile is narrower than the plan's min_side"
-    proven = [c for c in chains if "error" not in c]
+    proven = [c for c in chains if "error" not in c and not c.get("outside")]
     for k, c in enumerate(proven):
         bad = chain_links_inside(c, region, len(region))
         if bad is not None:
             return [], f"chain {k}: {bad}"
-    if doc.get("drops_converge") is not (len(proven) == len(chains) > 0):
+    outside = [c for c in chains if c.get("outside")]
+    if outside and drops.chart is None:
+        return [], "a tile is stored outside D, but D is not a chart set"
+    if doc.get("drops_converge") is not (len(proven) + len(outside) == len(chains)
+                                         and len(proven) > 0):
         return [], "the file's 'drops_converge' field is not the re-derived verdict"
     return proven, None

@@ -15,6 +15,13 @@ converges.  No derivative is needed along the chain, and a C^0 enclosure through
 contact window is much tighter than a C^1 one (the hopper's windows make ``DP``'s
 enclosure wide; the set itself stays narrow).
 
+A set ``D`` given in the section's chart (``chart``: the box ``y* + [lo, hi]`` of the
+chart ``y``, the parallelepiped ``L^-1 [lo, hi]`` in ``z``, :func:`chart_hull`) is held by
+the plan's box of ``z``; a grid tile whose points are all outside ``D`` (``L tile``
+misses ``[lo, hi]`` in some coordinate, in ball arithmetic) is stored as ``outside``
+with no chain, and verify proves it outside again.  The stored tiles still tile the
+plan's box, which holds ``D``; so every point of ``D`` lies in a chained tile.
+
 A tile whose chain does not shrink (the next link is not smaller than the previous one
 by ``shrink`` in the size ``max_i rad_i / rad(S)_i``) or whose enclosure fails is split
 in two along each non-degenerate side, down to ``min_side``.
@@ -27,8 +34,8 @@ from typing import Any, Callable, Sequence
 
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 
-__all__ = ["ChainPlan", "chain_task", "recheck_task", "certify_chains", "split_tile",
-           "chains_tile", "chain_links_inside"]
+__all__ = ["ChainPlan", "chart_hull", "outside_chart", "chart_checked", "chain_task",
+           "recheck_task", "certify_chains", "split_tile", "chains_tile", "chain_links_inside"]
 
 Box = list[tuple[float, float]]
 
@@ -38,7 +45,9 @@ class ChainPlan:
     """What to pursue: the set ``D`` (``lower``/``upper``, sides may be degenerate),
     ``counts`` first tiles per side, at most ``max_links`` returns per chain, tiles no
     narrower than ``min_side`` (relative to ``D``'s side), and the required shrink
-    factor of a link's size from one return to the next."""
+    factor of a link's size from one return to the next.  ``chart``: ``D`` is the box
+    ``y* + [chart[0], chart[1]]`` of the section's chart, held by ``lower``/``upper``
+    (module docstring); ``None``: ``D`` is the box ``lower``/``upper`` itself."""
 
     lower: tuple[float, ...]
     upper: tuple[float, ...]
@@ -46,6 +55,33 @@ class ChainPlan:
     max_links: int = 6
     min_side: float = 1.0 / 64
     shrink: float = 0.7
+    chart: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+
+
+def chart_hull(basis: Sequence[Sequence[float]], lo: Sequence[float],
+               hi: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """A box of ``z`` that holds ``L^-1 [lo, hi]`` (``L`` the doubles ``basis``, its
+    inverse enclosed in ball arithmetic; the bounds rounded outward to doubles)."""
+    from flint import arb_mat
+
+    from .flow import mat_vec
+
+    box = [ball_of(a, b) for a, b in zip(lo, hi)]
+    z = mat_vec(arb_mat([list(r) for r in basis]).inv(), box)
+    return (tuple(float.fromhex(dump_ball(v)[0]) for v in z),
+            tuple(float.fromhex(dump_ball(v)[1]) for v in z))
+
+
+def outside_chart(basis: Sequence[Sequence[float]], tile: Sequence[tuple[float, float]],
+                  chart: tuple[Sequence[float], Sequence[float]]) -> bool:
+    """Every point of the tile of ``z`` is outside the chart box: ``L tile`` lies beyond
+    ``[lo, hi]`` in some coordinate (proven in ball arithmetic; ``False`` if not)."""
+    from flint import arb, arb_mat
+
+    from .flow import mat_vec
+
+    y = mat_vec(arb_mat([list(r) for r in basis]), [ball_of(a, b) for a, b in tile])
+    return any(bool(v > arb(b)) or bool(v < arb(a)) for v, a, b in zip(y, *chart))
 
 
 def _size(box: Sequence[tuple[float, float]], region: Sequence[tuple[float, float]]) -> float:
@@ -61,16 +97,38 @@ def _inside(pairs: Sequence[Sequence[str]], region: Sequence[tuple[float, float]
     return all(strictly_inside(load_ball(v), lo, hi) for v, (lo, hi) in zip(pairs, region))
 
 
-def chain_task(task: tuple[Any, Box, Box, int, float]) -> dict[str, Any]:
+def chart_checked(basis: Any, drops: ChainPlan, chains: Sequence[dict[str, Any]]
+                  ) -> str | None:
+    """``None`` if the plan's box of ``z`` holds the chart set ``D`` and every tile
+    stored as ``outside`` is proven outside it again (module docstring)."""
+    chart = drops.chart
+    if chart is None:
+        return None
+    if basis is None:
+        return "a chart set D needs the events path's chart basis L (problem.basis)"
+    lo, hi = chart_hull(basis, *chart)
+    if not all(a <= c and d <= b for a, b, c, d in zip(drops.lower, drops.upper, lo, hi)):
+        return "the plan's box of z does not hold the chart set D (L^-1 of its box)"
+    for k, c in enumerate(chains):
+        if c.get("outside") and (c.get("links") or "error" in c
+                                 or not outside_chart(basis, c["box"], chart)):
+            return f"chain {k}: its tile is stored outside the chart set D, not proven so"
+    return None
+
+
+def chain_task(task: tuple[Any, Box, Box, int, float, Any]) -> dict[str, Any]:
     """Worker: pursue one tile (module docstring); errors become data.
 
-    Returns ``{"box", "links"}`` (the last link strictly inside ``S``) or, on failure,
-    ``{"box", "links", "error"}``."""
+    Returns ``{"box", "links"}`` (the last link strictly inside ``S``), ``{"box",
+    "links": [], "outside": True}`` for a grid tile outside a chart set ``D``, or, on
+    failure, ``{"box", "links", "error"}``."""
     from .problems import enclose_image
     from .workers import die_with_parent
 
     die_with_parent()
-    spec, tile, region, max_links, shrink = task
+    spec, tile, region, max_links, shrink, chart = task
+    if chart is not None and outside_chart(spec.basis, tile, chart):
+        return {"box": tile, "links": [], "outside": True}
     links: list[list[list[str]]] = []
     cur: Box = list(tile)
     for k in range(max_links):
@@ -124,7 +182,8 @@ def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, flo
     done: list[dict[str, Any]] = []
     level = 0
     while pending:
-        results = run_tasks(chain_task, [(spec, t, reg, plan.max_links, plan.shrink)
+        results = run_tasks(chain_task, [(spec, t, reg, plan.max_links, plan.shrink,
+                                          plan.chart if level == 0 else None)
                                          for t in pending], scheduler=scheduler,
                             workers=workers, progress=progress,
                             desc=f"drop tiles (level {level})")

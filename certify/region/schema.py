@@ -15,7 +15,7 @@ from .chain import ChainPlan
 from .problems import VanDerPol
 
 __all__ = ["LIMITS", "MAX_BOXES", "MAX_GRID", "MAX_LINKS", "MAX_SHRINK", "MAX_TILES",
-           "plan_checked", "plan_of", "spec_from_dict", "too_large"]
+           "fields_checked", "plan_checked", "plan_json", "plan_of", "spec_from_dict", "too_large"]
 
 #: Bounds of what a certificate may ask verify to compute, each checked before any
 #: enclosure (a file is data: it must not choose an unbounded amount of work). A
@@ -107,13 +107,58 @@ def spec_from_dict(d: dict[str, Any], trust_model: bool = False) -> Any:
     return spec
 
 
+TOP_KEYS = frozenset({"format", "problem", "coordinates", "region", "norm_T", "boxes",
+                      "drops", "chains", "drops_converge", "certified", "contraction_bound",
+                      "reason", "seconds", "chain_seconds"})
+BOX_KEYS = frozenset({"box", "image", "dp", "time"})
+CHAIN_KEYS = (frozenset({"box", "links"}), frozenset({"box", "links", "error"}),
+              frozenset({"box", "links", "outside"}))
+
+
+def fields_checked(doc: dict[str, Any], spec: Any, boxes: list[dict[str, Any]],
+            chains: list[dict[str, Any]]) -> str | None:
+    """The file holds exactly the fields :meth:`RegionResult.as_dict` writes, its problem
+    is the parsed one written back, and its timings are times: nothing a reader sees is
+    left unchecked (rejected: added keys such as ``"claim"``, edited problems, negative
+    seconds)."""
+    keys = TOP_KEYS | {"shard"} if "shard" in doc else TOP_KEYS
+    if set(doc) != keys:
+        extra, missing = sorted(set(doc) - keys), sorted(keys - set(doc))
+        return f"the file's fields differ from a certificate's: extra {extra}, missing {missing}"
+    if doc["problem"] != spec.as_dict():
+        return f"the file's problem {doc['problem']!r} is not its parsed form {spec.as_dict()!r}"
+    for k, b in enumerate(boxes):
+        if set(b) != BOX_KEYS:
+            return f"box {k}: fields {sorted(b)}, a certified box has {sorted(BOX_KEYS)}"
+    for k, c in enumerate(chains):
+        if frozenset(c) not in CHAIN_KEYS:
+            return (f"chain {k}: fields {sorted(c)}, a chain has box, links (and error, or "
+                    "outside)")
+        if "outside" in c and c["outside"] is not True:
+            return f"chain {k}: its 'outside' field must be true"
+    for key in ("seconds", "chain_seconds"):
+        v = doc[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v < math.inf:
+            return f"the file's {key!r} must be a finite number of seconds >= 0, got {v!r}"
+    return None
+
+
 def plan_checked(d: Any, n: int) -> ChainPlan:
     """The file's drop plan with every field in its range (the plan is a search rule,
     but what it states must be true of the chains; :func:`_stored_chains`)."""
-    if not isinstance(d, dict) or set(d) != {"lower", "upper", "counts", "max_links",
-                                             "min_side", "shrink"}:
-        raise ValueError("drops must hold lower, upper, counts, max_links, min_side, shrink")
+    if not isinstance(d, dict) or set(d) - {"chart"} != {"lower", "upper", "counts",
+                                                        "max_links", "min_side", "shrink"}:
+        raise ValueError("drops must hold lower, upper, counts, max_links, min_side, shrink "
+                         "(and optionally chart)")
+    c = d.get("chart", [[], []])
+    if not (isinstance(c, list) and len(c) == 2 and all(isinstance(v, list) for v in c)):
+        raise ValueError("drops.chart must be [lower, upper] of the section's chart")
     plan = plan_of(d)
+    if plan.chart is not None and not (
+            len(plan.chart[0]) == len(plan.chart[1]) == n
+            and all(math.isfinite(a) and math.isfinite(b) and a < b
+                    for a, b in zip(*plan.chart))):
+        raise ValueError(f"drops.chart needs {n} finite sides lower < upper")
     if len(plan.lower) != n or len(plan.upper) != n or len(plan.counts) != n:
         raise ValueError(f"drops.lower, upper and counts need {n} entries each")
     if not all(math.isfinite(a) and math.isfinite(b) and a <= b
@@ -133,9 +178,20 @@ def plan_checked(d: Any, n: int) -> ChainPlan:
     return plan
 
 
+def plan_json(p: ChainPlan) -> dict[str, Any]:
+    return {"lower": [v.hex() for v in p.lower], "upper": [v.hex() for v in p.upper],
+            "counts": list(p.counts), "max_links": p.max_links, "min_side": p.min_side,
+            "shrink": p.shrink,
+            **({} if p.chart is None else
+               {"chart": [[v.hex() for v in p.chart[0]], [v.hex() for v in p.chart[1]]]})}
+
+
 def plan_of(d: dict[str, Any]) -> ChainPlan:
-    """The drop plan as written (:func:`.certificate.plan_json`), unchecked."""
+    """The drop plan as written (:func:`plan_json`), unchecked."""
     return ChainPlan(tuple(float.fromhex(v) for v in d["lower"]),
                      tuple(float.fromhex(v) for v in d["upper"]),
                      tuple(int(v) for v in d["counts"]), int(d["max_links"]),
-                     float(d["min_side"]), float(d["shrink"]))
+                     float(d["min_side"]), float(d["shrink"]),
+                     None if "chart" not in d else (
+                         tuple(float.fromhex(v) for v in d["chart"][0]),
+                         tuple(float.fromhex(v) for v in d["chart"][1])))

@@ -74,7 +74,7 @@ def shard_done(path: str, head: dict[str, Any], plan: ChainPlan, shard: Shard) -
     region and norm, plan and shard (``head``: those fields as this run writes them),
     certified, and its chains tile the shard's tiles.  Nothing is recomputed: the file
     is proven by ``symhop verify`` (or the merge), not by this check."""
-    from .certificate import plan_json
+    from .schema import plan_json
 
     try:
         with open(path, encoding="utf-8") as fh:

@@ -71,6 +71,10 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
     if not contact and args.region_drops is not None:
         raise ValueError("--region-drops needs the contact path (the model's family of level "
                          "drops); on --region-path events give a box of z with --region-outer")
+    outer = args.region_outer is not None or args.region_outer_chart is not None
+    if contact and outer:
+        raise ValueError("--region-outer and --region-outer-chart need the events path "
+                         "(--region-path events); the contact path chains --region-drops")
     # the contact path tiles theta and phi; the events path every coordinate of its chart
     sides = 2 if contact else max(1, spec.system.nx - 1)
     if not (args.region_boxes >= 1 and args.region_boxes ** sides <= MAX_BOXES):
@@ -95,7 +99,7 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
             raise ValueError(f"--region-drop-tiles N makes N^2 first tiles, at most {MAX_GRID}"
                              f" are allowed; got N = {args.region_drop_tiles}")
         shards = parse_shard(args.region_shard, args.region_drop_tiles ** 2)[1]
-    chained = args.region_drops is not None or args.region_outer is not None
+    chained = args.region_drops is not None or outer
     if chained and side ** sides > MAX_TILES * shards:
         raise ValueError(f"--region-drop-tiles N and --region-split K make up to "
                          f"(N 2^K)^{sides} tiles, at most {MAX_TILES} per shard are allowed; "
@@ -175,6 +179,7 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
                    "drops_radius": args.region_drops if drops else None,
                    "drops_converge": res.drops_ok if drops else None,
                    "drop_tiles": len(res.chains), "drop_tiles_proven": len(res.proven_tiles),
+                   "drop_tiles_outside": res.outside_tiles,
                    "chain_seconds": res.chain_seconds,
                    "samples": hybrid if samples is None else samples.as_dict(),
                    "drop_samples": None if drop_samples is None else drop_samples.as_dict()},
@@ -324,10 +329,17 @@ def _print(args: argparse.Namespace, problem: Any, res: Any, samples: Any,
     if drops is not None and getattr(problem, "kind", "") == "hybrid":
         word = "PROVEN" if res.drops_ok else "NOT proven"
         links = max((len(c["links"]) for c in res.proven_tiles), default=0)
-        print("  every state of D = " + " x ".join(
-            f"[{a:.6g}, {b:.6g}]" for a, b in zip(drops.lower, drops.upper))
-            + f" (z) converges: {word} ({len(res.proven_tiles)} of {len(res.chains)} tiles "
-            f"chained into S in <= {links} returns, {res.chain_seconds:.0f} s)")
+        sides = (zip(drops.lower, drops.upper) if drops.chart is None else
+                 zip(*drops.chart))
+        where = " (z)" if drops.chart is None else (
+            f" (y - y*; the box of z that holds it in {len(res.chains)} tiles, "
+            f"{res.outside_tiles} of them outside D)")
+        print("  every state of D = " + " x ".join(f"[{a:.6g}, {b:.6g}]" for a, b in sides)
+              + f"{where} converges: {word} ({len(res.proven_tiles)} tiles chained into S "
+              f"in <= {links} returns, {res.chain_seconds:.0f} s)")
+        bad = next((c for c in res.chains if "error" in c), None)
+        if bad is not None:
+            print(f"  first unproven tile {bad['box']}: {bad['error']}")
         drops = None
     if drops is not None:
         word = "PROVEN" if res.drops_ok else "NOT proven"

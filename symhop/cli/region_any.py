@@ -44,6 +44,12 @@ def add_hybrid_options(g: Any, positive: Any) -> None:
                         "every coordinate, or one for all) whose tiles are chained into S "
                         "(--region-drop-tiles tiles per side, --region-split, "
                         "--region-shrink)")
+    g.add_argument("--region-outer-chart", default=None, metavar="LO:HI[,LO:HI...]",
+                   help="events path: a further box D of the section's chart y around "
+                        "the fixed point, y - y* in LO:HI (one for every coordinate, or one "
+                        "for all), chained into S from the tiles of the box of z that holds "
+                        "it (--region-drop-tiles along its widest side); tiles proven "
+                        "outside D are skipped")
 
 
 def contact_path(args: argparse.Namespace, spec: Any) -> bool:
@@ -57,25 +63,38 @@ def contact_path(args: argparse.Namespace, spec: Any) -> bool:
     return has and args.region_path != "events"
 
 
-def parse_outer(text: str | None, k: int) -> list[tuple[float, float]] | None:
+def parse_outer(text: str | None, k: int, option: str = "--region-outer",
+                what: str = "z") -> list[tuple[float, float]] | None:
     """The ``--region-outer`` box (``k`` sides), or ``None``; ``ValueError`` naming the
     option on bad input."""
     if text is None:
         return None
     parts = text.split(",")
     if len(parts) not in (1, k):
-        raise ValueError(f"--region-outer needs one LO:HI or {k} (one per coordinate of z), "
+        raise ValueError(f"{option} needs one LO:HI or {k} (one per coordinate of {what}), "
                          f"got {text!r}")
     out = []
     for part in parts:
         try:
             lo, hi = (float(v) for v in part.split(":"))
         except ValueError:
-            raise ValueError(f"--region-outer: {part!r} is not LO:HI (two numbers)") from None
+            raise ValueError(f"{option}: {part!r} is not LO:HI (two numbers)") from None
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ValueError(f"--region-outer: {part!r} must be finite with LO < HI")
+            raise ValueError(f"{option}: {part!r} must be finite with LO < HI")
         out.append((lo, hi))
     return out * k if len(out) == 1 else out
+
+
+def _parse_chart(args: argparse.Namespace, k: int) -> list[tuple[float, float]] | None:
+    """The ``--region-outer-chart`` box; ``ValueError`` with ``--region-outer`` too or
+    without the fixed point inside."""
+    chart = parse_outer(args.region_outer_chart, k, "--region-outer-chart", "the chart")
+    if chart is not None and args.region_outer is not None:
+        raise ValueError("--region-outer-chart: give D either in z (--region-outer) or in "
+                         "the chart, not both")
+    if chart is not None and not all(lo < 0 < hi for lo, hi in chart):
+        raise ValueError("--region-outer-chart: each LO:HI must hold 0 (the fixed point)")
+    return chart
 
 
 def check_hybrid_args(args: argparse.Namespace, spec: Any) -> None:
@@ -88,24 +107,32 @@ def check_hybrid_args(args: argparse.Namespace, spec: Any) -> None:
     except ValueError as exc:
         raise ValueError(f"--certify-region: {exc}") from None
     parse_outer(args.region_outer, spec.system.nx - 1)
+    _parse_chart(args, spec.system.nx - 1)
 
 
 def hybrid_problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[Any, ...]:
     """``(problem, centre, half-widths, counts, T, drops)`` in the coordinates ``z``."""
     import numpy as np
 
-    from certify.region.chain import ChainPlan
+    from certify.region.chain import ChainPlan, chart_hull
     from certify.region.hybrid_map import HybridRegion
 
     problem = HybridRegion.at_cycle(spec, result.full, args.region_backend or "compiled",
                                     args.region_dp)
     k = len(problem.centre)
-    outer = parse_outer(args.region_outer, k)
-    drops = None
+    outer, chart = parse_outer(args.region_outer, k), _parse_chart(args, k)
+    drops, nt = None, args.region_drop_tiles
+    counts = (nt,) * k
+    if chart is not None:  # D in the chart, held by a box of z (certify.region.chain)
+        lo, hi = tuple(a for a, _ in chart), tuple(b for _, b in chart)
+        zlo, zhi = chart_hull(problem.basis, lo, hi)
+        outer = list(zip(zlo, zhi))
+        widest = max(b - a for a, b in outer)
+        counts = tuple(max(1, math.ceil(nt * (b - a) / widest - 1e-9)) for a, b in outer)
     if outer is not None:
-        nt = args.region_drop_tiles
-        drops = ChainPlan(tuple(a for a, _ in outer), tuple(b for _, b in outer), (nt,) * k,
+        drops = ChainPlan(tuple(a for a, _ in outer), tuple(b for _, b in outer), counts,
                           max_links=24, min_side=1.0 / (nt * 2 ** args.region_split),
-                          shrink=args.region_shrink)
+                          shrink=args.region_shrink,
+                          chart=None if chart is None else (lo, hi))
     return (problem, np.zeros(k), np.full(k, args.region_half), [args.region_boxes] * k,
             np.eye(k), drops)
