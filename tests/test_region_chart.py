@@ -17,6 +17,7 @@ from certify.orbit.model import analyse_model  # noqa: E402
 from certify.region import certify_region, verify_region  # noqa: E402
 from certify.region.chain import ChainPlan, chart_checked, chart_hull, outside_chart  # noqa: E402
 from certify.region.hybrid_map import HybridRegion  # noqa: E402
+from certify.region.hybrid_sampling import sample_chains  # noqa: E402
 from certify.region.intervals import grid  # noqa: E402
 from symhop.cli import main  # noqa: E402
 from symhop.models import load_model  # noqa: E402
@@ -46,7 +47,7 @@ def test_the_hull_holds_the_chart_box_and_outside_tiles_miss_it():
 
 
 @pytest.fixture(scope="module")
-def chart_doc():
+def chart():
     """A certified core and a chart set D of the review's hostile loop (its Jordan basis
     is not axis-aligned: 2 of the 9 tiles of the hull are outside D)."""
     model = load_model(f"{MODEL}:build")
@@ -59,7 +60,28 @@ def chart_doc():
                          progress=False, drops=plan)
     assert res.certified, res.reason
     assert res.drops_ok and res.outside_tiles > 0, res.chains
-    return res.as_dict()
+    return model, spec, res
+
+
+@pytest.fixture(scope="module")
+def chart_doc(chart):
+    return chart[2].as_dict()
+
+
+def test_float_maps_from_d_follow_their_chains(chart):
+    model, spec, res = chart
+    chk = sample_chains(model, spec, res.chains, res.drops, 400)
+    assert chk["inside"] == chk["samples"] == 400 and chk["uncovered"] == 0, chk
+
+
+def test_a_shrunk_link_is_caught_by_the_float_maps(chart):
+    model, spec, res = chart
+    chains = copy.deepcopy(res.chains)
+    c = next(c for c in chains if c["links"])
+    mid = [0.5 * (float.fromhex(a) + float.fromhex(b)) for a, b in c["links"][0]]
+    c["links"][0] = [[v.hex(), v.hex()] for v in mid]  # a point: no float map lands on it
+    chk = sample_chains(model, spec, chains, res.drops, 400)
+    assert chk["inside"] < chk["samples"], chk
 
 
 def _verify(doc: dict) -> tuple[bool, str]:

@@ -13,7 +13,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-__all__ = ["EnclosureCheck", "sample_boxes", "sample_enclosures"]
+__all__ = ["EnclosureCheck", "sample_boxes", "sample_chains", "sample_enclosures"]
 
 
 @dataclass(frozen=True)
@@ -89,4 +89,51 @@ def sample_boxes(model: Any, problem: Any, boxes: Sequence[dict[str, Any]], n: i
         total, inside, failed = total + chk.n, inside + chk.inside, failed + chk.failed
         worst = max(worst, chk.worst)
     return {"samples": total, "inside": inside, "failed": failed,
+            "worst_excess": float(worst)}
+
+
+def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], plan: Any,
+                  n: int, *, seed: int = 23, slack: float = 1e-9) -> dict[str, Any]:
+    """``n`` random starts in the set ``D`` of a chain plan (:class:`.chain.ChainPlan`:
+    its chart box ``y* + [lo, hi]``, or its box of ``z``), each followed by the float
+    return map along the chain of the proven tile that holds it: ``P^j`` of the start
+    must lie in link ``j``, up to ``slack``.  ``{"samples", "inside", "failed",
+    "uncovered", "worst_excess"}``; ``uncovered``: starts in no proven tile."""
+    from certify.orbit.model import return_map
+    from certify.orbit.returnmap import ReturnMapError
+
+    def box(pairs: Sequence[Sequence[Any]]) -> np.ndarray:
+        return np.array([[float.fromhex(v) if isinstance(v, str) else float(v) for v in p]
+                         for p in pairs])
+
+    rm, sec = return_map(model), model.section
+    lm, ys = np.asarray(problem.basis, dtype=float), np.asarray(problem.centre, dtype=float)
+    t = np.linalg.inv(lm)
+    rm.coords(np.insert(ys, model.system.state_names.index(sec.state), sec.value))
+    proven = [(box(c["box"]), [box(link) for link in c["links"]]) for c in chains
+              if "error" not in c and not c.get("outside")]
+    lo, hi = (plan.lower, plan.upper) if plan.chart is None else plan.chart
+    rng = np.random.default_rng(seed)
+    inside = failed = uncovered = 0
+    worst = -np.inf
+    for _ in range(n):
+        d = rng.uniform(lo, hi)
+        z = d if plan.chart is None else t @ d
+        tile = next((links for b, links in proven
+                     if np.all(b[:, 0] <= z) and np.all(z <= b[:, 1])), None)
+        if tile is None:
+            uncovered += 1
+            continue
+        y, e = ys + lm @ z, -np.inf
+        try:
+            for link in tile:
+                y = rm.evaluate(y, jacobian=False, guess=sec.value).y1
+                z1 = t @ (y - ys)
+                e = max(e, float(np.max(np.maximum(link[:, 0] - z1, z1 - link[:, 1]))))
+        except ReturnMapError:
+            failed += 1
+            continue
+        worst = max(worst, e)
+        inside += e <= slack
+    return {"samples": n, "inside": inside, "failed": failed, "uncovered": uncovered,
             "worst_excess": float(worst)}

@@ -163,12 +163,14 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
         if res.drops_ok and drops is not None:
             drop_samples = sample_region(spec, y, np.array(drops.lower),
                                          np.array(drops.upper), n=args.region_samples)
-    hybrid = None
+    hybrid = chained = None
     if res.certified and not contact and args.region_samples:
-        from certify.region.hybrid_sampling import sample_boxes
+        from certify.region.hybrid_sampling import sample_boxes, sample_chains
 
         hybrid = sample_boxes(spec, problem, res.boxes, args.region_samples)
-    against = _contradicted(hybrid)
+        if drops is not None:
+            chained = sample_chains(spec, problem, res.chains, drops, args.region_samples)
+    against = _contradicted(hybrid) or _contradicted(chained, "the chained tiles' links")
     if against is not None:  # the proof and the engine disagree: a defect, not a claim
         return _refused(args, against)
     write_text(args.certificate, json.dumps(res.as_dict(), indent=1) + "\n")
@@ -182,6 +184,7 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
                    "drop_tiles_outside": res.outside_tiles,
                    "chain_seconds": res.chain_seconds,
                    "samples": hybrid if samples is None else samples.as_dict(),
+                   "chain_samples": chained,
                    "drop_samples": None if drop_samples is None else drop_samples.as_dict()},
                   sys.stdout)
         sys.stdout.write("\n")
@@ -191,20 +194,27 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
             print(f"  float return map of {hybrid['samples']} random starts in the certified "
                   f"boxes (not part of the proof): {hybrid['inside']} inside every stated "
                   "enclosure (image, return time, DP)")
+        if chained is not None:
+            print(f"  float return maps of {chained['samples']} random starts in D (not part "
+                  f"of the proof): {chained['inside']} inside every link of their tile's "
+                  f"chain, {chained['uncovered']} in no proven tile")
     return 0 if res.certified else 1
 
 
-def _contradicted(hybrid: Any) -> str | None:
+def _contradicted(hybrid: Any, where: str = "the certified boxes' stated enclosures"
+                  ) -> str | None:
     """Why the float return maps contradict a certified proof, or ``None``: a map from a
     certified box outside a stated enclosure (beyond the float map's own slack), or
     stopped.  The proof and the float engine then disagree, which is a defect of one of
     them, so nothing is certified.  (A start of the contact path's check that has not
     converged within its simulated time is reported, not a contradiction: a slowly
     contracting gait may need longer.)"""
-    if hybrid is not None and hybrid["inside"] < hybrid["samples"]:
-        return (f"{hybrid['samples'] - hybrid['inside']} of {hybrid['samples']} float return "
-                "maps from the certified boxes leave a stated enclosure (or stop), against "
-                "the proof: no certificate is written (please report this model)")
+    if hybrid is None:
+        return None
+    bad = hybrid["samples"] - hybrid["inside"] - hybrid.get("uncovered", 0)
+    if bad > 0:
+        return (f"{bad} of {hybrid['samples']} float return maps leave {where} (or stop), "
+                "against the proof: no certificate is written (please report this model)")
     return None
 
 
