@@ -29,12 +29,13 @@ in two along each non-degenerate side, down to ``min_side``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 
-__all__ = ["ChainPlan", "chart_hull", "outside_chart", "chart_checked", "chain_task",
+__all__ = ["ChainPlan", "chart_hull", "chart_plan", "outside_chart", "chart_checked", "chain_task",
            "recheck_task", "certify_chains", "split_tile", "chains_tile", "chain_links_inside"]
 
 Box = list[tuple[float, float]]
@@ -70,6 +71,17 @@ def chart_hull(basis: Sequence[Sequence[float]], lo: Sequence[float],
     z = mat_vec(arb_mat([list(r) for r in basis]).inv(), box)
     return (tuple(float.fromhex(dump_ball(v)[0]) for v in z),
             tuple(float.fromhex(dump_ball(v)[1]) for v in z))
+
+
+def chart_plan(basis: Sequence[Sequence[float]], lo: Sequence[float], hi: Sequence[float],
+               tiles: int, **kw: Any) -> ChainPlan:
+    """The plan of the chart set ``y* + [lo, hi]``: the box of ``z`` that holds it
+    (:func:`chart_hull`), ``tiles`` first tiles along its widest side and as many as
+    make them about as wide along the others; ``kw`` the plan's other fields."""
+    zlo, zhi = chart_hull(basis, lo, hi)
+    widest = max(b - a for a, b in zip(zlo, zhi))
+    counts = tuple(max(1, math.ceil(tiles * (b - a) / widest - 1e-9)) for a, b in zip(zlo, zhi))
+    return ChainPlan(zlo, zhi, counts, chart=(tuple(lo), tuple(hi)), **kw)
 
 
 def outside_chart(basis: Sequence[Sequence[float]], tile: Sequence[tuple[float, float]],

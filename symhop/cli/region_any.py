@@ -114,25 +114,22 @@ def hybrid_problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[An
     """``(problem, centre, half-widths, counts, T, drops)`` in the coordinates ``z``."""
     import numpy as np
 
-    from certify.region.chain import ChainPlan, chart_hull
+    from certify.region.chain import ChainPlan, chart_plan
     from certify.region.hybrid_map import HybridRegion
 
     problem = HybridRegion.at_cycle(spec, result.full, args.region_backend or "compiled",
                                     args.region_dp)
     k = len(problem.centre)
     outer, chart = parse_outer(args.region_outer, k), _parse_chart(args, k)
-    drops, nt = None, args.region_drop_tiles
-    counts = (nt,) * k
+    nt = args.region_drop_tiles
+    rule = {"max_links": 24, "min_side": 1.0 / (nt * 2 ** args.region_split),
+            "shrink": args.region_shrink}
+    drops = None
     if chart is not None:  # D in the chart, held by a box of z (certify.region.chain)
-        lo, hi = tuple(a for a, _ in chart), tuple(b for _, b in chart)
-        zlo, zhi = chart_hull(problem.basis, lo, hi)
-        outer = list(zip(zlo, zhi))
-        widest = max(b - a for a, b in outer)
-        counts = tuple(max(1, math.ceil(nt * (b - a) / widest - 1e-9)) for a, b in outer)
-    if outer is not None:
-        drops = ChainPlan(tuple(a for a, _ in outer), tuple(b for _, b in outer), counts,
-                          max_links=24, min_side=1.0 / (nt * 2 ** args.region_split),
-                          shrink=args.region_shrink,
-                          chart=None if chart is None else (lo, hi))
+        drops = chart_plan(problem.basis, [a for a, _ in chart], [b for _, b in chart], nt,
+                           **rule)
+    elif outer is not None:
+        drops = ChainPlan(tuple(a for a, _ in outer), tuple(b for _, b in outer), (nt,) * k,
+                          **rule)
     return (problem, np.zeros(k), np.full(k, args.region_half), [args.region_boxes] * k,
             np.eye(k), drops)

@@ -24,9 +24,10 @@ EVENTS_RUNS: tuple[tuple[str, dict[str, float], float, int], ...] = (
     ("The default gait", {}, 1e-6, 1),
     ("`Kd_phi = 0.0065` (spectral radius 0.93)", {"Kd_phi": 0.0065}, 1e-6, 2))
 #: zoo models on the events path, DP through the variational lift: (model, half-width,
-#: boxes per side)
-ZOO_RUNS: tuple[tuple[str, float, int], ...] = (("van_der_pol", 1.0, 100),
-                                                ("compass_gait", 2e-3, 4))
+#: boxes per side, half-width of an axis box of the chart chained into the core or 0,
+#: its tiles along the widest side)
+ZOO_RUNS: tuple[tuple[str, float, int, float, int], ...] = (
+    ("van_der_pol", 1.0, 100, 0.0, 0), ("compass_gait", 2e-3, 4, 1e-3, 4))
 # docs/certified-gait.md: the largest r proven, and how
 LONG_RUN = ("6e-4 (2 x 2 tiles of half-width 3e-4 chained into the same core in 2 "
             "returns, 22 min wall at load ~10 on 2 cores; `symhop verify` 23 min)")
@@ -252,38 +253,55 @@ def _zoo_events(progress: Progress) -> str:
     from ..models import load_model
 
     lines = []
-    for name, half, boxes in ZOO_RUNS:
+    for name, half, boxes, chart, tiles in ZOO_RUNS:
         progress(f"  {name} on the events path (variational lift, compiled interval steps)")
-        lines.append(f"`{name}`: " + _core_line(load_model(name), half, boxes))
+        lines.append(f"`{name}`: " + _core_line(load_model(name), half, boxes, chart, tiles))
     return ("**Zoo cycles on the events path** (`symhop orbit --model NAME "
             "--certify-region --region-half R --region-boxes N`), `DP` enclosed through the "
             "model's variational lift (`docs/region-events.md`). " + ". ".join(lines) + ".")
 
 
-def _core_line(spec, half: float, boxes: int) -> str:
+def _core_line(spec, half: float, boxes: int, chart: float = 0.0, tiles: int = 0) -> str:
     """Certify, verify and sample the events-path core ``|z|_inf <= half`` of ``spec``
-    (``boxes`` per side) on 2 workers: one sentence of results."""
+    (``boxes`` per side), and the axis box ``|y - y*|_inf <= chart`` of the chart chained
+    into it (``tiles`` along the widest side of the box of ``z`` that holds it; none if
+    ``chart`` is 0), on 2 workers: one sentence of results."""
     from certify.orbit.model import analyse_model
     from certify.region import certify_region, verify_region
+    from certify.region.chain import chart_plan
     from certify.region.hybrid_map import HybridRegion
-    from certify.region.hybrid_sampling import sample_boxes
+    from certify.region.hybrid_sampling import sample_boxes, sample_chains
 
     fp = analyse_model(spec, check_fd=False, check_step=False, certify=False,
                        subsystems=False).full
     problem = HybridRegion.at_cycle(spec, fp)
     k = len(problem.centre)
+    plan = None if not chart else chart_plan(problem.basis, [-chart] * k, [chart] * k, tiles,
+                                             max_links=24, min_side=1 / tiles, shrink=1.0)
     res = certify_region(problem, [-half] * k, [half] * k, [boxes] * k, np.eye(k),
-                         workers=2, progress=False)
+                         workers=2, progress=False, drops=plan)
     ok, _ = verify_region(res.as_dict(), workers=2, progress=False)
     smp = (sample_boxes(spec, problem, res.boxes, 1000) if res.certified
            else {"inside": 0, "samples": 0})
+    tail = ""
+    if plan is not None:
+        chk = (sample_chains(spec, problem, res.chains, plan, 1000) if res.drops_ok
+               else {"inside": 0, "samples": 0})
+        links = max((len(c["links"]) for c in res.proven_tiles), default=0)
+        tail = (f"; the axis box `+-{chart:g}` of the chart `({', '.join(problem.chart)})` "
+                f"{'converges' if res.drops_ok else 'is NOT proven'}: "
+                f"{len(res.proven_tiles)} tiles chained into the core in <= {links} returns "
+                f"({res.outside_tiles} of {len(res.chains)} tiles of the box of `z` that "
+                f"holds it outside it, {res.chain_seconds:.0f} s), verified with the core; "
+                f"{chk['inside']} of {chk['samples']} float return maps from random starts "
+                "in it follow their tile's chain")
     return (f"`+-{half:g}` in `z` ({boxes ** k} box{'es' if boxes ** k > 1 else ''}, DP by "
             f"{'the variational lift' if problem.dp_method == 'variational' else 'C^1 Lohner'}"
             f"), {'CERTIFIED' if res.certified else 'NOT certified'} ({res.reason}), "
             f"`|T {res.bounded} T^-1|_inf <= {res.contraction:.4g}`, {res.seconds:.0f} s on 2 "
             f"workers; `symhop verify`: {'verified' if ok else 'REJECTED'}; float return maps "
             f"(not part of the proof): {smp['inside']} of {smp['samples']} inside every "
-            "stated enclosure")
+            "stated enclosure" + tail)
 
 
 def _hopper_text(hop, hop_ok: bool, hop_why: str, samples, drops) -> str:
