@@ -99,7 +99,8 @@ def check_region_args(args: argparse.Namespace, spec: Any) -> None:
             raise ValueError(f"--region-drop-tiles N makes N^2 first tiles, at most {MAX_GRID}"
                              f" are allowed; got N = {args.region_drop_tiles}")
         shards = parse_shard(args.region_shard, args.region_drop_tiles ** 2)[1]
-    chained = args.region_drops is not None or outer
+    # a chart set's tiles per side follow its box of z (checked when it is built)
+    chained = args.region_drops is not None or args.region_outer is not None
     if chained and side ** sides > MAX_TILES * shards:
         raise ValueError(f"--region-drop-tiles N and --region-split K make up to "
                          f"(N 2^K)^{sides} tiles, at most {MAX_TILES} per shard are allowed; "

@@ -116,6 +116,7 @@ def hybrid_problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[An
 
     from certify.region.chain import ChainPlan, chart_plan
     from certify.region.hybrid_map import HybridRegion
+    from certify.region.schema import MAX_TILES
 
     problem = HybridRegion.at_cycle(spec, result.full, args.region_backend or "compiled",
                                     args.region_dp)
@@ -128,6 +129,11 @@ def hybrid_problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[An
     if chart is not None:  # D in the chart, held by a box of z (certify.region.chain)
         drops = chart_plan(problem.basis, [a for a, _ in chart], [b for _, b in chart], nt,
                            **rule)
+        most = math.prod(drops.counts) * 2 ** (k * args.region_split)
+        if most > MAX_TILES:
+            raise ValueError(f"--region-outer-chart: its box of z in {drops.counts} tiles, "
+                             f"each split up to --region-split {args.region_split} times, "
+                             f"makes up to {most} tiles; at most {MAX_TILES} are allowed")
     elif outer is not None:
         drops = ChainPlan(tuple(a for a, _ in outer), tuple(b for _, b in outer), (nt,) * k,
                           **rule)
