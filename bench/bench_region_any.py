@@ -10,9 +10,14 @@
   iterated from 1000 starts: proves nothing).
 * Van der Pol, mu = 1, through the generic path: ``y* +- --vdp`` on the zoo's section
   ``x = 0`` rising, ``--vdp-tiles`` tiles.
-* Compass gait: the core ``+- --cg`` in the real Jordan coordinates ``z``.
+* Compass gait: the core ``+- --cg`` in the real Jordan coordinates ``z``; and, with
+  ``--cg-chart R``, the axis box ``|y - y*|_inf <= R`` of its chart chained into the
+  core ``+-2e-3`` (the CLI's ``--region-outer-chart``, ``--cg-chart-tiles`` tiles along
+  the widest side), against the float check a user would write: the engine's return
+  map iterated 30 times from 1000 random starts in the box (proves nothing).
 
-Run: ``.venv/bin/python bench/bench_region_any.py [--quick] [--workers 2] [--verify]``.
+Run: ``.venv/bin/python bench/bench_region_any.py [--quick] [--workers 2] [--verify]
+[--cg-chart R [--cg-chart-tiles N]]``.
 Wall and CPU seconds (this process and its workers) are printed with the load average.
 """
 
@@ -118,6 +123,48 @@ def run_core(name: str, half: float, tiles: int, args: argparse.Namespace) -> di
     return out
 
 
+def run_chart(r: float, tiles: int, args: argparse.Namespace) -> dict[str, object]:
+    from certify.orbit.model import analyse_model, return_map
+    from certify.region import certify_region, verify_region
+    from certify.region.chain import chart_plan
+    from certify.region.hybrid_map import HybridRegion
+    from symhop.models import load_model
+
+    model = load_model("compass_gait")
+    fp = analyse_model(model, check_fd=False, check_step=False, certify=False).full
+    spec = HybridRegion.at_cycle(model, fp)
+    k = len(fp.y)
+    plan = chart_plan(spec.basis, [-r] * k, [r] * k, tiles, max_links=24,
+                      min_side=1.0 / tiles, shrink=1.0)
+    t0, c0 = time.perf_counter(), _cpu()
+    res = certify_region(spec, [-2e-3] * k, [2e-3] * k, [4] * k, np.eye(k),
+                         workers=args.workers, progress=False, drops=plan)
+    out: dict[str, object] = {
+        "chart_half_width": r, "core_certified": res.certified, "converges": res.drops_ok,
+        "tiles": len(res.chains), "outside": res.outside_tiles,
+        "chained": len(res.proven_tiles),
+        "max_links": max((len(c["links"]) for c in res.proven_tiles), default=0),
+        "wall_s": round(time.perf_counter() - t0, 1), "cpu_s": round(_cpu() - c0, 1)}
+    if args.verify and res.certified:
+        t0, c0 = time.perf_counter(), _cpu()
+        ok, _ = verify_region(res.as_dict(), workers=args.workers, progress=False)
+        out.update(verified=ok, verify_wall_s=round(time.perf_counter() - t0, 1),
+                   verify_cpu_s=round(_cpu() - c0, 1))
+    rm, sec = return_map(model), model.section
+    ys = np.asarray(fp.y, dtype=float)
+    rm.coords(np.insert(ys, model.system.state_names.index(sec.state), sec.value))
+    rng = np.random.default_rng(5)
+    t0, worst = time.perf_counter(), 0.0
+    for _ in range(1000):
+        y = ys + rng.uniform(-r, r, k)
+        for _ in range(30):
+            y = rm.evaluate(y, jacobian=False, guess=sec.value).y1
+        worst = max(worst, float(np.max(np.abs(y - ys))))
+    out.update(float_baseline_s=round(time.perf_counter() - t0, 1),
+               float_worst_after_30=float(f"{worst:.2g}"))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="the zoo wheel only, 8 tiles")
@@ -129,7 +176,14 @@ def main() -> None:
     ap.add_argument("--vdp", type=float, default=0.04)
     ap.add_argument("--vdp-tiles", type=int, default=10)
     ap.add_argument("--cg", type=float, default=1e-6)
+    ap.add_argument("--cg-chart", type=float, default=None, metavar="R")
+    ap.add_argument("--cg-chart-tiles", type=int, default=4)
     args = ap.parse_args()
+    if args.cg_chart is not None:
+        print(f"load average before: {os.getloadavg()}")
+        print("compass_gait chart", run_chart(args.cg_chart, args.cg_chart_tiles, args))
+        print(f"load average after: {os.getloadavg()}")
+        return
     print(f"load average before: {os.getloadavg()}")
     wheels = WHEELS[:1] if args.quick else WHEELS
     if args.quick:
