@@ -179,6 +179,7 @@ def plan_checked(d: Any, n: int) -> ChainPlan:
 
 
 def plan_json(p: ChainPlan) -> dict[str, Any]:
+    """The chain plan as a certificate writes it (``chart`` only for a chart set)."""
     return {"lower": [v.hex() for v in p.lower], "upper": [v.hex() for v in p.upper],
             "counts": list(p.counts), "max_links": p.max_links, "min_side": p.min_side,
             "shrink": p.shrink,
