@@ -167,8 +167,8 @@ def _plan_args(chart: str, tiles: int, split: int) -> argparse.Namespace:
     "certify_chains splits every side of a failed tile until ALL sides are below "
     "2 min_side of D's; the CLI's chart plan has unequal counts per side, so the wide "
     "sides go below min_side and verify (_stored_chains) rejects the CLI's own "
-    "certificate ('narrower than the plan's min_side'); the tile count also passes the "
-    "CLI's (N 2^K)^k bound"))
+    "certificate ('narrower than the plan's min_side'); the narrow sides split more "
+    "than K times, past the CLI's bound prod(counts) 2^(k K)"))
 def test_the_clis_chart_plan_splits_only_to_min_side(chart, monkeypatch):
     model, fp = chart[0], chart[1]
     problem, *_, plan = hybrid_problem(_plan_args("-4e-4:4e-4,-1e-5:1e-5", 4, 1), model,
@@ -181,7 +181,7 @@ def test_the_clis_chart_plan_splits_only_to_min_side(chart, monkeypatch):
     monkeypatch.setattr("certify.region.problems.enclose_image", no_enclosure)
     chains = chain.certify_chains(problem, plan, [(-1e-4, 1e-4)] * 2, workers=1,
                                   progress=False)
-    assert len([c for c in chains if not c.get("outside")]) <= (4 * 2 ** 1) ** 2
+    assert len(chains) <= math.prod(plan.counts) * 2 ** (2 * 1)  # the CLI's stated bound
     why = _stored_chains({"drops_converge": False}, plan, chains, [(-1e-4, 1e-4)] * 2)[1]
     assert why is None, why
 
