@@ -344,6 +344,8 @@ ORBIT = ["orbit", "--model", "compass_gait", "--certify-region", "--region-sampl
      "--region-shard"),
     (["--region-outer-chart=-1e-3:1e-3", "--region-drops", "1e-3"], "--region-drops"),
     (["--region-outer-chart=nan:1e-3"], "--region-outer-chart"),
+    (["--region-backend", "arb", "--region-outer-chart=-1e-3:1e-3", "--region-drop-tiles",
+      "64"], "--region-outer-chart"),  # too many tiles, refused before any proof work
 ])
 def test_bad_chart_options_exit_2_writing_nothing(tmp_path, capsys, extra, message):
     cert = tmp_path / "c.json"
