@@ -1,9 +1,10 @@
 """Adversarial review of chart sets D (``ChainPlan.chart``, ``--region-outer-chart``).
 
-Each test is one attack on the claim "every point of D = y* + [lo, hi] converges".  An
-attack the code rejects is a regression test; one that succeeds is marked
-``xfail(strict=True)`` with the defect in its reason (the lead fixes the code, the
-test then passes and its mark goes)."""
+Each test is one attack on the claim "every point of D = y* + [lo, hi] converges", and
+each must be rejected: outside tiles counted as proven by a merge, splits below the
+plan's ``min_side``, charts written in non-canonical hex, starts of ``D`` in a tile
+stored outside it, an overflowing chart, region options without ``--certify-region``,
+forged and malformed files."""
 
 from __future__ import annotations
 
@@ -163,12 +164,6 @@ def _plan_args(chart: str, tiles: int, split: int) -> argparse.Namespace:
                               region_shrink=1.0, region_half=1e-4, region_boxes=1)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "certify_chains splits every side of a failed tile until ALL sides are below "
-    "2 min_side of D's; the CLI's chart plan has unequal counts per side, so the wide "
-    "sides go below min_side and verify (_stored_chains) rejects the CLI's own "
-    "certificate ('narrower than the plan's min_side'); the narrow sides split more "
-    "than K times, past the CLI's bound prod(counts) 2^(k K)"))
 def test_the_clis_chart_plan_splits_only_to_min_side(chart, monkeypatch):
     model, fp = chart[0], chart[1]
     problem, *_, plan = hybrid_problem(_plan_args("-4e-4:4e-4,-1e-5:1e-5", 4, 1), model,
@@ -181,7 +176,7 @@ def test_the_clis_chart_plan_splits_only_to_min_side(chart, monkeypatch):
     monkeypatch.setattr("certify.region.problems.enclose_image", no_enclosure)
     chains = chain.certify_chains(problem, plan, [(-1e-4, 1e-4)] * 2, workers=1,
                                   progress=False)
-    assert len(chains) <= math.prod(plan.counts) * 2 ** (2 * 1)  # the CLI's stated bound
+    assert len(chains) <= plan.most_tiles()  # the bound the CLI checks
     why = _stored_chains({"drops_converge": False}, plan, chains, [(-1e-4, 1e-4)] * 2)[1]
     assert why is None, why
 
@@ -253,11 +248,6 @@ def test_malformed_charts_are_rejected(doc, bad):
     assert not ok and "malformed" in why, why
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "float.fromhex reads '0.0003' as hex (4.6e-5): a chart written in decimal-looking "
-    "strings verifies with another D than a reader sees in the file, and verify's "
-    "message does not state D (schema.plan_checked should require canonical hex, "
-    "float.fromhex(v).hex() == v, and verify should print D)"))
 def test_a_chart_that_reads_as_decimal_is_not_verified(doc):
     d = copy.deepcopy(doc)
     d["drops"]["chart"] = [["-0.0003", "-0.00008"], ["0.0003", "0.00008"]]
@@ -280,11 +270,6 @@ def test_a_chart_plan_in_one_shard_verifies_and_merges(merged):
     assert merged[1].ok, merged[1].reason
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "shards.merge_shards counts outside tiles as 'proven to enter the core S in "
-    "chains' and parts.proven_radius treats them as covered: the merge claims every "
-    "start within the plan box's half-width of its centre (z) converges, points of "
-    "outside tiles included, and names the plan's box of z as D"))
 def test_the_merge_does_not_claim_outside_tiles(merged):
     d, res = merged
     chains = _boxes(d["chains"])
@@ -298,11 +283,6 @@ def test_the_merge_does_not_claim_outside_tiles(merged):
 
 # --- the float check after a certified run -------------------------------------------
 
-@pytest.mark.xfail(strict=True, reason=(
-    "hybrid_sampling.sample_chains counts a start of D in a tile stored outside D as "
-    "'uncovered', and cli.region._contradicted excuses uncovered starts: a wrong "
-    "outside proof (a start of D in a tile proven to miss D) goes unnoticed, as does "
-    "any start of D in no proven tile of a result claiming D converges"))
 def test_a_start_of_d_in_an_outside_tile_contradicts_the_proof(chart):
     model, _, spec, res = chart
     chains = copy.deepcopy(res.chains)
@@ -312,7 +292,7 @@ def test_a_start_of_d_in_an_outside_tile_contradicts_the_proof(chart):
     chains[k] = {"box": chains[k]["box"], "links": [], "outside": True}  # a wrong proof
     assert not chain.outside_chart(spec.basis, chains[k]["box"], CHART)
     chk = sample_chains(model, spec, chains, res.drops, 400)
-    assert chk["uncovered"] > 0, chk
+    assert chk["misplaced"] > 0, chk
     assert _contradicted(chk, "the chained tiles' links") is not None, chk
 
 
@@ -355,10 +335,6 @@ def test_bad_chart_options_exit_2_writing_nothing(tmp_path, capsys, extra, messa
     assert out == "" and not cert.exists()
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "region_any.hybrid_problem: a chart whose box of z overflows (widest side inf) "
-    "fails in the counts' ceil with 'cannot convert float NaN to integer', naming no "
-    "option"))
 def test_a_chart_whose_hull_overflows_names_the_option(tmp_path, capsys):
     cert = tmp_path / "c.json"
     assert main([*ORBIT, "--certificate", str(cert), "--region-outer-chart=-1e308:1e308"]) == 2
@@ -366,9 +342,6 @@ def test_a_chart_whose_hull_overflows_names_the_option(tmp_path, capsys):
     assert "--region-outer-chart" in err and not cert.exists(), err
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "symhop orbit ignores a malformed --region-outer-chart (and --region-outer) "
-    "without --certify-region and exits 0"))
 def test_a_chart_without_certify_region_is_refused(capsys):
     code = main(["orbit", "--model", "compass_gait", "--json", "--region-outer-chart=a:b"])
     capsys.readouterr()

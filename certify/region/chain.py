@@ -58,6 +58,22 @@ class ChainPlan:
     shrink: float = 0.7
     chart: tuple[tuple[float, ...], tuple[float, ...]] | None = None
 
+    def least(self) -> list[float]:
+        """The width from which a side of a tile is still halved (:func:`split_tile`):
+        twice ``min_side`` of ``D``'s side (0 on a degenerate side: never halved)."""
+        return [2 * self.min_side * (b - a) for a, b in zip(self.lower, self.upper)]
+
+    def most_tiles(self) -> int:
+        """The most tiles the search can make: each side of a grid tile halved while it is
+        at least :meth:`least` wide."""
+        out = 1
+        for a, b, c, w in zip(self.lower, self.upper, self.counts, self.least()):
+            width, pieces = (b - a) / c, c
+            while b > a and width >= w:
+                width, pieces = width / 2, pieces * 2
+            out *= pieces
+        return out
+
 
 def chart_hull(basis: Sequence[Sequence[float]], lo: Sequence[float],
                hi: Sequence[float]) -> tuple[tuple[float, ...], tuple[float, ...]]:
@@ -80,6 +96,8 @@ def chart_plan(basis: Sequence[Sequence[float]], lo: Sequence[float], hi: Sequen
     make them about as wide along the others; ``kw`` the plan's other fields."""
     zlo, zhi = chart_hull(basis, lo, hi)
     widest = max(b - a for a, b in zip(zlo, zhi))
+    if not math.isfinite(widest):
+        raise ValueError("the box of z that holds the chart set is not finite")
     counts = tuple(max(1, math.ceil(tiles * (b - a) / widest - 1e-9)) for a, b in zip(zlo, zhi))
     return ChainPlan(zlo, zhi, counts, chart=(tuple(lo), tuple(hi)), **kw)
 
@@ -161,12 +179,13 @@ def chain_task(task: tuple[Any, Box, Box, int, float, Any]) -> dict[str, Any]:
     return {"box": tile, "links": links, "error": f"not inside S after {max_links} returns"}
 
 
-def split_tile(tile: Box) -> list[Box]:
-    """Halve every non-degenerate side (the midpoint is one double, shared by both
-    halves, so the pieces tile the tile exactly)."""
+def split_tile(tile: Box, least: Sequence[float] | None = None) -> list[Box]:
+    """Halve every non-degenerate side, or with ``least`` only the sides at least that
+    wide (:meth:`ChainPlan.least`: so no side goes below the plan's ``min_side``); the
+    midpoint is one double, shared by both halves, so the pieces tile the tile exactly."""
     out: list[Box] = [[]]
-    for a, b in tile:
-        if a == b:
+    for k, (a, b) in enumerate(tile):
+        if a == b or (least is not None and b - a < least[k]):
             out = [t + [(a, b)] for t in out]
             continue
         m = 0.5 * (a + b)
@@ -180,15 +199,16 @@ def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, flo
                    report: Callable[[int, int, int, int, int], Any] | None = None
                    ) -> list[dict[str, Any]]:
     """Pursue every tile of ``plan`` (or of ``start``, some of its grid tiles: a shard,
-    :mod:`.shards`); a failed tile is split (:func:`split_tile`) until its sides reach
-    ``plan.min_side`` of ``D``'s; only failed tiles are split.  Returns one result per
-    final tile (those with ``"error"`` are not proven); the tiles always tile ``D`` (the
-    union of ``start``).  ``report(level, run, final, proven, split)`` after each
+    :mod:`.shards`); a failed tile is split (:func:`split_tile`: each side while it is
+    at least twice ``plan.min_side`` of ``D``'s); only failed tiles are split.  Returns
+    one result per final tile (those with ``"error"`` are not proven); the tiles always
+    tile ``D`` (the union of ``start``).  ``report(level, run, final, proven, split)`` after each
     level: tiles run, of them final and proven, and split tiles queued next."""
     from certify.orbit.sweep import run_tasks
 
     reg: Box = [(float(a), float(b)) for a, b in region]
     full = [(b - a) for a, b in zip(plan.lower, plan.upper)]
+    least = plan.least()
     first = grid(plan.lower, plan.upper, plan.counts) if start is None else start
     pending = [list(t) for t in first]
     done: list[dict[str, Any]] = []
@@ -203,10 +223,9 @@ def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, flo
         final = proven = 0
         for res in results:
             tile = res["box"]
-            narrow = all(b - a < 2 * plan.min_side * f for (a, b), f in zip(tile, full)
-                         if f > 0)
+            narrow = all(b - a < w for (a, b), w, f in zip(tile, least, full) if f > 0)
             if "error" in res and not narrow:
-                pending += split_tile(tile)
+                pending += split_tile(tile, least)
             else:
                 done.append(res)
                 final += 1

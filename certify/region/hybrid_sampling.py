@@ -95,10 +95,12 @@ def sample_boxes(model: Any, problem: Any, boxes: Sequence[dict[str, Any]], n: i
 def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], plan: Any,
                   n: int, *, seed: int = 23, slack: float = 1e-9) -> dict[str, Any]:
     """``n`` random starts in the set ``D`` of a chain plan (:class:`.chain.ChainPlan`:
-    its chart box ``y* + [lo, hi]``, or its box of ``z``), each followed by the float
-    return map along the chain of the proven tile that holds it: ``P^j`` of the start
-    must lie in link ``j``, up to ``slack``.  ``{"samples", "inside", "failed",
-    "uncovered", "worst_excess"}``; ``uncovered``: starts in no proven tile."""
+    its chart box ``y* + [lo, hi]``, or its box of ``z``; shrunk by 1e-12 of its sides
+    against rounding at its border), each followed by the float return map along the
+    chain of the tile that holds it: ``P^j`` of the start must lie in link ``j``, up to
+    ``slack``.  ``{"samples", "inside", "failed", "uncovered", "misplaced",
+    "worst_excess"}``: ``uncovered`` starts lie in an unproven tile, ``misplaced`` ones
+    in a tile stored outside ``D`` or in none (both against the proof)."""
     from certify.orbit.model import return_map
     from certify.orbit.returnmap import ReturnMapError
 
@@ -110,30 +112,29 @@ def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], pl
     lm, ys = np.asarray(problem.basis, dtype=float), np.asarray(problem.centre, dtype=float)
     t = np.linalg.inv(lm)
     rm.coords(np.insert(ys, model.system.state_names.index(sec.state), sec.value))
-    proven = [(box(c["box"]), [box(link) for link in c["links"]]) for c in chains
-              if "error" not in c and not c.get("outside")]
-    lo, hi = (plan.lower, plan.upper) if plan.chart is None else plan.chart
+    tiles = [(box(c["box"]), c) for c in chains]
+    lo, hi = (np.array(v, dtype=float) for v in
+              ((plan.lower, plan.upper) if plan.chart is None else plan.chart))
+    lo, hi = lo + 1e-12 * (hi - lo), hi - 1e-12 * (hi - lo)
     rng = np.random.default_rng(seed)
-    inside = failed = uncovered = 0
+    count = dict.fromkeys(("inside", "failed", "uncovered", "misplaced"), 0)
     worst = -np.inf
     for _ in range(n):
         d = rng.uniform(lo, hi)
         z = d if plan.chart is None else t @ d
-        tile = next((links for b, links in proven
-                     if np.all(b[:, 0] <= z) and np.all(z <= b[:, 1])), None)
-        if tile is None:
-            uncovered += 1
+        c = next((c for b, c in tiles if np.all(b[:, 0] <= z) and np.all(z <= b[:, 1])), None)
+        if c is None or c.get("outside") or "error" in c:
+            count["uncovered" if c is not None and "error" in c else "misplaced"] += 1
             continue
         y, e = ys + lm @ z, -np.inf
         try:
-            for link in tile:
+            for link in (box(v) for v in c["links"]):
                 y = rm.evaluate(y, jacobian=False, guess=sec.value).y1
                 z1 = t @ (y - ys)
                 e = max(e, float(np.max(np.maximum(link[:, 0] - z1, z1 - link[:, 1]))))
         except ReturnMapError:
-            failed += 1
+            count["failed"] += 1
             continue
         worst = max(worst, e)
-        inside += e <= slack
-    return {"samples": n, "inside": inside, "failed": failed, "uncovered": uncovered,
-            "worst_excess": float(worst)}
+        count["inside"] += e <= slack
+    return {"samples": n, **count, "worst_excess": float(worst)}

@@ -110,8 +110,8 @@ def proven_radius(chains: Sequence[dict[str, Any]], plan: ChainPlan) -> Fraction
     centre = [(Fraction(plan.lower[k]) + Fraction(plan.upper[k])) / 2 for k in free]
     best = min((Fraction(plan.upper[k]) - c for k, c in zip(free, centre)),
                default=Fraction(0))
-    for c in chains:
-        if "error" not in c:
+    for c in chains:  # a tile outside a chart set D is not covered by a chain
+        if "error" not in c and not c.get("outside"):
             continue
         dist = Fraction(0)
         for k, m in zip(free, centre):

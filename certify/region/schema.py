@@ -153,6 +153,11 @@ def plan_checked(d: Any, n: int) -> ChainPlan:
     c = d.get("chart", [[], []])
     if not (isinstance(c, list) and len(c) == 2 and all(isinstance(v, list) for v in c)):
         raise ValueError("drops.chart must be [lower, upper] of the section's chart")
+    for key, values in (("lower", d["lower"]), ("upper", d["upper"]), ("chart", c[0] + c[1])):
+        if not isinstance(values, list) or not all(
+                isinstance(v, str) and float.fromhex(v).hex() == v for v in values):
+            raise ValueError(f"drops.{key} must hold doubles written as float.hex() "
+                             "writes them")
     plan = plan_of(d)
     if plan.chart is not None and not (
             len(plan.chart[0]) == len(plan.chart[1]) == n

@@ -138,17 +138,23 @@ def merge_shards(docs: Sequence[tuple[str, dict[str, Any]]], *, progress: bool =
     if len(cores) != 1:  # equal region, norm and problem, yet other core boxes
         return MergeResult(False, f"the shards hold {len(cores)} different cores (boxes "
                                   "and enclosures of S); a merge needs one")
-    proven = sum(1 for c in chains if "error" not in c)
+    proven = sum(1 for c in chains if "error" not in c and not c.get("outside"))
+    outside = sum(1 for c in chains if c.get("outside"))
     rho = proven_radius(chains, plan)
-    whole = proven == len(chains)
+    whole = proven + outside == len(chains)
     set_text = " x ".join(f"[{a:.6g}, {b:.6g}]" for a, b in zip(plan.lower, plan.upper))
+    if plan.chart is not None:  # D in the chart; its radius stays one of the box of z
+        set_text = (" x ".join(f"[{a:.6g}, {b:.6g}]" for a, b in zip(*plan.chart))
+                    + f" (y - y*), held by the box of z {set_text} ({outside} of its tiles "
+                    "proven outside D)")
     return MergeResult(True, (
         f"{len(docs)} shards tile the set D = {set_text} exactly ({len(chains)} tiles, "
         f"{proven} proven to enter the core S in chains); one core S (digest "
         f"{next(iter(cores))[:16]}), one loop digest {first['problem']['digest'][:16]}; "
         + ("D is proven whole" if whole else "D is NOT proven whole")
         + f": every start within {float(rho):.6g} of D's centre (inf-norm over its free "
-          "sides) converges"), len(chains), proven, _down(rho), whole)
+          f"sides{', in z' if plan.chart is not None else ''}) converges"), len(chains),
+        proven, _down(rho), whole)
 
 
 def _consistent(docs: Sequence[tuple[str, dict[str, Any]]]) -> str | None:

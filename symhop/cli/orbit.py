@@ -57,10 +57,13 @@ def run(args: argparse.Namespace) -> int:
     from certify.orbit import ReturnMapError
     from certify.orbit.model import analyse_model, cycle_events, section_title
 
+    from .region import check_region_args, region_option_given
+
+    given = None if args.certify_region else region_option_given(args)
+    if given is not None:
+        raise ValueError(f"{given} needs --certify-region (the region proof it sets up)")
     spec = model_from_args(args)
     if args.certify_region:
-        from .region import check_region_args
-
         check_region_args(args, spec)
     step = spec.step if args.step is None else args.step
     seed = seed_of(args, spec)

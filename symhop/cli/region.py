@@ -58,6 +58,18 @@ def add_region_options(p: argparse.ArgumentParser, positive: Any) -> None:
                    help="Dask scheduler address for the sub-boxes (default: local processes)")
     g.add_argument("--workers", type=int, default=None,
                    help="local processes (default: every core)")
+    # the group's own record of its options (argparse keeps it on every group)
+    p.set_defaults(region_defaults={a.dest: a.default for a in g._group_actions
+                                    if a.dest != "certify_region"})
+
+
+def region_option_given(args: argparse.Namespace) -> str | None:
+    """The first region option given other than its default, or ``None``: without
+    ``--certify-region`` it would be ignored, so it is refused (exit 2)."""
+    for dest, default in getattr(args, "region_defaults", {}).items():
+        if getattr(args, dest, default) != default:
+            return "--" + dest.replace("_", "-")
+    return None
 
 
 def check_region_args(args: argparse.Namespace, spec: Any) -> None:
@@ -198,7 +210,7 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
         if chained is not None:
             print(f"  float return maps of {chained['samples']} random starts in D (not part "
                   f"of the proof): {chained['inside']} inside every link of their tile's "
-                  f"chain, {chained['uncovered']} in no proven tile")
+                  f"chain, {chained['uncovered']} in unproven tiles")
     return 0 if res.certified else 1
 
 

@@ -127,13 +127,17 @@ def hybrid_problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[An
             "shrink": args.region_shrink}
     drops = None
     if chart is not None:  # D in the chart, held by a box of z (certify.region.chain)
-        drops = chart_plan(problem.basis, [a for a, _ in chart], [b for _, b in chart], nt,
-                           **rule)
-        most = math.prod(drops.counts) * 2 ** (k * args.region_split)
+        try:
+            drops = chart_plan(problem.basis, [a for a, _ in chart], [b for _, b in chart],
+                               nt, **rule)
+        except ValueError as exc:
+            raise ValueError(f"--region-outer-chart: {exc}") from None
+        most = drops.most_tiles()
         if most > MAX_TILES:
             raise ValueError(f"--region-outer-chart: its box of z in {drops.counts} tiles, "
-                             f"each split up to --region-split {args.region_split} times, "
-                             f"makes up to {most} tiles; at most {MAX_TILES} are allowed")
+                             f"split down to 1/(N 2^K) of its sides (--region-drop-tiles, "
+                             f"--region-split), makes up to {most} tiles; at most "
+                             f"{MAX_TILES} are allowed")
     elif outer is not None:
         drops = ChainPlan(tuple(a for a, _ in outer), tuple(b for _, b in outer), (nt,) * k,
                           **rule)
