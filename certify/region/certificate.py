@@ -296,7 +296,7 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
     for k, bad in enumerate(again):
         if bad is not None:
             return False, f"chain {k}: {bad}"
-    extra = "" if drops is None else _chains_text(doc, drops, chains, proven)
+    extra = "" if drops is None else _chains_text(doc, drops, chains, proven, spec)
     origin = json.loads(spec.origin)
     return True, ("tiling exact, claim re-derived from the stored enclosures, every "
                   "enclosure recomputed from the model and inside the stored one" + extra
@@ -305,11 +305,13 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
 
 
 def _chains_text(doc: dict[str, Any], drops: ChainPlan, chains: list[dict[str, Any]],
-                 proven: list[dict[str, Any]]) -> str:
-    """What a verified file's chains prove, for verify's message."""
+                 proven: list[dict[str, Any]], spec: Any) -> str:
+    """What a verified file's chains prove, for verify's message: ``D`` in the problem's
+    coordinates, or for a chart set in ``y - y*`` of the section's chart."""
     sides = zip(drops.lower, drops.upper) if drops.chart is None else zip(*drops.chart)
-    part = (f"D = {' x '.join(f'[{a:.6g}, {b:.6g}]' for a, b in sides)} "
-            f"({'z' if drops.chart is None else 'y - y*'})")
+    names = (f"({', '.join(spec.coordinates)})" if drops.chart is None
+             else f"y - y*, y = ({', '.join(spec.chart)})")
+    part = f"D = {' x '.join(f'[{a:.6g}, {b:.6g}]' for a, b in sides)} in {names}"
     part = part if "shard" not in doc else f"shard {shard_name(doc)} of {part}"
     out = sum(1 for c in chains if c.get("outside"))
     return (f"; {part}: {len(proven)} of {len(chains) - out} tiles proven to enter S by "
