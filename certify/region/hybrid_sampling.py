@@ -112,7 +112,7 @@ def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], pl
     lm, ys = np.asarray(problem.basis, dtype=float), np.asarray(problem.centre, dtype=float)
     t = np.linalg.inv(lm)
     rm.coords(np.insert(ys, model.system.state_names.index(sec.state), sec.value))
-    tiles = [(box(c["box"]), c) for c in chains]
+    tiles = np.array([box(c["box"]) for c in chains]).reshape(len(chains), -1, 2)
     lo, hi = (np.array(v, dtype=float) for v in
               ((plan.lower, plan.upper) if plan.chart is None else plan.chart))
     lo, hi = lo + 1e-12 * (hi - lo), hi - 1e-12 * (hi - lo)
@@ -122,7 +122,8 @@ def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], pl
     for _ in range(n):
         d = rng.uniform(lo, hi)
         z = d if plan.chart is None else t @ d
-        c = next((c for b, c in tiles if np.all(b[:, 0] <= z) and np.all(z <= b[:, 1])), None)
+        hit = np.flatnonzero(np.all((tiles[:, :, 0] <= z) & (z <= tiles[:, :, 1]), axis=1))
+        c = chains[hit[0]] if hit.size else None
         if c is None or c.get("outside") or "error" in c:
             count["uncovered" if c is not None and "error" in c else "misplaced"] += 1
             continue
