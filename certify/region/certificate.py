@@ -41,7 +41,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from .chain import ChainPlan, chain_links_inside, chart_checked
+from .chain import ChainPlan, chain_links_inside, chart_checked, proves
 from .contraction import MAX_POWER, norm_bound, norm_matrix, power_bounds
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 from .parts import shard_name, stored_tiling
@@ -108,8 +108,7 @@ class RegionResult:
     @property
     def proven_tiles(self) -> list[dict[str, Any]]:
         """The tiles of ``D`` proven to converge (all of them only if :attr:`drops_ok`)."""
-        return [c for c in self.chains if "error" not in c and not c.get("outside")
-                ] if self.certified else []
+        return [c for c in self.chains if proves(c)] if self.certified else []
 
     @property
     def outside_tiles(self) -> int:
@@ -364,14 +363,12 @@ def _stored_chains(doc: dict[str, Any], drops: ChainPlan | None,
         if any(b - a < drops.min_side * f * (1 - 1e-9) for (a, b), f in zip(c["box"], full)
                if f > 0):
             return [], f"chain {k}: its tile is narrower than the plan's min_side"
-    proven = [c for c in chains if "error" not in c and not c.get("outside")]
+    proven = [c for c in chains if proves(c)]
     for k, c in enumerate(proven):
         bad = chain_links_inside(c, region, len(region))
         if bad is not None:
             return [], f"chain {k}: {bad}"
-    outside = [c for c in chains if c.get("outside")]
-    if outside and drops.chart is None:
-        return [], "a tile is stored outside D, but D is not a chart set"
+    outside = [c for c in chains if c.get("outside")]  # chain.chart_checked proves them
     if doc.get("drops_converge") is not (len(proven) + len(outside) == len(chains)
                                          and len(proven) > 0):
         return [], "the file's 'drops_converge' field is not the re-derived verdict"

@@ -35,7 +35,8 @@ from typing import Any, Callable, Sequence
 
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 
-__all__ = ["ChainPlan", "chart_hull", "chart_plan", "outside_chart", "chart_checked", "chain_task",
+__all__ = ["ChainPlan", "chart_hull", "chart_plan", "outside_chart", "chart_checked", "proves",
+           "chain_task",
            "recheck_task", "certify_chains", "split_tile", "chains_tile", "chain_links_inside"]
 
 Box = list[tuple[float, float]]
@@ -127,13 +128,21 @@ def _inside(pairs: Sequence[Sequence[str]], region: Sequence[tuple[float, float]
     return all(strictly_inside(load_ball(v), lo, hi) for v, (lo, hi) in zip(pairs, region))
 
 
+def proves(chain: dict[str, Any]) -> bool:
+    """A stored chain that proves its tile converges: no error, and not a tile stored
+    outside a chart set ``D`` (which has no chain)."""
+    return "error" not in chain and not chain.get("outside")
+
+
 def chart_checked(basis: Any, drops: ChainPlan, chains: Sequence[dict[str, Any]]
                   ) -> str | None:
     """``None`` if the plan's box of ``z`` holds the chart set ``D`` and every tile
-    stored as ``outside`` is proven outside it again (module docstring)."""
+    stored as ``outside`` is proven outside it again (module docstring); a plan without
+    a chart set has no outside tiles."""
     chart = drops.chart
     if chart is None:
-        return None
+        return (None if not any(c.get("outside") for c in chains)
+                else "a tile is stored outside D, but D is not a chart set")
     if basis is None:
         return "a chart set D needs the events path's chart basis L (problem.basis)"
     lo, hi = chart_hull(basis, *chart)

@@ -104,6 +104,8 @@ def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], pl
     from certify.orbit.model import return_map
     from certify.orbit.returnmap import ReturnMapError
 
+    from .chain import proves
+
     def box(pairs: Sequence[Sequence[Any]]) -> np.ndarray:
         return np.array([[float.fromhex(v) if isinstance(v, str) else float(v) for v in p]
                          for p in pairs])
@@ -124,7 +126,7 @@ def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], pl
         z = d if plan.chart is None else t @ d
         hit = np.flatnonzero(np.all((tiles[:, :, 0] <= z) & (z <= tiles[:, :, 1]), axis=1))
         c = chains[hit[0]] if hit.size else None
-        if c is None or c.get("outside") or "error" in c:
+        if c is None or not proves(c):
             count["uncovered" if c is not None and "error" in c else "misplaced"] += 1
             continue
         y, e = ys + lm @ z, -np.inf

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 from typing import Any, Sequence
 
-from .chain import ChainPlan, chains_tile
+from .chain import ChainPlan, chains_tile, proves
 from .intervals import grid
 
 __all__ = ["Shard", "shard_tiles", "grid_tiles_set", "shard_covers", "proven_radius",
@@ -111,7 +111,7 @@ def proven_radius(chains: Sequence[dict[str, Any]], plan: ChainPlan) -> Fraction
     best = min((Fraction(plan.upper[k]) - c for k, c in zip(free, centre)),
                default=Fraction(0))
     for c in chains:  # a tile outside a chart set D is not covered by a chain
-        if "error" not in c and not c.get("outside"):
+        if proves(c):
             continue
         dist = Fraction(0)
         for k, m in zip(free, centre):

@@ -116,7 +116,7 @@ CHAIN_KEYS = (frozenset({"box", "links"}), frozenset({"box", "links", "error"}),
 
 
 def fields_checked(doc: dict[str, Any], spec: Any, boxes: list[dict[str, Any]],
-            chains: list[dict[str, Any]]) -> str | None:
+                   chains: list[dict[str, Any]]) -> str | None:
     """The file holds exactly the fields :meth:`RegionResult.as_dict` writes, its problem
     is the parsed one written back, and its timings are times: nothing a reader sees is
     left unchecked (rejected: added keys such as ``"claim"``, edited problems, negative

@@ -31,7 +31,7 @@ from fractions import Fraction
 from pathlib import Path
 from typing import Any, Callable, Sequence
 
-from .chain import ChainPlan
+from .chain import ChainPlan, proves
 from .parts import Shard, grid_tiles_set, proven_radius, shard_covers, shard_tiles
 
 __all__ = ["Shard", "parse_shard", "shard_tiles", "shard_covers", "shard_path",
@@ -138,7 +138,7 @@ def merge_shards(docs: Sequence[tuple[str, dict[str, Any]]], *, progress: bool =
     if len(cores) != 1:  # equal region, norm and problem, yet other core boxes
         return MergeResult(False, f"the shards hold {len(cores)} different cores (boxes "
                                   "and enclosures of S); a merge needs one")
-    proven = sum(1 for c in chains if "error" not in c and not c.get("outside"))
+    proven = sum(1 for c in chains if proves(c))
     outside = sum(1 for c in chains if c.get("outside"))
     rho = proven_radius(chains, plan)
     whole = proven + outside == len(chains)
