@@ -307,10 +307,9 @@ def _chains_text(doc: dict[str, Any], drops: ChainPlan, chains: list[dict[str, A
                  proven: list[dict[str, Any]], spec: Any) -> str:
     """What a verified file's chains prove, for verify's message: ``D`` in the problem's
     coordinates, or for a chart set in ``y - y*`` of the section's chart."""
-    sides = zip(drops.lower, drops.upper) if drops.chart is None else zip(*drops.chart)
     names = (f"({', '.join(spec.coordinates)})" if drops.chart is None
              else f"y - y*, y = ({', '.join(spec.chart)})")
-    part = f"D = {' x '.join(f'[{a:.6g}, {b:.6g}]' for a, b in sides)} in {names}"
+    part = f"D = {drops.sides_text()} in {names}"
     part = part if "shard" not in doc else f"shard {shard_name(doc)} of {part}"
     out = sum(1 for c in chains if c.get("outside"))
     return (f"; {part}: {len(proven)} of {len(chains) - out} tiles proven to enter S by "

@@ -59,6 +59,12 @@ class ChainPlan:
     shrink: float = 0.7
     chart: tuple[tuple[float, ...], tuple[float, ...]] | None = None
 
+    def sides_text(self) -> str:
+        """``D``'s sides as a reader sees them: the chart set's (in ``y - y*``), or the
+        box's."""
+        sides = zip(self.lower, self.upper) if self.chart is None else zip(*self.chart)
+        return " x ".join(f"[{a:.6g}, {b:.6g}]" for a, b in sides)
+
     def least(self) -> list[float]:
         """The width from which a side of a tile is still halved (:func:`split_tile`):
         twice ``min_side`` of ``D``'s side (0 on a degenerate side: never halved)."""

@@ -26,7 +26,7 @@ import json
 import math
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from fractions import Fraction
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -142,11 +142,11 @@ def merge_shards(docs: Sequence[tuple[str, dict[str, Any]]], *, progress: bool =
     outside = sum(1 for c in chains if c.get("outside"))
     rho = proven_radius(chains, plan)
     whole = proven + outside == len(chains)
-    set_text = " x ".join(f"[{a:.6g}, {b:.6g}]" for a, b in zip(plan.lower, plan.upper))
+    set_text = plan.sides_text()
     if plan.chart is not None:  # D in the chart; its radius stays one of the box of z
-        set_text = (" x ".join(f"[{a:.6g}, {b:.6g}]" for a, b in zip(*plan.chart))
-                    + f" (y - y*), held by the box of z {set_text} ({outside} of its tiles "
-                    "proven outside D)")
+        held = replace(plan, chart=None).sides_text()
+        set_text += (f" (y - y*), held by the box of z {held} ({outside} of its tiles "
+                     "proven outside D)")
     return MergeResult(True, (
         f"{len(docs)} shards tile the set D = {set_text} exactly ({len(chains)} tiles, "
         f"{proven} proven to enter the core S in chains); one core S (digest "

@@ -352,14 +352,12 @@ def _print(args: argparse.Namespace, problem: Any, res: Any, samples: Any,
     if drops is not None and getattr(problem, "kind", "") == "hybrid":
         word = "PROVEN" if res.drops_ok else "NOT proven"
         links = max((len(c["links"]) for c in res.proven_tiles), default=0)
-        sides = (zip(drops.lower, drops.upper) if drops.chart is None else
-                 zip(*drops.chart))
         where = " (z)" if drops.chart is None else (
             f" (y - y*; the box of z that holds it in {len(res.chains)} tiles, "
             f"{res.outside_tiles} of them outside D)")
-        print("  every state of D = " + " x ".join(f"[{a:.6g}, {b:.6g}]" for a, b in sides)
-              + f"{where} converges: {word} ({len(res.proven_tiles)} tiles chained into S "
-              f"in <= {links} returns, {res.chain_seconds:.0f} s)")
+        print(f"  every state of D = {drops.sides_text()}{where} converges: {word} "
+              f"({len(res.proven_tiles)} tiles chained into S in <= {links} returns, "
+              f"{res.chain_seconds:.0f} s)")
         bad = next((c for c in res.chains if "error" in c), None)
         if bad is not None:
             print(f"  first unproven tile {bad['box']}: {bad['error']}")
