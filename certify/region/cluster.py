@@ -230,7 +230,7 @@ def _jump(tp: Any, before: str, after: str) -> Tape:
     """``f_after - f_before`` as one tape (the closed-loop flows' difference)."""
     key = ("flow jump", before, after)
     if key not in tp.memo:
-        fa, fb = tp.modes[after].field.f.tape.function, tp.modes[before].field.f.tape.function
+        fa, fb = tp.modes[after].field.f.function, tp.modes[before].field.f.function
         x = ca.SX.sym("x", fa.nnz_in(0))
         p = ca.SX.sym("p", fa.nnz_in(1))
         tp.memo[key] = Tape(ca.Function(f"{fb.name()}_to_{fa.name()}", [x, p],

@@ -162,7 +162,7 @@ def exact_where_fired(memo: dict, expr: Tape, fired: Sequence[Tape], par: Sequen
     # the tapes themselves and the reset's serialisation: names may clash
     key = ("exact where fired", expr, tuple(fired), moved.serialize() if moved else "")
     if key not in memo:
-        memo[key] = _exact_sign(expr.tape.function, [t.tape.function for t in fired], moved,
+        memo[key] = _exact_sign(expr.function, [t.function for t in fired], moved,
                                 [float(v.mid()) for v in par])
     return memo[key]  # type: ignore[no-any-return]
 

@@ -265,7 +265,7 @@ def check_entry(tp: Any, source: str, ev: EventTapes, box: Sequence[Any]) -> Non
     (a cascade this passage does not follow).  The routes: :mod:`.entry`."""
     from .entry import enters_nonnegative
 
-    moved = None if ev.reset is None or ev.reset_unseen else ev.reset.tape.function
+    moved = None if ev.reset is None or ev.reset_unseen else ev.reset.function
     for e in tp.modes[ev.target].events:
         if e.is_section:
             continue

@@ -114,7 +114,7 @@ def hull(values: Sequence[Any]) -> Any:
 def guard_jump(memo: dict, before: Tape, after: Tape) -> Tape | None:
     """``g_after - g_before`` (one label's guards in two modes) as one tape; ``None``
     when the two are one expression (no jump)."""
-    ga, gb = after.tape.function, before.tape.function
+    ga, gb = after.function, before.function
     key = ("guard jump", before, after)  # the tapes themselves: names may clash
     if key not in memo:
         x = ca.SX.sym("x", ga.nnz_in(0))

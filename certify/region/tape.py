@@ -115,6 +115,7 @@ class Tape:
         except ConversionError as exc:
             raise TapeError(f"{exc} (the enclosures need smooth flows)") from None
         self.name = f.name()
+        self.function = f  # the CasADi function replayed (compiled in C by .compiled)
         self.n_in = tuple(f.nnz_in(i) for i in range(f.n_in()))
         self.n_out = tuple(f.nnz_out(i) for i in range(f.n_out()))
         for i in range(f.n_out()):

@@ -26,6 +26,7 @@ class CompiledTape:
 
     def __init__(self, field: CompiledField, f: ca.Function) -> None:
         self.field = field
+        self.function = f
         self.name = f.name()
         self.n_in = tuple(f.nnz_in(i) for i in range(f.n_in()))
         self.n_out = tuple(f.nnz_out(i) for i in range(f.n_out()))
