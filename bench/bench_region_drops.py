@@ -60,7 +60,7 @@ def tiles(centres: list[float], widths: list[float], links: int, proven_width: f
         for c in centres:
             tile = [(3.5, 3.5), (c - w, c + w), (c - w, c + w), (0.0, 0.0), (0.0, 0.0)]
             t0, c0 = time.perf_counter(), _cpu()
-            res = chain_task((spec, tile, region, links, 8.0, None))
+            res = chain_task((spec, tile, region, links, 8.0, None, None))
             wall, cpu = time.perf_counter() - t0, _cpu() - c0
             outcome = "proven" if "error" not in res else f"failed: {res['error']}"
             rows.append((c, w, wall, cpu, "error" not in res))

@@ -59,7 +59,7 @@ def test_a_set_outside_s_is_chained_into_it_and_verifies(chained):
     (lambda d: d["chains"].pop(), "do not tile the set D"),
     (lambda d: d["drops"]["upper"].__setitem__(0, (2.3).hex()), "do not tile the set D"),
     (lambda d: d["chains"][0]["links"].__setitem__(-1, [[(2.5).hex(), (2.6).hex()]]),
-     "not inside the region"),
+     "the last link is not covered by S"),  # a chain of wave > 0: D lies beyond S
     (lambda d: d.__setitem__("drops_converge", False), "drops_converge"),
     (lambda d: d["chains"][0]["links"].clear(), "no links"),
     # edits of fields that verify must re-derive

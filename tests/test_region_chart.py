@@ -70,7 +70,7 @@ def chart_doc(chart):
 
 def test_float_maps_from_d_follow_their_chains(chart):
     model, spec, res = chart
-    chk = sample_chains(model, spec, res.chains, res.drops, 400)
+    chk = sample_chains(model, spec, res.chains, res.drops, 400, res.region)
     assert chk["inside"] == chk["samples"] == 400 and chk["uncovered"] == 0, chk
 
 
@@ -80,7 +80,7 @@ def test_a_shrunk_link_is_caught_by_the_float_maps(chart):
     c = next(c for c in chains if c["links"])
     mid = [0.5 * (float.fromhex(a) + float.fromhex(b)) for a, b in c["links"][0]]
     c["links"][0] = [[v.hex(), v.hex()] for v in mid]  # a point: no float map lands on it
-    chk = sample_chains(model, spec, chains, res.drops, 400)
+    chk = sample_chains(model, spec, chains, res.drops, 400, res.region)
     assert chk["inside"] < chk["samples"], chk
 
 

@@ -291,7 +291,7 @@ def test_a_start_of_d_in_an_outside_tile_contradicts_the_proof(chart):
         a <= m <= b for (a, b), m in zip(c["box"], centre)))
     chains[k] = {"box": chains[k]["box"], "links": [], "outside": True}  # a wrong proof
     assert not chain.outside_chart(spec.basis, chains[k]["box"], CHART)
-    chk = sample_chains(model, spec, chains, res.drops, 400)
+    chk = sample_chains(model, spec, chains, res.drops, 400, res.region)
     assert chk["misplaced"] > 0, chk
     assert _contradicted(chk, "the chained tiles' links") is not None, chk
 
@@ -306,7 +306,7 @@ def test_float_maps_from_the_tiles_shared_faces_follow_their_chains(chart):
     face = a["box"][0][1]
     thin = SimpleNamespace(chart=None, lower=(face - 1e-12, a["box"][1][0]),
                            upper=(face + 1e-12, a["box"][1][1]))
-    chk = sample_chains(model, spec, res.chains, thin, 200, seed=99)
+    chk = sample_chains(model, spec, res.chains, thin, 200, res.region, seed=99)
     assert chk["inside"] == chk["samples"] and chk["uncovered"] == 0, chk
     assert chk["worst_excess"] < 0, chk
 

@@ -43,6 +43,7 @@ import numpy as np
 
 from .chain import ChainPlan, chain_links_inside, chart_checked, proves
 from .contraction import MAX_POWER, norm_bound, norm_matrix, power_bounds
+from .cover import chain_wave, earlier_tiles
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 from .parts import shard_name, stored_tiling
 from .problems import BoxImage, enclose_box
@@ -292,7 +293,8 @@ def _verify_region(doc: dict[str, Any], *, scheduler: Any, workers: int | None,
         return False, why
     again = run_tasks(recheck_task, [(spec, c) for c in proven], scheduler=scheduler,
                       workers=workers, progress=progress, desc="verify chains")
-    for k, bad in enumerate(again):
+    index = [k for k, c in enumerate(chains) if proves(c)]  # each one's index in the file
+    for k, bad in zip(index, again):
         if bad is not None:
             return False, f"chain {k}: {bad}"
     extra = "" if drops is None else _chains_text(doc, drops, chains, proven, spec)
@@ -312,7 +314,9 @@ def _chains_text(doc: dict[str, Any], drops: ChainPlan, chains: list[dict[str, A
     part = f"D = {drops.sides_text()} in {names}"
     part = part if "shard" not in doc else f"shard {shard_name(doc)} of {part}"
     out = sum(1 for c in chains if c.get("outside"))
-    return (f"; {part}: {len(proven)} of {len(chains) - out} tiles proven to enter S by "
+    waves = max((chain_wave(c) for c in proven), default=0)
+    into = "S" if waves == 0 else f"S or tiles proven in a lower wave ({waves + 1} waves)"
+    return (f"; {part}: {len(proven)} of {len(chains) - out} tiles proven to enter {into} by "
             f"chains of up to {max((len(c['links']) for c in proven), default=0)} returns, "
             "every link recomputed"
             + (f" ({out} tiles of the box that holds D proven outside it)" if out else ""))
@@ -344,7 +348,8 @@ def _stored_chains(doc: dict[str, Any], drops: ChainPlan | None,
                    region: Sequence[tuple[float, float]]) -> tuple[list[dict[str, Any]],
                                                                    str | None]:
     """The chains claimed proven, after the checks that need no model: the tiles tile
-    ``D`` exactly, each proven chain ends strictly inside ``S``, and the stored
+    ``D`` exactly, each proven chain ends strictly inside ``S`` (or, of a wave above 0,
+    in ``S`` and the tiles proven by the waves below, :mod:`.cover`), and the stored
     ``drops_converge`` is the re-derived verdict."""
     if drops is None:
         if chains or doc.get("drops_converge"):
@@ -363,8 +368,11 @@ def _stored_chains(doc: dict[str, Any], drops: ChainPlan | None,
                if f > 0):
             return [], f"chain {k}: its tile is narrower than the plan's min_side"
     proven = [c for c in chains if proves(c)]
-    for k, c in enumerate(proven):
-        bad = chain_links_inside(c, region, len(region))
+    earlier = {w: earlier_tiles(chains, w) for w in {chain_wave(c) for c in chains}}
+    for k, c in enumerate(chains):  # k: the chain's index in the file
+        if not proves(c):
+            continue
+        bad = chain_links_inside(c, region, len(region), earlier[chain_wave(c)])
         if bad is not None:
             return [], f"chain {k}: {bad}"
     outside = [c for c in chains if c.get("outside")]  # chain.chart_checked proves them

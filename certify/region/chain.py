@@ -33,6 +33,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
+from .cover import chain_wave, covered, earlier_tiles, proves, wave_of
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 
 __all__ = ["ChainPlan", "chart_hull", "chart_plan", "outside_chart", "chart_checked", "proves",
@@ -134,12 +135,6 @@ def _inside(pairs: Sequence[Sequence[str]], region: Sequence[tuple[float, float]
     return all(strictly_inside(load_ball(v), lo, hi) for v, (lo, hi) in zip(pairs, region))
 
 
-def proves(chain: dict[str, Any]) -> bool:
-    """A stored chain that proves its tile converges: no error, and not a tile stored
-    outside a chart set ``D`` (which has no chain)."""
-    return "error" not in chain and not chain.get("outside")
-
-
 def chart_checked(basis: Any, drops: ChainPlan, chains: Sequence[dict[str, Any]]
                   ) -> str | None:
     """``None`` if the plan's box of ``z`` holds the chart set ``D`` and every tile
@@ -161,21 +156,23 @@ def chart_checked(basis: Any, drops: ChainPlan, chains: Sequence[dict[str, Any]]
     return None
 
 
-def chain_task(task: tuple[Any, Box, Box, int, float, Any]) -> dict[str, Any]:
+def chain_task(task: tuple[Any, Box, Box, int, float, Any, Any]) -> dict[str, Any]:
     """Worker: pursue one tile (module docstring); errors become data.
 
-    Returns ``{"box", "links"}`` (the last link strictly inside ``S``), ``{"box",
-    "links": [], "outside": True}`` for a grid tile outside a chart set ``D``, or, on
-    failure, ``{"box", "links", "error"}``."""
+    Returns ``{"box", "links"}`` (the last link strictly inside ``S``, or with ``cover``
+    = ``(wave, tiles)`` covered by ``S`` and those earlier proven tiles: then ``"wave"``
+    is stored too, :mod:`.cover`), ``{"box", "links": [], "outside": True}`` for a grid
+    tile outside a chart set ``D``, or, on failure, ``{"box", "links", "error"}``."""
     from .problems import enclose_image
     from .workers import die_with_parent
 
     die_with_parent()
-    spec, tile, region, max_links, shrink, chart = task
+    spec, tile, region, max_links, shrink, chart, cover = task
     if chart is not None and outside_chart(spec.basis, tile, chart):
         return {"box": tile, "links": [], "outside": True}
     links: list[list[list[str]]] = []
     cur: Box = list(tile)
+    wave = {} if cover is None or cover[0] == 0 else {"wave": cover[0]}
     for k in range(max_links):
         try:
             image = enclose_image(spec, [ball_of(a, b) for a, b in cur])
@@ -183,9 +180,9 @@ def chain_task(task: tuple[Any, Box, Box, int, float, Any]) -> dict[str, Any]:
             return {"box": tile, "links": links, "error": f"return {k + 1}: {exc}"}
         stored = [dump_ball(v) for v in image]
         links.append(stored)
-        if _inside(stored, region):
-            return {"box": tile, "links": links}
         nxt = _as_box(stored)
+        if _inside(stored, region) or (wave and covered(nxt, region, cover[1])):
+            return {"box": tile, "links": links, **wave}
         if k > 0 and _size(nxt, region) > shrink * _size(cur, region):
             return {"box": tile, "links": links,
                     "error": f"return {k + 1}: the image does not shrink "
@@ -215,25 +212,52 @@ def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, flo
                    ) -> list[dict[str, Any]]:
     """Pursue every tile of ``plan`` (or of ``start``, some of its grid tiles: a shard,
     :mod:`.shards`); a failed tile is split (:func:`split_tile`: each side while it is
-    at least twice ``plan.min_side`` of ``D``'s); only failed tiles are split.  Returns
-    one result per final tile (those with ``"error"`` are not proven); the tiles always
-    tile ``D`` (the union of ``start``).  ``report(level, run, final, proven, split)`` after each
-    level: tiles run, of them final and proven, and split tiles queued next."""
-    from certify.orbit.sweep import run_tasks
-
+    at least twice ``plan.min_side`` of ``D``'s); only failed tiles are split.  A
+    full-dimensional ``D`` is pursued in waves, each wave's chains ending in ``S`` or in
+    the tiles proven by the waves before (:mod:`.cover`); a ``D`` with a degenerate side
+    (the hopper's level drops) into ``S`` alone.  Returns one result per final tile
+    (those with ``"error"`` are not proven); the tiles always tile ``D`` (the union of
+    ``start``).  ``report(level, run, final, proven, split)`` after each level (counted
+    on through the waves): tiles run, of them final and proven, and split tiles queued
+    next."""
     reg: Box = [(float(a), float(b)) for a, b in region]
-    full = [(b - a) for a, b in zip(plan.lower, plan.upper)]
-    least = plan.least()
     first = grid(plan.lower, plan.upper, plan.counts) if start is None else start
-    pending = [list(t) for t in first]
+    if not all(a < b for a, b in zip(plan.lower, plan.upper)):
+        return _pursue(spec, plan, reg, [list(t) for t in first], None, 0,
+                       scheduler, workers, progress, report)
+    waves: dict[int, list[Box]] = {}
+    for t in first:
+        waves.setdefault(wave_of(t, reg), []).append(list(t))
     done: list[dict[str, Any]] = []
     level = 0
+    for w in sorted(waves):
+        cover = (w, earlier_tiles(done, w))
+        more = _pursue(spec, plan, reg, waves[w], cover, level, scheduler, workers, progress,
+                       report)
+        level += 1 + max(c.get("level", 0) for c in more)
+        done += [{k: v for k, v in c.items() if k != "level"} for c in more]
+    return done
+
+
+def _pursue(spec: Any, plan: ChainPlan, reg: Box, pending: list[Box], cover: Any,
+            level0: int, scheduler: Any, workers: int | None, progress: bool,
+            report: Callable[[int, int, int, int, int], Any] | None
+            ) -> list[dict[str, Any]]:
+    """:func:`certify_chains` of the tiles ``pending``, all with one ``cover``; each
+    result keeps the level it was made at (``"level"``, counted from 0) for the waves."""
+    from certify.orbit.sweep import run_tasks
+
+    full = [(b - a) for a, b in zip(plan.lower, plan.upper)]
+    least = plan.least()
+    done: list[dict[str, Any]] = []
+    level = 0
+    wave = "" if cover is None else f"wave {cover[0]}, "
     while pending:
         results = run_tasks(chain_task, [(spec, t, reg, plan.max_links, plan.shrink,
-                                          plan.chart if level == 0 else None)
+                                          plan.chart if level == 0 else None, cover)
                                          for t in pending], scheduler=scheduler,
                             workers=workers, progress=progress,
-                            desc=f"drop tiles (level {level})")
+                            desc=f"drop tiles ({wave}level {level})")
         pending = []
         final = proven = 0
         for res in results:
@@ -242,11 +266,11 @@ def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, flo
             if "error" in res and not narrow:
                 pending += split_tile(tile, least)
             else:
-                done.append(res)
+                done.append(dict(res, level=level) if cover is not None else res)
                 final += 1
                 proven += "error" not in res
         if report is not None:
-            report(level, len(results), final, proven, len(pending))
+            report(level0 + level, len(results), final, proven, len(pending))
         level += 1
     return done
 
@@ -268,8 +292,10 @@ def chains_tile(chains: Sequence[dict[str, Any]], lower: Sequence[float],
 
 
 def chain_links_inside(chain: dict[str, Any], region: Sequence[tuple[float, float]],
-                       n: int) -> str | None:
-    """``None`` if the stored chain ends strictly inside ``S`` (shapes checked)."""
+                       n: int, earlier: Any = None) -> str | None:
+    """``None`` if the stored chain ends strictly inside ``S`` (shapes checked), or for
+    a chain of a wave above 0 in ``S`` and the ``earlier`` tiles (the proven tiles of
+    the waves below its own, :func:`.cover.earlier_tiles`; :func:`.cover.covered`)."""
     links = chain.get("links")
     if "error" in chain or not links:
         return chain.get("error", "no links")
@@ -278,8 +304,11 @@ def chain_links_inside(chain: dict[str, Any], region: Sequence[tuple[float, floa
     for link in links:  # each must be a real interval (load_ball rejects lo > hi)
         for v in link:
             load_ball(v)
-    if not _inside(links[-1], region):
-        return "the last link is not inside the region"
+    if chain_wave(chain) == 0:
+        return None if _inside(links[-1], region) else "the last link is not inside the region"
+    if earlier is None or not covered(_as_box(links[-1]), region, earlier):
+        return (f"the last link is not covered by S and the tiles proven by waves below "
+                f"{chain_wave(chain)}")
     return None
 
 

@@ -93,7 +93,8 @@ def sample_boxes(model: Any, problem: Any, boxes: Sequence[dict[str, Any]], n: i
 
 
 def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], plan: Any,
-                  n: int, *, seed: int = 23, slack: float = 1e-9) -> dict[str, Any]:
+                  n: int, region: Sequence[tuple[float, float]], *, seed: int = 23,
+                  slack: float = 1e-9) -> dict[str, Any]:
     """``n`` random starts in the set ``D`` of a chain plan (:class:`.chain.ChainPlan`:
     its chart box ``y* + [lo, hi]``, or its box of ``z``; shrunk by 1e-12 of its sides
     against rounding at its border), each followed by the float return map along the
@@ -111,6 +112,7 @@ def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], pl
                          for p in pairs])
 
     rm, sec = return_map(model), model.section
+    region_ = np.array(region, dtype=float).reshape(-1, 2)
     lm, ys = np.asarray(problem.basis, dtype=float), np.asarray(problem.centre, dtype=float)
     t = np.linalg.inv(lm)
     rm.coords(np.insert(ys, model.system.state_names.index(sec.state), sec.value))
@@ -129,15 +131,40 @@ def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], pl
         if c is None or not proves(c):
             count["uncovered" if c is not None and "error" in c else "misplaced"] += 1
             continue
-        y, e = ys + lm @ z, -np.inf
         try:
-            for link in (box(v) for v in c["links"]):
-                y = rm.evaluate(y, jacobian=False, guess=sec.value).y1
-                z1 = t @ (y - ys)
-                e = max(e, float(np.max(np.maximum(link[:, 0] - z1, z1 - link[:, 1]))))
+            e = _follow(rm, sec.value, ys, lm, t, z, c, chains, tiles, region_, box)
         except ReturnMapError:
             count["failed"] += 1
             continue
         worst = max(worst, e)
         count["inside"] += e <= slack
     return {"samples": n, **count, "worst_excess": float(worst)}
+
+
+def _follow(rm: Any, guess: float, ys: np.ndarray, lm: np.ndarray, t: np.ndarray,
+            z: np.ndarray, c: dict[str, Any], chains: Sequence[dict[str, Any]],
+            tiles: np.ndarray, region: np.ndarray, box: Any) -> float:
+    """The float orbit of ``z`` along the chain ``c``, and on along the chain of the
+    earlier tile its last link lands in (a chain of a wave above 0, :mod:`.cover`),
+    until it lands in ``S``: the largest excess of a point over its link (``inf`` if
+    it lands in no earlier proven tile)."""
+    from .chain import proves
+    from .cover import chain_wave
+
+    y, e = ys + lm @ z, -np.inf
+    for _ in range(len(chains) + 1):  # each hop goes to a lower wave: it ends
+        z1 = z
+        for link in (box(v) for v in c["links"]):
+            y = rm.evaluate(y, jacobian=False, guess=guess).y1
+            z1 = t @ (y - ys)
+            e = max(e, float(np.max(np.maximum(link[:, 0] - z1, z1 - link[:, 1]))))
+        w = chain_wave(c)
+        if w == 0 or np.all((region[:, 0] <= z1) & (z1 <= region[:, 1])):
+            return e
+        hit = [int(k) for k in np.flatnonzero(np.all((tiles[:, :, 0] <= z1)
+                                                     & (z1 <= tiles[:, :, 1]), axis=1))
+               if proves(chains[int(k)]) and chain_wave(chains[int(k)]) < w]
+        if not hit:
+            return np.inf
+        c = chains[hit[0]]
+    return np.inf

@@ -112,7 +112,7 @@ TOP_KEYS = frozenset({"format", "problem", "coordinates", "region", "norm_T", "b
                       "reason", "seconds", "chain_seconds"})
 BOX_KEYS = frozenset({"box", "image", "dp", "time"})
 CHAIN_KEYS = (frozenset({"box", "links"}), frozenset({"box", "links", "error"}),
-              frozenset({"box", "links", "outside"}))
+              frozenset({"box", "links", "outside"}), frozenset({"box", "links", "wave"}))
 
 
 def fields_checked(doc: dict[str, Any], spec: Any, boxes: list[dict[str, Any]],
@@ -132,10 +132,12 @@ def fields_checked(doc: dict[str, Any], spec: Any, boxes: list[dict[str, Any]],
             return f"box {k}: fields {sorted(b)}, a certified box has {sorted(BOX_KEYS)}"
     for k, c in enumerate(chains):
         if frozenset(c) not in CHAIN_KEYS:
-            return (f"chain {k}: fields {sorted(c)}, a chain has box, links (and error, or "
-                    "outside)")
+            return (f"chain {k}: fields {sorted(c)}, a chain has box, links (and error, "
+                    "outside or wave)")
         if "outside" in c and c["outside"] is not True:
             return f"chain {k}: its 'outside' field must be true"
+        if "wave" in c and not (type(c["wave"]) is int and c["wave"] > 0):
+            return f"chain {k}: its 'wave' field must be an integer > 0 (absent for wave 0)"
     for key in ("seconds", "chain_seconds"):
         v = doc[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not 0 <= v < math.inf:

@@ -182,7 +182,8 @@ def run_region(args: argparse.Namespace, spec: Any, result: Any) -> int:
 
         hybrid = sample_boxes(spec, problem, res.boxes, args.region_samples)
         if drops is not None:
-            chained = sample_chains(spec, problem, res.chains, drops, args.region_samples)
+            chained = sample_chains(spec, problem, res.chains, drops, args.region_samples,
+                                    res.region)
     against = _contradicted(hybrid) or _contradicted(chained, "the chained tiles' links")
     if against is not None:  # the proof and the engine disagree: a defect, not a claim
         return _refused(args, against)
@@ -355,8 +356,10 @@ def _print(args: argparse.Namespace, problem: Any, res: Any, samples: Any,
         where = " (z)" if drops.chart is None else (
             f" (y - y*; the box of z that holds it in {len(res.chains)} tiles, "
             f"{res.outside_tiles} of them outside D)")
+        waves = max((c.get("wave", 0) for c in res.proven_tiles), default=0)
+        into = "S" if not waves else f"S or tiles of a lower wave ({waves + 1} waves)"
         print(f"  every state of D = {drops.sides_text()}{where} converges: {word} "
-              f"({len(res.proven_tiles)} tiles chained into S in <= {links} returns, "
+              f"({len(res.proven_tiles)} tiles chained into {into} in <= {links} returns, "
               f"{res.chain_seconds:.0f} s)")
         bad = next((c for c in res.chains if "error" in c), None)
         if bad is not None:

@@ -285,12 +285,13 @@ def _core_line(spec, half: float, boxes: int, chart: float = 0.0, tiles: int = 0
            else {"inside": 0, "samples": 0})
     tail = ""
     if plan is not None:
-        chk = (sample_chains(spec, problem, res.chains, plan, 1000) if res.drops_ok
+        chk = (sample_chains(spec, problem, res.chains, plan, 1000, res.region) if res.drops_ok
                else {"inside": 0, "samples": 0})
         links = max((len(c["links"]) for c in res.proven_tiles), default=0)
         tail = (f"; the axis box `+-{chart:g}` of the chart `({', '.join(problem.chart)})` "
                 f"{'converges' if res.drops_ok else 'is NOT proven'}: "
-                f"{len(res.proven_tiles)} tiles chained into the core in <= {links} returns "
+                f"{len(res.proven_tiles)} tiles chained into the core, or into tiles of a "
+                f"lower wave, in <= {links} returns "
                 f"({res.outside_tiles} of {len(res.chains)} tiles of the box of `z` that "
                 f"holds it outside it, {res.chain_seconds:.0f} s), verified with the core; "
                 f"{chk['inside']} of {chk['samples']} float return maps from random starts "

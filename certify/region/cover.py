@@ -1,0 +1,109 @@
+"""Chains into the tiles proven before: a tile's chain may end in earlier proven tiles.
+
+Claim.  The tiles of a full-dimensional set ``D`` are pursued in *waves* ordered by
+their distance from ``S`` (:func:`wave_of`).  A chain of wave 0 ends strictly inside
+``S`` (:mod:`.chain`).  A chain of wave ``w > 0`` ends in a link ``L_k`` covered by ``S``
+and the tiles proven by chains of waves below ``w`` (:func:`covered`: every point of
+``L_k`` lies in one of those closed boxes).  By induction on the wave, every orbit from
+a proven tile enters ``S`` and converges: a point of ``L_k`` lies in ``S`` or in a tile
+of a lower wave, whose own chain carries it on.  The induction is well founded because
+the waves are integers at least 0 and each chain names its own.
+
+Why.  Pursued into ``S`` alone, a tile far from ``S`` needs as many returns as the map
+takes to carry it into ``S``; into the tiles already proven it needs about one or two.
+On the compass gait's chart box +-5e-3 the stored chains need 1431 links this way
+instead of 3216 (the same links, cut at the first one covered).
+
+Every comparison is exact on doubles; a box the search cannot prove covered is
+reported uncovered (sound: the chain then goes on, or fails).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+__all__ = ["WAVE_RATIO", "wave_of", "covered", "earlier_tiles", "chain_wave", "proves"]
+
+#: successive waves reach this factor farther from S's centre, in S's half-widths
+WAVE_RATIO = 1.25
+
+#: the most boxes the search of :func:`covered` looks at before it says "not covered"
+MAX_PIECES = 20000
+
+Box = Sequence[tuple[float, float]]
+
+
+def wave_of(tile: Box, region: Box, ratio: float = WAVE_RATIO) -> int:
+    """The wave of a tile: 0 if it lies in ``S``, else the least ``w`` with its farthest
+    point within ``ratio^w`` half-widths of ``S``'s centre (in each coordinate)."""
+    far = max(max(abs(a - (lo + hi) / 2), abs(b - (lo + hi) / 2)) / ((hi - lo) / 2)
+              for (a, b), (lo, hi) in zip(tile, region))
+    return 0 if far <= 1 else max(1, math.ceil(math.log(far) / math.log(ratio) - 1e-12))
+
+
+def proves(chain: dict[str, Any]) -> bool:
+    """A stored chain that proves its tile converges: no error, and not a tile stored
+    outside a chart set ``D`` (which has no chain)."""
+    return "error" not in chain and not chain.get("outside")
+
+
+def chain_wave(chain: dict[str, Any]) -> int:
+    """A stored chain's wave (0 when the field is absent)."""
+    w = chain.get("wave", 0)
+    if type(w) is not int or w < 0:
+        raise ValueError(f"a chain's wave must be an integer >= 0, got {w!r}")
+    return w
+
+
+def earlier_tiles(chains: Sequence[dict[str, Any]], wave: int) -> np.ndarray:
+    """``(m, n, 2)`` boxes of the proven chains' tiles of waves below ``wave``."""
+    boxes = [c["box"] for c in chains if proves(c) and chain_wave(c) < wave]
+    n = len(chains[0]["box"]) if chains else 0
+    return np.array(boxes, dtype=float).reshape(len(boxes), n, 2)
+
+
+def covered(box: Box, region: Box, tiles: np.ndarray) -> bool:
+    """Every point of ``box`` lies in the closed box ``region`` or in one of ``tiles``
+    (``(m, n, 2)``), proven by splitting ``box`` along the faces of the boxes that
+    overlap it; ``False`` if not proven."""
+    b = np.asarray(box, dtype=float)
+    cands = [np.asarray(region, dtype=float)]
+    if len(tiles):
+        near = np.all((tiles[:, :, 0] < b[:, 1]) & (b[:, 0] < tiles[:, :, 1]), axis=1)
+        cands += list(tiles[near])
+    budget = [MAX_PIECES]
+    return _covered(b, cands, budget)
+
+
+def _covered(b: np.ndarray, cands: list[np.ndarray], budget: list[int]) -> bool:
+    budget[0] -= 1
+    if budget[0] < 0:
+        return False
+    if any(np.all((k[:, 0] <= b[:, 0]) & (b[:, 1] <= k[:, 1])) for k in cands):
+        return True
+    for j, k in enumerate(cands):
+        if np.all((k[:, 0] < b[:, 1]) & (b[:, 0] < k[:, 1])):
+            rest = cands[:j] + cands[j + 1:]  # no slab below overlaps k's interior
+            return all(_covered(p, rest, budget) for p in _slabs(b, k))
+    return False
+
+
+def _slabs(b: np.ndarray, k: np.ndarray) -> list[np.ndarray]:
+    """The closed pieces of ``b`` outside the interior of ``k`` (they and ``b & k``
+    cover ``b``)."""
+    out, cur = [], b.copy()
+    for i in range(len(b)):
+        if cur[i, 0] < k[i, 0]:
+            p = cur.copy()
+            p[i, 1] = k[i, 0]
+            out.append(p)
+            cur[i, 0] = k[i, 0]
+        if k[i, 1] < cur[i, 1]:
+            p = cur.copy()
+            p[i, 0] = k[i, 1]
+            out.append(p)
+            cur[i, 1] = k[i, 1]
+    return out
