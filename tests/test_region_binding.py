@@ -222,7 +222,7 @@ def _with_drops(doc: dict, **plan) -> dict:
     ({"shrink": "0.7"}, "drops.shrink must be a number"),
     ({"min_side": 0}, "drops.min_side must be a number in (0, 1]"),
     ({"max_links": 10**6}, "drops.max_links must be an integer in [1, 32]"),
-    ({"counts": [10**5]}, "at most 4096 tiles"),
+    ({"counts": [10**5]}, "at most 65536 first tiles"),
     ({"extra": 1}, "drops must hold lower, upper"),
 ])
 def test_forged_plan_fields_are_rejected_not_passed_as_text(vdp_cert, monkeypatch, plan,
