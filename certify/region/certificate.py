@@ -315,7 +315,7 @@ def _chains_text(doc: dict[str, Any], drops: ChainPlan, chains: list[dict[str, A
     part = part if "shard" not in doc else f"shard {shard_name(doc)} of {part}"
     out = sum(1 for c in chains if c.get("outside"))
     waves = max((chain_wave(c) for c in proven), default=0)
-    into = "S" if waves == 0 else f"S or tiles proven in a lower wave ({waves + 1} waves)"
+    into = "S" if waves == 0 else f"S or tiles proven in a lower wave (waves 0 to {waves})"
     return (f"; {part}: {len(proven)} of {len(chains) - out} tiles proven to enter {into} by "
             f"chains of up to {max((len(c['links']) for c in proven), default=0)} returns, "
             "every link recomputed"

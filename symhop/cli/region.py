@@ -357,7 +357,7 @@ def _print(args: argparse.Namespace, problem: Any, res: Any, samples: Any,
             f" (y - y*; the box of z that holds it in {len(res.chains)} tiles, "
             f"{res.outside_tiles} of them outside D)")
         waves = max((c.get("wave", 0) for c in res.proven_tiles), default=0)
-        into = "S" if not waves else f"S or tiles of a lower wave ({waves + 1} waves)"
+        into = "S" if not waves else f"S or tiles of a lower wave (waves 0 to {waves})"
         print(f"  every state of D = {drops.sides_text()}{where} converges: {word} "
               f"({len(res.proven_tiles)} tiles chained into {into} in <= {links} returns, "
               f"{res.chain_seconds:.0f} s)")
