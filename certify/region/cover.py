@@ -70,25 +70,31 @@ def covered(box: Box, region: Box, tiles: np.ndarray) -> bool:
     (``(m, n, 2)``), proven by splitting ``box`` along the faces of the boxes that
     overlap it; ``False`` if not proven."""
     b = np.asarray(box, dtype=float)
-    cands = [np.asarray(region, dtype=float)]
+    cands = np.asarray(region, dtype=float).reshape(1, len(b), 2)
     if len(tiles):
         near = np.all((tiles[:, :, 0] < b[:, 1]) & (b[:, 0] < tiles[:, :, 1]), axis=1)
-        cands += list(tiles[near])
-    budget = [MAX_PIECES]
-    return _covered(b, cands, budget)
+        cands = np.concatenate([cands, tiles[near]])
+    return _covered(b, cands)
 
 
-def _covered(b: np.ndarray, cands: list[np.ndarray], budget: list[int]) -> bool:
-    budget[0] -= 1
-    if budget[0] < 0:
-        return False
-    if any(np.all((k[:, 0] <= b[:, 0]) & (b[:, 1] <= k[:, 1])) for k in cands):
-        return True
-    for j, k in enumerate(cands):
-        if np.all((k[:, 0] < b[:, 1]) & (b[:, 0] < k[:, 1])):
-            rest = cands[:j] + cands[j + 1:]  # no slab below overlaps k's interior
-            return all(_covered(p, rest, budget) for p in _slabs(b, k))
-    return False
+def _covered(b: np.ndarray, cands: np.ndarray) -> bool:
+    """Depth first over the pieces, each with the boxes still to use; a stack, not
+    recursion (a link over a row of hundreds of tiles is cut hundreds deep)."""
+    lo, hi = cands[:, :, 0], cands[:, :, 1]
+    stack = [(b, np.ones(len(cands), dtype=bool))]
+    for _ in range(MAX_PIECES):
+        if not stack:
+            return True
+        p, alive = stack.pop()
+        if np.any(alive & np.all((lo <= p[:, 0]) & (p[:, 1] <= hi), axis=1)):
+            continue
+        meets = np.flatnonzero(alive & np.all((lo < p[:, 1]) & (p[:, 0] < hi), axis=1))
+        if not meets.size:
+            return False
+        rest = alive.copy()  # no slab below overlaps the interior of the box cut out
+        rest[meets[0]] = False
+        stack += [(s, rest) for s in reversed(_slabs(p, cands[meets[0]]))]
+    return not stack
 
 
 def _slabs(b: np.ndarray, k: np.ndarray) -> list[np.ndarray]:
