@@ -5,9 +5,13 @@ check counts the start against the proof)."""
 
 from __future__ import annotations
 
+import copy
 import itertools
+import json
 import random
 from fractions import Fraction
+from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -190,3 +194,269 @@ def test_earlier_tiles_ignore_error_outside_and_same_or_higher_waves():
     for bad in (True, 2.0, -1, "1", None):
         with pytest.raises(ValueError):
             earlier_tiles([dict(chains[0], wave=bad)], 5)
+
+
+# -- stored chains checked without the model (hand-made files) -------------------------
+
+def _hand_doc(lower, upper, counts, chains):
+    from certify.region.schema import plan_checked
+
+    drops = {"lower": [v.hex() for v in lower], "upper": [v.hex() for v in upper],
+             "counts": counts, "max_links": 4, "min_side": 1 / (2 * max(counts)), "shrink": 1.0}
+    doc = {"drops": drops, "drops_converge": all("error" not in c for c in chains)}
+    parsed = [dict(c, box=[(float(a), float(b)) for a, b in c["box"]]) for c in chains]
+    return doc, plan_checked(drops, 2), parsed
+
+
+def _link(box):
+    return [[float(a).hex(), float(b).hex()] for a, b in box]
+
+
+def _stored(doc, plan, chains):
+    from certify.region.certificate import _stored_chains
+
+    return _stored_chains(doc, plan, chains, S)[1]
+
+
+def test_hand_made_waves_accept_a_true_cover_and_reject_a_gap_or_a_cycle():
+    """D = [1, 3] x [-1, 1] right of S = [-1, 1]^2: tile A = [1, 2] x [-1, 1] of wave 1
+    ends inside S; tile B = [2, 3] x [-1, 1] of wave 2 ends across S's edge into A."""
+    a = {"box": [(1.0, 2.0), (-1.0, 1.0)], "links": [_link([(-0.5, 0.5)] * 2)], "wave": 1}
+    b = {"box": [(2.0, 3.0), (-1.0, 1.0)], "links": [_link([(0.5, 1.5), (-0.5, 0.5)])],
+         "wave": 2}
+    assert _stored(*_hand_doc([1.0, -1.0], [3.0, 1.0], [2, 1], [a, b])) is None
+    assert _stored(*_hand_doc([1.0, -1.0], [3.0, 1.0], [2, 1], [a, dict(b, wave=10 ** 30)])
+                   ) is None  # only the order of the waves matters
+    for bad_a, bad_b, what in (
+            (a, dict(b, wave=1), "not covered"),  # B in A's wave: A is not earlier
+            (dict(a, wave=3), b, "not covered"),  # A of a later wave than B
+            (a, dict(b, links=[_link([(0.5, 2.0 + 2 ** -40), (-0.5, 0.5)])]), "not covered"),
+            (a, dict(b, links=[_link([(0.5, 1.5), (-0.5, 1.0 + 2 ** -52)])]), "not covered"),
+            ({"box": a["box"], "links": a["links"], "error": "x"}, b, "not covered"),
+            (dict(a, wave=2), dict(b, wave=2), "not covered")):  # leaning on each other
+        doc, plan, chains = _hand_doc([1.0, -1.0], [3.0, 1.0], [2, 1], [bad_a, bad_b])
+        why = _stored(doc, plan, chains)
+        assert why is not None and what in why, (bad_a, bad_b, why)
+
+
+def test_hand_made_waves_on_a_degenerate_d_lean_on_nothing_of_zero_width():
+    """Hopper-style D = [1, 3] x {0.5}: a link of full width, or in D's own line, is
+    not covered by the zero-width tiles of the lower wave."""
+    a = {"box": [(1.0, 2.0), (0.5, 0.5)], "links": [_link([(-0.5, 0.5)] * 2)], "wave": 1}
+    for link in ([(0.5, 1.5), (0.25, 0.75)], [(0.5, 1.5), (0.5, 0.5)]):
+        b = {"box": [(2.0, 3.0), (0.5, 0.5)], "links": [_link(link)], "wave": 2}
+        why = _stored(*_hand_doc([1.0, 0.5], [3.0, 0.5], [2, 1], [a, b]))
+        assert why is not None and "not covered" in why, why
+
+
+# -- the float check -------------------------------------------------------------------
+
+def _follow(maps, chains, start):
+    """:func:`.hybrid_sampling._follow` in the identity chart with a fake return map
+    (``maps``: the successive float images)."""
+    from certify.region.hybrid_sampling import _follow as follow
+
+    seq = iter(maps)
+    rm = SimpleNamespace(evaluate=lambda y, jacobian, guess: SimpleNamespace(
+        y1=np.array(next(seq), dtype=float)))
+    eye, zero = np.eye(2), np.zeros(2)
+    tiles = _tiles([c["box"] for c in chains])
+
+    def box(pairs):
+        return np.array([[float.fromhex(v) for v in p] for p in pairs])
+
+    return follow(rm, 0.0, zero, eye, eye, np.array(start, dtype=float), chains[0], chains,
+                  tiles, np.array(S), box)
+
+
+def test_the_float_check_follows_only_to_lower_proven_waves():
+    a = {"box": [(1.0, 2.0), (-1.0, 1.0)], "links": [_link([(0.5, 2.0), (-1.0, 1.0)])],
+         "wave": 1}
+    b = {"box": [(2.0, 3.0), (-1.0, 1.0)], "links": [_link([(1.0, 2.0), (-1.0, 1.0)])],
+         "wave": 2}
+    # B's point lands in A (wave 1), A's lands in A again: not a lower wave, no end
+    assert _follow([(1.5, 0.0), (1.5, 0.0)], [b, a], (2.5, 0.0)) == np.inf
+    # ... and into S it ends, inside every link
+    assert _follow([(1.5, 0.0), (0.5, 0.0)], [b, a], (2.5, 0.0)) <= 0
+    # A unproven: landing in it is not an end
+    err = {"box": a["box"], "links": [], "error": "x"}
+    assert _follow([(1.5, 0.0)], [b, err], (2.5, 0.0)) == np.inf
+    # B's point lands in another tile of wave 2: not earlier
+    c = dict(b, box=[(1.0, 2.0), (-1.0, 1.0)])
+    assert _follow([(1.5, 0.0)], [b, c], (2.5, 0.0)) == np.inf
+
+
+@pytest.mark.xfail(strict=True, reason="hybrid_sampling._follow: max(-inf, nan) keeps "
+                   "-inf, so a NaN float image of a chain's last link counts as inside")
+def test_a_nan_float_image_is_not_inside_a_link():
+    a = {"box": [(1.0, 2.0), (-1.0, 1.0)], "links": [_link([(-0.5, 0.5)] * 2)]}
+    assert not _follow([(float("nan"), 0.0)], [a], (1.5, 0.0)) <= 1e-9
+
+
+# -- a real certificate of waves, edited ----------------------------------------------
+
+flint = pytest.importorskip("flint")
+
+MODEL = Path(__file__).resolve().parents[1] / "bench" / "region_review" / "lift_model.py"
+CHART = ((-2e-4, -1e-4), (2e-4, 1e-4))
+
+
+@pytest.fixture(scope="module")
+def real():
+    from certify.orbit.model import analyse_model
+    from certify.region import certify_region
+    from certify.region.chain import ChainPlan, chart_hull
+    from certify.region.hybrid_map import HybridRegion
+    from symhop.models import load_model
+
+    model = load_model(f"{MODEL}:build")
+    fp = analyse_model(model, check_fd=False, check_step=False, certify=False).full
+    spec = HybridRegion.at_cycle(model, fp, "arb", "variational")
+    lo, hi = chart_hull(spec.basis, *CHART)
+    plan = ChainPlan(lo, hi, (4, 4), max_links=24, min_side=1 / 4, shrink=1.0, chart=CHART)
+    res = certify_region(spec, [-1e-4] * 2, [1e-4] * 2, [1, 1], np.eye(2), workers=1,
+                         progress=False, drops=plan)
+    assert res.drops_ok, res.chains
+    return spec, res.as_dict()
+
+
+def _verify(doc):
+    from certify.region import verify_region
+
+    return verify_region(doc, workers=1, progress=False, trust_model=True)
+
+
+def _box(pairs):
+    return [(float.fromhex(a), float.fromhex(b)) for a, b in pairs]
+
+
+def _leans(doc):
+    """``(k, j)``: chain ``k`` of a wave above 0 whose last link is covered only with
+    the help of tile ``j`` of a lower wave."""
+    region = _box(doc["region"])
+    chains = [dict(c, box=_box(c["box"])) for c in doc["chains"]]
+    for k, c in enumerate(chains):
+        w, last = c.get("wave", 0), _box(c["links"][-1])
+        for j, d in enumerate(chains):
+            rest = chains[:j] + chains[j + 1:]
+            if d.get("wave", 0) < w and not covered(last, region, earlier_tiles(rest, w)):
+                assert covered(last, region, earlier_tiles(chains, w))
+                return k, j
+    raise AssertionError("no chain leans on another tile")
+
+
+def test_a_json_round_trip_of_the_waves_verifies(real):
+    doc = json.loads(json.dumps(real[1]))
+    assert {type(c.get("wave", 0)) for c in doc["chains"]} == {int}
+    ok, why = _verify(doc)
+    assert ok and "waves" in why, why
+
+
+def test_a_cycle_of_two_tiles_is_rejected(real):
+    doc = copy.deepcopy(real[1])
+    k, j = _leans(doc)
+    doc["chains"][j]["wave"] = doc["chains"][k]["wave"]  # j no longer earlier than k
+    ok, why = _verify(doc)
+    assert not ok and "not covered" in why, why
+    doc["chains"][j]["wave"] = doc["chains"][k]["wave"] + 1  # k earlier than j
+    ok, why = _verify(doc)
+    assert not ok and "not covered" in why, why
+
+
+def test_the_leaned_on_tile_stored_outside_d_is_no_cover(real):
+    doc = copy.deepcopy(real[1])
+    k, j = _leans(doc)
+    doc["chains"][j] = {"box": doc["chains"][j]["box"], "links": [], "outside": True}
+    doc["drops_converge"] = False
+    ok, why = _verify(doc)
+    assert not ok and ("not covered" in why or "outside" in why), why
+
+
+def test_an_error_or_outside_chain_with_a_wave_is_rejected(real):
+    doc = copy.deepcopy(real[1])
+    k, j = _leans(doc)
+    for extra in ({"error": "x"}, {"outside": True}):
+        bad = copy.deepcopy(doc)
+        bad["chains"][j].update(extra, wave=1)
+        bad["drops_converge"] = False
+        ok, why = _verify(bad)
+        assert not ok and "fields" in why, why
+
+
+def test_the_core_region_or_a_tile_edited_is_rejected(real):
+    doc = real[1]
+    k, j = _leans(doc)
+    wider = copy.deepcopy(doc)  # S widened so the link would lie in it
+    wider["region"] = [[(2 * a).hex(), (2 * b).hex()] for a, b in _box(doc["region"])]
+    ok, why = _verify(wider)
+    assert not ok and "tile the region" in why, why
+    for edit in ("inf", "nan", "grow"):  # the tile it leans on widened or made infinite
+        bad = copy.deepcopy(doc)
+        (a, b), rest = _box(bad["chains"][j]["box"])[0], bad["chains"][j]["box"][1:]
+        side = {"inf": ["-inf", "inf"], "nan": ["nan", b.hex()],
+                "grow": [(a - (b - a)).hex(), b.hex()]}[edit]
+        bad["chains"][j]["box"] = [side] + rest
+        ok, why = _verify(bad)
+        assert not ok and ("tile" in why or "malformed" in why), (edit, why)
+    dup = copy.deepcopy(doc)  # the tile it leans on stored twice
+    dup["chains"].append(copy.deepcopy(doc["chains"][j]))
+    ok, why = _verify(dup)
+    assert not ok and "tile" in why, why
+
+
+def test_a_leaned_on_chain_with_a_shrunk_link_fails_its_recomputation(real):
+    """Each tile a cover uses is proven by its own chain, recomputed in verify."""
+    from certify.region.chain import recheck_task
+
+    spec, doc = real
+    k, j = _leans(doc)
+    chain = dict(doc["chains"][j], box=_box(doc["chains"][j]["box"]))
+    assert recheck_task((spec, chain)) is None
+    lo, hi = _box(chain["links"][-1])[0]
+    shrunk = copy.deepcopy(chain)
+    shrunk["links"][-1][0] = [lo.hex(), (lo + (hi - lo) / 2).hex()]
+    assert "does not contain" in recheck_task((spec, shrunk))
+
+
+def _shards(doc, count):
+    from certify.region.parts import Shard, shard_tiles
+    from certify.region.schema import plan_checked
+
+    plan = plan_checked(doc["drops"], len(doc["region"]))
+    out = []
+    for i in range(count):
+        own = shard_tiles(plan, Shard(i, count))
+        chains = [c for c in doc["chains"]
+                  if any(all(a <= x and y <= b for (a, b), (x, y) in zip(t, _box(c["box"])))
+                         for t in own)]
+        out.append((f"s{i}", dict(copy.deepcopy(doc), chains=chains,
+                                  shard={"index": i, "count": count})))
+    return out
+
+
+def test_a_shard_cannot_lean_on_the_tiles_of_another_shard(real):
+    """Each shard file is verified alone: a cover by another shard's tile is no cover,
+    and the merge rejects it; a chain copied in from that shard breaks the shard's
+    tiling."""
+    from certify.region.shards import merge_shards
+
+    doc = real[1]
+    k, j = _leans(doc)
+    for count in (2, 3, 4):
+        docs = _shards(doc, count)
+        home = next(i for i, (_, d) in enumerate(docs) if doc["chains"][k] in d["chains"])
+        if doc["chains"][j] not in docs[home][1]["chains"]:
+            break
+    else:
+        pytest.skip("the leaning chain and its earlier tile share every shard")
+    name, mine = docs[home]
+    ok, why = _verify(mine)
+    assert not ok and "not covered" in why, why
+    res = merge_shards([docs[home]] + docs[:home] + docs[home + 1:], progress=False,
+                       trust_model=True, workers=1)
+    assert not res.ok and "not covered" in res.reason, res.reason
+    borrowed = copy.deepcopy(mine)
+    borrowed["chains"].append(copy.deepcopy(doc["chains"][j]))
+    ok, why = _verify(borrowed)
+    assert not ok and "does not own" in why, why
+
