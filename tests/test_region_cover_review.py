@@ -460,3 +460,23 @@ def test_a_shard_cannot_lean_on_the_tiles_of_another_shard(real):
     ok, why = _verify(borrowed)
     assert not ok and "does not own" in why, why
 
+
+def test_a_file_of_many_waves_is_checked_in_memory_of_one(monkeypatch):
+    """Each chain its own wave (400 tiles): the earlier tiles of every wave are a prefix
+    of one array (0.3 MB traced); a copy per wave held 400^2 / 2 boxes at once (2.8 MB;
+    of the 32768 tiles a file may hold, 17 GB)."""
+    import tracemalloc
+
+    m = 400
+    chains = [{"box": [(float(i), float(i + 1)), (0.0, 1.0)],
+               "links": [_link([(-0.5, 0.5)] * 2)], "wave": i + 1} for i in range(m)]
+    doc, plan, parsed = _hand_doc([0.0, 0.0], [float(m), 1.0], [m, 1], chains)
+    tracemalloc.start()
+    try:
+        assert _stored(doc, plan, parsed) is None
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 1.5e6, peak
+    got = earlier_tiles(parsed, 200)
+    assert got.shape == (199, 2, 2) and got[-1].tolist() == [[198, 199], [0, 1]]

@@ -43,7 +43,7 @@ import numpy as np
 
 from .chain import ChainPlan, chain_links_inside, chart_checked, proves
 from .contraction import MAX_POWER, norm_bound, norm_matrix, power_bounds
-from .cover import chain_wave, earlier_tiles
+from .cover import chain_wave, earlier_by_wave
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 from .parts import shard_name, stored_tiling
 from .problems import BoxImage, enclose_box
@@ -368,11 +368,13 @@ def _stored_chains(doc: dict[str, Any], drops: ChainPlan | None,
                if f > 0):
             return [], f"chain {k}: its tile is narrower than the plan's min_side"
     proven = [c for c in chains if proves(c)]
-    earlier = {w: earlier_tiles(chains, w) for w in {chain_wave(c) for c in chains}}
+    for c in chains:  # every stored wave is an integer >= 0
+        chain_wave(c)
+    earlier = earlier_by_wave(chains)  # one array for all waves: many waves cost no memory
     for k, c in enumerate(chains):  # k: the chain's index in the file
         if not proves(c):
             continue
-        bad = chain_links_inside(c, region, len(region), earlier[chain_wave(c)])
+        bad = chain_links_inside(c, region, len(region), earlier(chain_wave(c)))
         if bad is not None:
             return [], f"chain {k}: {bad}"
     outside = [c for c in chains if c.get("outside")]  # chain.chart_checked proves them

@@ -20,12 +20,14 @@ reported uncovered (sound: the chain then goes on, or fails).
 
 from __future__ import annotations
 
+import bisect
 import math
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
-__all__ = ["WAVE_RATIO", "wave_of", "covered", "earlier_tiles", "chain_wave", "proves"]
+__all__ = ["WAVE_RATIO", "wave_of", "covered", "earlier_tiles", "earlier_by_wave", "chain_wave",
+           "proves"]
 
 #: successive waves reach this factor farther from S's centre, in S's half-widths
 WAVE_RATIO = 1.25
@@ -60,9 +62,18 @@ def chain_wave(chain: dict[str, Any]) -> int:
 
 def earlier_tiles(chains: Sequence[dict[str, Any]], wave: int) -> np.ndarray:
     """``(m, n, 2)`` boxes of the proven chains' tiles of waves below ``wave``."""
-    boxes = [c["box"] for c in chains if proves(c) and chain_wave(c) < wave]
+    return earlier_by_wave(chains)(wave)
+
+
+def earlier_by_wave(chains: Sequence[dict[str, Any]]) -> Callable[[int], np.ndarray]:
+    """:func:`earlier_tiles` of every wave from one array: the proven tiles in a stable
+    order by wave, so that each wave's earlier tiles are a prefix (a view, not a copy;
+    a file of many waves costs no more memory than one)."""
+    proven = sorted((c for c in chains if proves(c)), key=chain_wave)
+    waves = [chain_wave(c) for c in proven]
     n = len(chains[0]["box"]) if chains else 0
-    return np.array(boxes, dtype=float).reshape(len(boxes), n, 2)
+    boxes = np.array([c["box"] for c in proven], dtype=float).reshape(len(proven), n, 2)
+    return lambda wave: boxes[:bisect.bisect_left(waves, wave)]
 
 
 def covered(box: Box, region: Box, tiles: np.ndarray) -> bool:
