@@ -89,22 +89,22 @@ def covered(box: Box, region: Box, tiles: np.ndarray) -> bool:
 
 
 def _covered(b: np.ndarray, cands: np.ndarray) -> bool:
-    """Depth first over the pieces, each with the boxes still to use; a stack, not
-    recursion (a link over a row of hundreds of tiles is cut hundreds deep)."""
+    """Depth first over the pieces, on a stack, not recursion (a link over a row of
+    hundreds of tiles is cut hundreds deep).  A piece is cut by the first box that
+    overlaps its interior; no piece below overlaps that box's interior again, so no
+    box cuts twice along a path and no piece need carry the boxes left to it."""
     lo, hi = cands[:, :, 0], cands[:, :, 1]
-    stack = [(b, np.ones(len(cands), dtype=bool))]
+    stack = [b]
     for _ in range(MAX_PIECES):
         if not stack:
             return True
-        p, alive = stack.pop()
-        if np.any(alive & np.all((lo <= p[:, 0]) & (p[:, 1] <= hi), axis=1)):
+        p = stack.pop()
+        if np.any(np.all((lo <= p[:, 0]) & (p[:, 1] <= hi), axis=1)):
             continue
-        meets = np.flatnonzero(alive & np.all((lo < p[:, 1]) & (p[:, 0] < hi), axis=1))
+        meets = np.flatnonzero(np.all((lo < p[:, 1]) & (p[:, 0] < hi), axis=1))
         if not meets.size:
             return False
-        rest = alive.copy()  # no slab below overlaps the interior of the box cut out
-        rest[meets[0]] = False
-        stack += [(s, rest) for s in reversed(_slabs(p, cands[meets[0]]))]
+        stack += reversed(_slabs(p, cands[meets[0]]))
     return not stack
 
 
