@@ -198,6 +198,8 @@ def test_earlier_tiles_ignore_error_outside_and_same_or_higher_waves():
 
 # -- stored chains checked without the model (hand-made files) -------------------------
 
+flint = pytest.importorskip("flint")  # the links are read as balls
+
 def _hand_doc(lower, upper, counts, chains):
     from certify.region.schema import plan_checked
 
@@ -294,8 +296,6 @@ def test_a_nan_float_image_is_not_inside_a_link():
 
 
 # -- a real certificate of waves, edited ----------------------------------------------
-
-flint = pytest.importorskip("flint")
 
 MODEL = Path(__file__).resolve().parents[1] / "bench" / "region_review" / "lift_model.py"
 CHART = ((-2e-4, -1e-4), (2e-4, 1e-4))
