@@ -20,12 +20,14 @@ reported uncovered (sound: the chain then goes on, or fails).
 
 from __future__ import annotations
 
+import bisect
 import math
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
-__all__ = ["WAVE_RATIO", "wave_of", "covered", "earlier_tiles", "chain_wave", "proves"]
+__all__ = ["WAVE_RATIO", "wave_of", "covered", "earlier_tiles", "earlier_by_wave", "chain_wave",
+           "proves"]
 
 #: successive waves reach this factor farther from S's centre, in S's half-widths
 WAVE_RATIO = 1.25
@@ -60,9 +62,18 @@ def chain_wave(chain: dict[str, Any]) -> int:
 
 def earlier_tiles(chains: Sequence[dict[str, Any]], wave: int) -> np.ndarray:
     """``(m, n, 2)`` boxes of the proven chains' tiles of waves below ``wave``."""
-    boxes = [c["box"] for c in chains if proves(c) and chain_wave(c) < wave]
+    return earlier_by_wave(chains)(wave)
+
+
+def earlier_by_wave(chains: Sequence[dict[str, Any]]) -> Callable[[int], np.ndarray]:
+    """:func:`earlier_tiles` of every wave from one array: the proven tiles in a stable
+    order by wave, so that each wave's earlier tiles are a prefix (a view, not a copy;
+    a file of many waves costs no more memory than one)."""
+    proven = sorted((c for c in chains if proves(c)), key=chain_wave)
+    waves = [chain_wave(c) for c in proven]
     n = len(chains[0]["box"]) if chains else 0
-    return np.array(boxes, dtype=float).reshape(len(boxes), n, 2)
+    boxes = np.array([c["box"] for c in proven], dtype=float).reshape(len(proven), n, 2)
+    return lambda wave: boxes[:bisect.bisect_left(waves, wave)]
 
 
 def covered(box: Box, region: Box, tiles: np.ndarray) -> bool:
@@ -70,25 +81,31 @@ def covered(box: Box, region: Box, tiles: np.ndarray) -> bool:
     (``(m, n, 2)``), proven by splitting ``box`` along the faces of the boxes that
     overlap it; ``False`` if not proven."""
     b = np.asarray(box, dtype=float)
-    cands = [np.asarray(region, dtype=float)]
+    cands = np.asarray(region, dtype=float).reshape(1, len(b), 2)
     if len(tiles):
         near = np.all((tiles[:, :, 0] < b[:, 1]) & (b[:, 0] < tiles[:, :, 1]), axis=1)
-        cands += list(tiles[near])
-    budget = [MAX_PIECES]
-    return _covered(b, cands, budget)
+        cands = np.concatenate([cands, tiles[near]])
+    return _covered(b, cands)
 
 
-def _covered(b: np.ndarray, cands: list[np.ndarray], budget: list[int]) -> bool:
-    budget[0] -= 1
-    if budget[0] < 0:
-        return False
-    if any(np.all((k[:, 0] <= b[:, 0]) & (b[:, 1] <= k[:, 1])) for k in cands):
-        return True
-    for j, k in enumerate(cands):
-        if np.all((k[:, 0] < b[:, 1]) & (b[:, 0] < k[:, 1])):
-            rest = cands[:j] + cands[j + 1:]  # no slab below overlaps k's interior
-            return all(_covered(p, rest, budget) for p in _slabs(b, k))
-    return False
+def _covered(b: np.ndarray, cands: np.ndarray) -> bool:
+    """Depth first over the pieces, on a stack, not recursion (a link over a row of
+    hundreds of tiles is cut hundreds deep).  A piece is cut by the first box that
+    overlaps its interior; no piece below overlaps that box's interior again, so no
+    box cuts twice along a path and no piece need carry the boxes left to it."""
+    lo, hi = cands[:, :, 0], cands[:, :, 1]
+    stack = [b]
+    for _ in range(MAX_PIECES):
+        if not stack:
+            return True
+        p = stack.pop()
+        if np.any(np.all((lo <= p[:, 0]) & (p[:, 1] <= hi), axis=1)):
+            continue
+        meets = np.flatnonzero(np.all((lo < p[:, 1]) & (p[:, 0] < hi), axis=1))
+        if not meets.size:
+            return False
+        stack += reversed(_slabs(p, cands[meets[0]]))
+    return not stack
 
 
 def _slabs(b: np.ndarray, k: np.ndarray) -> list[np.ndarray]:
