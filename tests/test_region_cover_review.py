@@ -288,8 +288,6 @@ def test_the_float_check_follows_only_to_lower_proven_waves():
     assert _follow([(1.5, 0.0)], [b, c], (2.5, 0.0)) == np.inf
 
 
-@pytest.mark.xfail(strict=True, reason="hybrid_sampling._follow: max(-inf, nan) keeps "
-                   "-inf, so a NaN float image of a chain's last link counts as inside")
 def test_a_nan_float_image_is_not_inside_a_link():
     a = {"box": [(1.0, 2.0), (-1.0, 1.0)], "links": [_link([(-0.5, 0.5)] * 2)]}
     assert not _follow([(float("nan"), 0.0)], [a], (1.5, 0.0)) <= 1e-9

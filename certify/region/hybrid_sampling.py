@@ -8,6 +8,7 @@ its variational equations); each must land inside the stated enclosures: the ima
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, Sequence
 
@@ -30,7 +31,7 @@ class EnclosureCheck:
 
 def _excess(value: float, ball: Sequence[str]) -> float:
     lo, hi = float.fromhex(ball[0]), float.fromhex(ball[1])
-    return max(lo - value, value - hi)
+    return math.inf if math.isnan(value) else max(lo - value, value - hi)  # NaN: outside
 
 
 def sample_enclosures(model: Any, centre: Sequence[float], basis: Any,
@@ -157,7 +158,8 @@ def _follow(rm: Any, guess: float, ys: np.ndarray, lm: np.ndarray, t: np.ndarray
         for link in (box(v) for v in c["links"]):
             y = rm.evaluate(y, jacobian=False, guess=guess).y1
             z1 = t @ (y - ys)
-            e = max(e, float(np.max(np.maximum(link[:, 0] - z1, z1 - link[:, 1]))))
+            out = np.maximum(link[:, 0] - z1, z1 - link[:, 1])
+            e = max(e, np.inf if np.isnan(out).any() else float(np.max(out)))  # NaN: outside
         w = chain_wave(c)
         if w == 0 or np.all((region[:, 0] <= z1) & (z1 <= region[:, 1])):
             return e
