@@ -170,3 +170,23 @@ def test_a_wave_field_must_be_a_positive_integer(waves, wave):
     doc["chains"][k]["wave"] = wave
     ok, why = _verify(doc)
     assert not ok and "'wave'" in why, why
+
+
+def test_the_tiling_check_finds_every_overlap_that_brute_force_finds():
+    """``intervals.tiles``' sweep along the first side against every pair, on random
+    half-integer boxes (shared faces, degenerate sides, nested boxes)."""
+    from certify.region.intervals import _overlap, grid
+
+    rng = np.random.default_rng(3)
+    for _ in range(2000):
+        n = int(rng.integers(1, 4))
+        boxes = [[(float(a), float(a + w)) for a, w in
+                  zip(rng.integers(0, 6, n) / 2, rng.integers(0, 4, n) / 2)]
+                 for _ in range(int(rng.integers(0, 12)))]
+        brute = any(all(max(a1, a2) < min(b1, b2) for (a1, b1), (a2, b2) in zip(p, q))
+                    for p, q in itertools.combinations(boxes, 2))
+        assert (_overlap(boxes) is not None) is brute, boxes
+    g = grid([0, 0, 0], [1, 1, 1], [30, 30, 30])
+    assert _overlap(g) is None
+    g[5] = [(0.0, g[905][0][1]), g[5][1], g[5][2]]  # reaches into its neighbour 905
+    assert _overlap(g) == "boxes 5 and 905 overlap"

@@ -94,12 +94,30 @@ def tiles(boxes: Sequence[Sequence[tuple[float, float]]],
         vreg *= b - a
     if total != vreg:
         return f"the boxes' volumes sum to {float(total / vreg):.6g} of the region's"
-    # comparisons of doubles are exact: no Fractions needed for the overlap test
-    fl = [[(float(a), float(b)) for a, b in q] for q in fb]
-    for i in range(len(fl)):
-        for j in range(i + 1, len(fl)):
-            if all(max(a1, a2) < min(b1, b2) for (a1, b1), (a2, b2) in zip(fl[i], fl[j])):
-                return f"boxes {i} and {j} overlap"
+    return _overlap([[(float(a), float(b)) for a, b in q] for q in fb])
+
+
+def _overlap(boxes: list[list[tuple[float, float]]]) -> str | None:
+    """``None`` if no two boxes' interiors meet.  A sweep along the first side: sorted
+    by their lower ends, box ``i`` is compared with the boxes after it whose lower end
+    is below its upper end only (comparisons of doubles are exact: no Fractions)."""
+    import numpy as np
+
+    if len(boxes) < 2:
+        return None
+    b = np.array(boxes, dtype=float)  # (m, n, 2)
+    order = np.argsort(b[:, 0, 0], kind="stable")
+    s = b[order]
+    ends = np.searchsorted(s[:, 0, 0], s[:, 0, 1], side="left")
+    for k in range(len(s)):
+        near = s[k + 1:ends[k]]
+        if not len(near):
+            continue
+        meet = np.all(np.maximum(near[:, :, 0], s[k, :, 0])
+                      < np.minimum(near[:, :, 1], s[k, :, 1]), axis=1)
+        if meet.any():
+            i, j = sorted((int(order[k]), int(order[k + 1 + int(np.argmax(meet))])))
+            return f"boxes {i} and {j} overlap"
     return None
 
 
