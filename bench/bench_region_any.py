@@ -13,8 +13,9 @@
 * Compass gait: the core ``+- --cg`` in the real Jordan coordinates ``z``; and, with
   ``--cg-chart R``, the axis box ``|y - y*|_inf <= R`` of its chart chained into the
   core ``+-2e-3`` (the CLI's ``--region-outer-chart``, ``--cg-chart-tiles`` tiles along
-  the widest side), against the float check a user would write: the engine's return
-  map iterated 30 times from 1000 random starts in the box (proves nothing).
+  the widest side) in waves, against the same tiles each chained into the core alone
+  (the method without waves) and the float check a user would write: the engine's
+  return map iterated 30 times from 1000 random starts in the box (proves nothing).
 
 Run: ``.venv/bin/python bench/bench_region_any.py [--quick] [--workers 2] [--verify]
 [--cg-chart R [--cg-chart-tiles N]]``.
@@ -126,7 +127,7 @@ def run_core(name: str, half: float, tiles: int, args: argparse.Namespace) -> di
 def run_chart(r: float, tiles: int, args: argparse.Namespace) -> dict[str, object]:
     from certify.orbit.model import analyse_model, return_map
     from certify.region import certify_region, verify_region
-    from certify.region.chain import chart_plan
+    from certify.region.chain import certify_chains, chart_plan, proves
     from certify.region.hybrid_map import HybridRegion
     from symhop.models import load_model
 
@@ -145,6 +146,18 @@ def run_chart(r: float, tiles: int, args: argparse.Namespace) -> dict[str, objec
         "chained": len(res.proven_tiles),
         "max_links": max((len(c["links"]) for c in res.proven_tiles), default=0),
         "wall_s": round(time.perf_counter() - t0, 1), "cpu_s": round(_cpu() - c0, 1)}
+    out.update(links=sum(len(c["links"]) for c in res.proven_tiles),
+               core_wall_s=round(res.seconds, 1), chains_wall_s=round(res.chain_seconds, 1))
+    if res.certified:  # the baseline: the same tiles, each chain into S alone
+        t0, c0 = time.perf_counter(), _cpu()
+        alone = certify_chains(spec, plan, res.region, workers=args.workers, progress=False,
+                               waves=False)
+        proven = [c for c in alone if proves(c)]
+        out.update(into_s_alone_chained=len(proven),
+                   into_s_alone_links=sum(len(c["links"]) for c in proven),
+                   into_s_alone_max_links=max((len(c["links"]) for c in proven), default=0),
+                   into_s_alone_wall_s=round(time.perf_counter() - t0, 1),
+                   into_s_alone_cpu_s=round(_cpu() - c0, 1))
     if args.verify and res.certified:
         t0, c0 = time.perf_counter(), _cpu()
         ok, _ = verify_region(res.as_dict(), workers=args.workers, progress=False)

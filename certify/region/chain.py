@@ -208,8 +208,8 @@ def split_tile(tile: Box, least: Sequence[float] | None = None) -> list[Box]:
 def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, float]], *,
                    scheduler: Any = None, workers: int | None = None,
                    progress: bool = True, start: Sequence[Box] | None = None,
-                   report: Callable[[int, int, int, int, int], Any] | None = None
-                   ) -> list[dict[str, Any]]:
+                   report: Callable[[int, int, int, int, int], Any] | None = None,
+                   waves: bool = True) -> list[dict[str, Any]]:
     """Pursue every tile of ``plan`` (or of ``start``, some of its grid tiles: a shard,
     :mod:`.shards`); a failed tile is split (:func:`split_tile`: each side while it is
     at least twice ``plan.min_side`` of ``D``'s); only failed tiles are split.  A
@@ -219,21 +219,22 @@ def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, flo
     (those with ``"error"`` are not proven); the tiles always tile ``D`` (the union of
     ``start``).  ``report(level, run, final, proven, split)`` after each level (counted
     on through the waves): tiles run, of them final and proven, and split tiles queued
-    next."""
+    next.  ``waves=False`` pursues every tile into ``S`` alone (the benchmark's
+    baseline)."""
     reg: Box = [(float(a), float(b)) for a, b in region]
     first = grid(plan.lower, plan.upper, plan.counts) if start is None else start
-    if not all(a < b for a, b in zip(plan.lower, plan.upper)):
+    if not waves or not all(a < b for a, b in zip(plan.lower, plan.upper)):
         return _pursue(spec, plan, reg, [list(t) for t in first], None, 0,
                        scheduler, workers, progress, report)
-    waves: dict[int, list[Box]] = {}
+    by_wave: dict[int, list[Box]] = {}
     for t in first:
-        waves.setdefault(wave_of(t, reg), []).append(list(t))
+        by_wave.setdefault(wave_of(t, reg), []).append(list(t))
     done: list[dict[str, Any]] = []
     level = 0
-    for w in sorted(waves):
+    for w in sorted(by_wave):
         cover = (w, earlier_tiles(done, w))
-        more = _pursue(spec, plan, reg, waves[w], cover, level, scheduler, workers, progress,
-                       report)
+        more = _pursue(spec, plan, reg, by_wave[w], cover, level, scheduler, workers,
+                       progress, report)
         level += 1 + max(c.get("level", 0) for c in more)
         done += [{k: v for k, v in c.items() if k != "level"} for c in more]
     return done
