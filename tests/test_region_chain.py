@@ -51,6 +51,21 @@ def test_a_set_outside_s_is_chained_into_it_and_verifies(chained):
     assert ok and "1 of 1 tiles proven" in why, why
 
 
+def test_the_set_beyond_s_is_chained_in_a_wave_or_into_s_alone(chained):
+    """D lies beyond S: its chain is of a wave above 0; into S alone (the benchmark's
+    baseline) the same tile's chain has no wave and ends strictly inside S."""
+    from certify.region.chain import certify_chains
+
+    assert chained.chains[0].get("wave", 0) > 0, chained.chains
+    alone = certify_chains(VanDerPol(), chained.drops, chained.region, workers=1,
+                           progress=False, waves=False)
+    assert len(alone) == 1 and "wave" not in alone[0] and "error" not in alone[0], alone
+    doc = dict(chained.as_dict(), chains=[dict(alone[0], box=[[a.hex(), b.hex()] for a, b in
+                                                            alone[0]["box"]])])
+    ok, why = verify_region(doc, workers=1, progress=False)
+    assert ok, why
+
+
 @pytest.mark.parametrize("edit, why", [
     (lambda d: d["chains"][0]["links"][-1].__setitem__(
         0, [d["chains"][0]["links"][-1][0][0]] * 2), "does not contain the recomputed"),
