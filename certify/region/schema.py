@@ -27,7 +27,7 @@ LIMITS = {"order": (1, 40), "h0": (1e-12, 10.0), "tol": (1e-20, 1.0),
 MAX_BOXES = 4096  # sub-boxes of S
 #: tiles of the drop set D in one file (a shard's, or the whole set's): a chart set's
 #: box of z is mostly tiles outside D (no links), and its +-0.01 on the compass gait
-#: is 27,648 tiles
+#: is 25,668 tiles (--region-drop-tiles 36)
 MAX_TILES = 32768
 MAX_GRID = 65536  # first tiles of the drop set D (the plan's grid, divided into shards)
 MAX_LINKS = 32  # returns of one chain
