@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import copy
 import itertools
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -75,28 +74,13 @@ def test_earlier_tiles_take_proven_chains_of_lower_waves_only():
 
 flint = pytest.importorskip("flint")
 
-from certify.orbit.model import analyse_model  # noqa: E402
-from certify.region import certify_region, verify_region  # noqa: E402
-from certify.region.chain import ChainPlan, chart_hull  # noqa: E402
-from certify.region.hybrid_map import HybridRegion  # noqa: E402
+from certify.region import verify_region  # noqa: E402
 from certify.region.hybrid_sampling import sample_chains  # noqa: E402
-from symhop.models import load_model  # noqa: E402
-
-MODEL = Path(__file__).resolve().parents[1] / "bench" / "region_review" / "lift_model.py"
-CHART = ((-2e-4, -1e-4), (2e-4, 1e-4))  # reaches 2.4 S from the core S = +-1e-4
 
 
 @pytest.fixture(scope="module")
-def waves():
-    model = load_model(f"{MODEL}:build")
-    fp = analyse_model(model, check_fd=False, check_step=False, certify=False).full
-    spec = HybridRegion.at_cycle(model, fp, "arb", "variational")
-    lo, hi = chart_hull(spec.basis, *CHART)
-    plan = ChainPlan(lo, hi, (4, 4), max_links=24, min_side=1 / 4, shrink=1.0, chart=CHART)
-    res = certify_region(spec, [-1e-4] * 2, [1e-4] * 2, [1, 1], np.eye(2), workers=1,
-                         progress=False, drops=plan)
-    assert res.certified and res.drops_ok, res.chains
-    return model, spec, res
+def waves(wave_chart):
+    return wave_chart
 
 
 def _verify(doc):

@@ -7,9 +7,7 @@ from __future__ import annotations
 
 import copy
 import json
-from pathlib import Path
 
-import numpy as np
 import pytest
 
 from certify.region.cover import covered, earlier_tiles
@@ -18,26 +16,11 @@ flint = pytest.importorskip("flint")
 
 # -- a real certificate of waves, edited ----------------------------------------------
 
-MODEL = Path(__file__).resolve().parents[1] / "bench" / "region_review" / "lift_model.py"
-CHART = ((-2e-4, -1e-4), (2e-4, 1e-4))
 
 
 @pytest.fixture(scope="module")
-def real():
-    from certify.orbit.model import analyse_model
-    from certify.region import certify_region
-    from certify.region.chain import ChainPlan, chart_hull
-    from certify.region.hybrid_map import HybridRegion
-    from symhop.models import load_model
-
-    model = load_model(f"{MODEL}:build")
-    fp = analyse_model(model, check_fd=False, check_step=False, certify=False).full
-    spec = HybridRegion.at_cycle(model, fp, "arb", "variational")
-    lo, hi = chart_hull(spec.basis, *CHART)
-    plan = ChainPlan(lo, hi, (4, 4), max_links=24, min_side=1 / 4, shrink=1.0, chart=CHART)
-    res = certify_region(spec, [-1e-4] * 2, [1e-4] * 2, [1, 1], np.eye(2), workers=1,
-                         progress=False, drops=plan)
-    assert res.drops_ok, res.chains
+def real(wave_chart):
+    _, spec, res = wave_chart
     return spec, res.as_dict()
 
 
