@@ -43,7 +43,7 @@ import numpy as np
 
 from .chain import ChainPlan, chain_links_inside, chart_checked, proves
 from .contraction import MAX_POWER, norm_bound, norm_matrix, power_bounds
-from .cover import chain_wave, earlier_by_wave
+from .cover import chain_wave, earlier_by_wave, entered
 from .intervals import ball_of, dump_ball, grid, load_ball, strictly_inside, tiles, within
 from .parts import shard_name, stored_tiling
 from .problems import BoxImage, enclose_box
@@ -314,9 +314,8 @@ def _chains_text(doc: dict[str, Any], drops: ChainPlan, chains: list[dict[str, A
     part = f"D = {drops.sides_text()} in {names}"
     part = part if "shard" not in doc else f"shard {shard_name(doc)} of {part}"
     out = sum(1 for c in chains if c.get("outside"))
-    waves = max((chain_wave(c) for c in proven), default=0)
-    into = "S" if waves == 0 else f"S or tiles proven in a lower wave (waves 0 to {waves})"
-    return (f"; {part}: {len(proven)} of {len(chains) - out} tiles proven to enter {into} by "
+    return (f"; {part}: {len(proven)} of {len(chains) - out} tiles proven to enter "
+            f"{entered(proven)} by "
             f"chains of up to {max((len(c['links']) for c in proven), default=0)} returns, "
             "every link recomputed"
             + (f" ({out} tiles of the box that holds D proven outside it)" if out else ""))

@@ -27,7 +27,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 
 __all__ = ["WAVE_RATIO", "wave_of", "covered", "earlier_tiles", "earlier_by_wave", "chain_wave",
-           "proves"]
+           "proves", "entered"]
 
 #: successive waves reach this factor farther from S's centre, in S's half-widths
 WAVE_RATIO = 1.25
@@ -58,6 +58,13 @@ def chain_wave(chain: dict[str, Any]) -> int:
     if type(w) is not int or w < 0:
         raise ValueError(f"a chain's wave must be an integer >= 0, got {w!r}")
     return w
+
+
+def entered(proven: Sequence[dict[str, Any]]) -> str:
+    """What the proven chains end in, for a reader: ``S``, or ``S`` and the tiles of
+    lower waves (with the waves that occur)."""
+    top = max((chain_wave(c) for c in proven), default=0)
+    return "S" if top == 0 else f"S or tiles proven in a lower wave (waves 0 to {top})"
 
 
 def earlier_tiles(chains: Sequence[dict[str, Any]], wave: int) -> np.ndarray:

@@ -335,6 +335,8 @@ def _problem(args: argparse.Namespace, spec: Any, result: Any) -> tuple[Any, ...
 
 def _print(args: argparse.Namespace, problem: Any, res: Any, samples: Any,
            drop_samples: Any) -> None:
+    from certify.region.cover import entered
+
     word = "CERTIFIED" if res.certified else "NOT CERTIFIED"
     print(f"region of attraction: {word}: {res.reason}")
     print("  S = " + " x ".join(f"[{a:.10g}, {b:.10g}]" for a, b in res.region)
@@ -356,10 +358,9 @@ def _print(args: argparse.Namespace, problem: Any, res: Any, samples: Any,
         where = " (z)" if drops.chart is None else (
             f" (y - y*; the box of z that holds it in {len(res.chains)} tiles, "
             f"{res.outside_tiles} of them outside D)")
-        waves = max((c.get("wave", 0) for c in res.proven_tiles), default=0)
-        into = "S" if not waves else f"S or tiles of a lower wave (waves 0 to {waves})"
         print(f"  every state of D = {drops.sides_text()}{where} converges: {word} "
-              f"({len(res.proven_tiles)} tiles chained into {into} in <= {links} returns, "
+              f"({len(res.proven_tiles)} tiles chained into {entered(res.proven_tiles)} in "
+              f"<= {links} returns, "
               f"{res.chain_seconds:.0f} s)")
         bad = next((c for c in res.chains if "error" in c), None)
         if bad is not None:
