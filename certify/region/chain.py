@@ -225,7 +225,7 @@ def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, flo
     first = grid(plan.lower, plan.upper, plan.counts) if start is None else start
     if not waves or not all(a < b for a, b in zip(plan.lower, plan.upper)):
         return _pursue(spec, plan, reg, [list(t) for t in first], None, 0,
-                       scheduler, workers, progress, report)
+                       scheduler, workers, progress, report)[0]
     by_wave: dict[int, list[Box]] = {}
     for t in first:
         by_wave.setdefault(wave_of(t, reg), []).append(list(t))
@@ -233,19 +233,19 @@ def certify_chains(spec: Any, plan: ChainPlan, region: Sequence[tuple[float, flo
     level = 0
     for w in sorted(by_wave):
         cover = (w, earlier_tiles(done, w))
-        more = _pursue(spec, plan, reg, by_wave[w], cover, level, scheduler, workers,
-                       progress, report)
-        level += 1 + max(c.get("level", 0) for c in more)
-        done += [{k: v for k, v in c.items() if k != "level"} for c in more]
+        more, levels = _pursue(spec, plan, reg, by_wave[w], cover, level, scheduler,
+                               workers, progress, report)
+        level += levels
+        done += more
     return done
 
 
 def _pursue(spec: Any, plan: ChainPlan, reg: Box, pending: list[Box], cover: Any,
             level0: int, scheduler: Any, workers: int | None, progress: bool,
             report: Callable[[int, int, int, int, int], Any] | None
-            ) -> list[dict[str, Any]]:
-    """:func:`certify_chains` of the tiles ``pending``, all with one ``cover``; each
-    result keeps the level it was made at (``"level"``, counted from 0) for the waves."""
+            ) -> tuple[list[dict[str, Any]], int]:
+    """:func:`certify_chains` of the tiles ``pending``, all with one ``cover`` (levels
+    reported from ``level0``): the results and the number of levels run."""
     from certify.orbit.sweep import run_tasks
 
     full = [(b - a) for a, b in zip(plan.lower, plan.upper)]
@@ -267,13 +267,13 @@ def _pursue(spec: Any, plan: ChainPlan, reg: Box, pending: list[Box], cover: Any
             if "error" in res and not narrow:
                 pending += split_tile(tile, least)
             else:
-                done.append(dict(res, level=level) if cover is not None else res)
+                done.append(res)
                 final += 1
                 proven += "error" not in res
         if report is not None:
             report(level0 + level, len(results), final, proven, len(pending))
         level += 1
-    return done
+    return done, level
 
 
 def chains_tile(chains: Sequence[dict[str, Any]], lower: Sequence[float],
