@@ -14,6 +14,8 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from .cover import chain_wave, proves
+
 __all__ = ["EnclosureCheck", "sample_boxes", "sample_chains", "sample_enclosures"]
 
 
@@ -106,14 +108,12 @@ def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], pl
     from certify.orbit.model import return_map
     from certify.orbit.returnmap import ReturnMapError
 
-    from .chain import proves
-
     def box(pairs: Sequence[Sequence[Any]]) -> np.ndarray:
         return np.array([[float.fromhex(v) if isinstance(v, str) else float(v) for v in p]
                          for p in pairs])
 
     rm, sec = return_map(model), model.section
-    region_ = np.array(region, dtype=float).reshape(-1, 2)
+    core = np.array(region, dtype=float).reshape(-1, 2)
     lm, ys = np.asarray(problem.basis, dtype=float), np.asarray(problem.centre, dtype=float)
     t = np.linalg.inv(lm)
     rm.coords(np.insert(ys, model.system.state_names.index(sec.state), sec.value))
@@ -133,7 +133,7 @@ def sample_chains(model: Any, problem: Any, chains: Sequence[dict[str, Any]], pl
             count["uncovered" if c is not None and "error" in c else "misplaced"] += 1
             continue
         try:
-            e = _follow(rm, sec.value, ys, lm, t, z, c, chains, tiles, region_, box)
+            e = _follow(rm, sec.value, ys, lm, t, z, c, chains, tiles, core, box)
         except ReturnMapError:
             count["failed"] += 1
             continue
@@ -149,9 +149,6 @@ def _follow(rm: Any, guess: float, ys: np.ndarray, lm: np.ndarray, t: np.ndarray
     earlier tile its last link lands in (a chain of a wave above 0, :mod:`.cover`),
     until it lands in ``S``: the largest excess of a point over its link (``inf`` if
     it lands in no earlier proven tile)."""
-    from .chain import proves
-    from .cover import chain_wave
-
     y, e = ys + lm @ z, -np.inf
     for _ in range(len(chains) + 1):  # each hop goes to a lower wave: it ends
         z1 = z
