@@ -66,23 +66,30 @@ def intervals_of(balls: Sequence[Any]) -> np.ndarray:
     return out
 
 
+_WIDEN, _TINY = 1 + 2.0 ** -50, 2.0 ** -1074  # balls_of's radius bound
+
+
 def balls_of(iv: np.ndarray) -> list[Any]:
     """Balls containing each interval row ``[lo, hi]`` of ``iv``.
 
     The ball is ``arb(m, r)`` with ``m`` the float midpoint (exact as a double) and
     ``r = fl(max(hi - m, m - lo)) (1 + 2^-50) + 2^-1074``: each subtraction is rounded to
-    nearest (relative error <= 2^-53), so ``r`` bounds the exact half-width."""
+    nearest (relative error <= 2^-53), so ``r`` bounds the exact half-width.  A point
+    ``lo = hi`` is the exact ball ``arb(lo)``."""
     from flint import arb
 
-    a = np.asarray(iv, dtype=float).reshape(-1, 2)
-    lo, hi = a[:, 0], a[:, 1]
-    with np.errstate(all="ignore"):
-        mid = 0.5 * lo + 0.5 * hi  # no overflow; any double is a valid centre
-        rad = np.maximum(hi - mid, mid - lo) * (1 + 2.0 ** -50) + 2.0 ** -1074
-        rad[lo == hi] = 0.0  # a point stays an exact ball
-    ok = np.isfinite(lo) & np.isfinite(hi) & np.isfinite(rad)
-    nan = arb("nan")
-    return [arb(m, r) if g else nan for m, r, g in zip(mid.tolist(), rad.tolist(), ok.tolist())]
+    # a few dozen rows, so a Python loop (its doubles round to nearest, as numpy's do)
+    out, isfinite = [], math.isfinite
+    for lo, hi in np.asarray(iv, dtype=float).reshape(-1, 2).tolist():
+        if lo == hi:  # a point stays an exact ball (0.5 lo + 0.5 lo is not lo if subnormal)
+            mid, rad = lo, 0.0
+        else:
+            mid = 0.5 * lo + 0.5 * hi  # no overflow; any double is a valid centre
+            up, down = hi - mid, mid - lo
+            rad = (up if up >= down else down) * _WIDEN + _TINY
+        ok = isfinite(lo) and isfinite(hi) and isfinite(rad)
+        out.append(arb(mid, rad) if ok else arb("nan"))
+    return out
 
 
 def _as_iv(x: Any, n: int, what: str) -> np.ndarray:
