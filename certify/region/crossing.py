@@ -130,13 +130,19 @@ def _bracket(adv: Advance, sec: Section, params: Sequence[Any],
 def _bisect(before: Callable[[float], bool], a: float, b: float, steps: int = 60
             ) -> tuple[float, float]:
     """``[a, b]`` halved ``steps`` times, keeping ``before(a)`` true and ``before(b)``
-    false (the instant where ``before`` stops holding lies between)."""
+    false (the instant where ``before`` stops holding lies between).  Once ``a`` and
+    ``b`` are adjacent doubles the midpoint is one of them: one more halving (which may
+    meet the two ends where ``before`` was only assumed at ``a``) and every later one
+    change nothing, so it stops there with the same ends as all ``steps``."""
     for _ in range(steps):
         mid = 0.5 * (a + b)
+        last = mid == a or mid == b
         if before(mid):
             a = mid
         else:
             b = mid
+        if last:
+            break
     return a, b
 
 

@@ -114,12 +114,11 @@ def _classify_on(ev: EventTapes, box: Sequence[Any], params: Sequence[Any],
     return False
 
 
-def classify(adv: Advance, ev: EventTapes, params: Sequence[Any], positive: bool,
+def classify(adv: Advance, ev: EventTapes, params: Sequence[Any], positive: bool, g0: Any,
              pieces: int = 8) -> str:
     """:data:`QUIET`, :data:`CANDIDATE` or :data:`UNDECIDED` for ``ev`` over the step
-    ``adv``; ``positive``: ``g > 0`` is known for every point at the step's start."""
-    start = adv.before.box
-    g0 = _value(ev.sec.g, start, params)
+    ``adv``; ``positive``: ``g > 0`` is known for every point at the step's start;
+    ``g0``: ``g`` over the step's starting box."""
     positive = positive or bool(g0 > 0)
     nonpos = bool(g0 <= 0)
     if _classify_on(ev, adv.states(), params, nonpos):
@@ -150,9 +149,10 @@ def to_next_event(mode: ModeTapes, enc: Enclosure, params: Sequence[Any], s: Set
         if h > min_h and _rejected(adv, s.tol):  # shorten instead of accepting the growth
             h = max(min_h, min(0.5 * h, _next_h(adv, s.tol, h)))
             continue
-        positive |= {ev.name for ev in mode.events if ev.name not in positive
-                     and _value(ev.sec.g, enc.box, params) > 0}
-        status = {ev.name: classify(adv, ev, params, ev.name in positive) for ev in mode.events}
+        g0 = {ev.name: _value(ev.sec.g, enc.box, params) for ev in mode.events}
+        positive |= {n for n, g in g0.items() if g > 0}
+        status = {ev.name: classify(adv, ev, params, ev.name in positive, g0[ev.name])
+                  for ev in mode.events}
         brackets: dict[str, tuple[float, float]] = {}
         undecided = [n for n, st in status.items() if st == UNDECIDED]
         unbracketed = []

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any, Sequence
 
 import casadi as ca
@@ -229,6 +230,12 @@ class Advance:
         return [_intersect(a, b) for a, b in zip(mv, ys[:n])], jac
 
     def end(self) -> Enclosure:
+        """The set at the step's end, re-framed (computed once per step: the step is
+        immutable, and the event tests and the caller each ask for it)."""
+        return self._end
+
+    @cached_property
+    def _end(self) -> Enclosure:
         n, enc = self.before.n, self.before
         pt, ja = self._w(self.h)
         base, local = _split(pt)
