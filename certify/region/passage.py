@@ -9,7 +9,7 @@ crossing back in ``z``.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 from .cluster import cross_cluster
 from .crossing import Crossing, CrossingError
@@ -21,10 +21,12 @@ from .system_tapes import SystemTapes
 __all__ = ["chart_image", "passage", "start_set"]
 
 
-def passage(tp: SystemTapes, enc: Any, mode: str, s: Settings, max_events: int
+def passage(tp: SystemTapes, enc: Any, mode: str, s: Settings, max_events: int,
+            observe: Callable[[str, Any], None] | None = None
             ) -> tuple[Crossing, Any, list[str]]:
     """Carry the Lohner set ``enc`` from ``mode`` through its events to the Poincare
-    section: ``(crossing at the section, return time, event names)``."""
+    section: ``(crossing at the section, return time, event names)``.  ``observe(what,
+    set)``, if given, sees the set after each event and where a window starts."""
     from flint import arb
 
     total, h, seq = arb(0), s.h0, []
@@ -33,16 +35,23 @@ def passage(tp: SystemTapes, enc: Any, mode: str, s: Settings, max_events: int
         try:
             ev, c, h = to_next_event(tp.modes[mode], enc, tp.params, s, h)
         except ClusterNeeded as many:  # crossed together, then events as sections again
+            if observe is not None:
+                observe(f"{mode}: window of {' + '.join(sorted(many.labels))} starts",
+                        many.enc)
             enc, mode, dt, labels = cross_cluster(tp, mode, many.enc, many.labels)
             total = total + many.enc.t + dt
             seq.append("window:" + "+".join(sorted(labels)))
             enc = replace(enc, t=arb(0))
+            if observe is not None:
+                observe(f"after the window of {' + '.join(sorted(labels))}", enc)
             continue
         total = total + c.time
         seq.append(ev.name)
         if ev.is_section:
             return c, total, seq
         enc = after_event(ev, c, enc.deviation, tp.params)
+        if observe is not None:
+            observe(f"after {ev.name}", enc)
         check_entry(tp, mode, ev, enc.box)
         mode = ev.target
     raise CrossingError(f"more than {max_events} events before the section")
