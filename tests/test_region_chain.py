@@ -55,8 +55,9 @@ def test_the_set_beyond_s_is_chained_in_a_wave_or_into_s_alone(chained):
     """D lies beyond S: its chain is of a wave above 0; into S alone (the benchmark's
     baseline) the same tile's chain has no wave and ends strictly inside S."""
     from certify.region.chain import certify_chains
+    from certify.region.cover import chain_wave
 
-    assert chained.chains[0].get("wave", 0) > 0, chained.chains
+    assert chain_wave(chained.chains[0]) > 0, chained.chains
     alone = certify_chains(VanDerPol(), chained.drops, chained.region, workers=1,
                            progress=False, waves=False)
     assert len(alone) == 1 and "wave" not in alone[0] and "error" not in alone[0], alone
