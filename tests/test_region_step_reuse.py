@@ -104,3 +104,13 @@ def test_balls_of_intervals_are_the_same_balls_as_the_vectorised_rule():
             if x.is_finite():  # the same ball, and it holds its interval
                 assert _same(x, y)
                 assert x.contains(arb(lo)) and x.contains(arb(hi))
+
+
+def test_a_reversed_row_is_no_interval_and_becomes_nan():
+    """``[nextafter(1, 2), 1]`` once became ``arb(1, 2^-1074)``, which does not hold
+    its own ``lo``: a reversed row is refused as ``nan``, never a ball."""
+    from certify.region.compiled.field import balls_of
+
+    for lo, hi in ((math.nextafter(1.0, 2.0), 1.0), (2.0, -2.0), (5e-324, 0.0)):
+        (b,) = balls_of([[lo, hi]])
+        assert not b.is_finite()

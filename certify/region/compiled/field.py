@@ -75,7 +75,8 @@ def balls_of(iv: np.ndarray) -> list[Any]:
     The ball is ``arb(m, r)`` with ``m`` the float midpoint (exact as a double) and
     ``r = fl(max(hi - m, m - lo)) (1 + 2^-50) + 2^-1074``: each subtraction is rounded to
     nearest (relative error <= 2^-53), so ``r`` bounds the exact half-width.  A point
-    ``lo = hi`` is the exact ball ``arb(lo)``."""
+    ``lo = hi`` is the exact ball ``arb(lo)``; a row with ``lo > hi`` (or an endpoint not
+    finite) holds no interval and becomes ``nan``."""
     from flint import arb
 
     # a few dozen rows, so a Python loop (its doubles round to nearest, as numpy's do)
@@ -87,7 +88,7 @@ def balls_of(iv: np.ndarray) -> list[Any]:
             mid = 0.5 * lo + 0.5 * hi  # no overflow; any double is a valid centre
             up, down = hi - mid, mid - lo
             rad = (up if up >= down else down) * _WIDEN + _TINY
-        ok = isfinite(lo) and isfinite(hi) and isfinite(rad)
+        ok = lo <= hi and isfinite(lo) and isfinite(hi) and isfinite(rad)
         out.append(arb(mid, rad) if ok else arb("nan"))
     return out
 
