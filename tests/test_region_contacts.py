@@ -151,3 +151,24 @@ def test_a_compiled_contact_problem_names_its_interval_code_and_reads_back():
     assert "backend" not in symhop_region().as_dict()  # arb, as before
     with pytest.raises(ValueError, match="interval code"):
         spec_from_dict(dict(d, interval_code="0" * 64))
+
+
+def test_a_step_its_pieces_prove_whole_is_kept_whole(monkeypatch):
+    """``step_bad``'s test of a step may fail where the 32 pieces of ``first_unproven``
+    prove every leg's guard over all of it (a 5-D hopper tile off the fixed point once
+    raised ``StopIteration`` there): the proven length is then the whole step."""
+    from flint import arb
+
+    import certify.region.contacts as contacts
+
+    class Step:
+        h = arb(0.125)
+
+        def at(self, s):
+            return [s], None
+
+    asked = []
+    monkeypatch.setattr(contacts, "unproven_legs",
+                        lambda tp, status, modes, box: asked.append(box) or [])
+    assert contacts.first_unproven(Step(), None, {}, frozenset()) == 0.125
+    assert len(asked) == 32  # every piece was tested

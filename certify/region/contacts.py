@@ -162,7 +162,8 @@ def stays_positive(tp: ContactTapes, leg: str, modes: Sequence[frozenset], start
 def first_unproven(adv: Any, tp: ContactTapes, status: dict[str, str], contact: frozenset,
                    pieces: int = 32) -> float:
     """Largest ``s`` (a grid point, refined by bisection) with every certain leg's guard
-    proven positive on the enclosure over ``[0, s]``."""
+    proven positive on the enclosure over ``[0, s]``: the whole step's ``h`` when the
+    pieces prove it all (finer than :func:`step_bad`'s test, which may fail on it)."""
     from flint import arb
 
     h = float(adv.h.mid())
@@ -172,7 +173,9 @@ def first_unproven(adv: Any, tp: ContactTapes, status: dict[str, str], contact: 
         return not unproven_legs(tp, status, [contact], box)
 
     grid = [h * j / pieces for j in range(pieces + 1)]
-    j0 = next(j for j in range(pieces) if not ok(grid[j], grid[j + 1]))
+    j0 = next((j for j in range(pieces) if not ok(grid[j], grid[j + 1])), None)
+    if j0 is None:
+        return h
     lo, hi = grid[j0], grid[j0 + 1]
     for _ in range(20):
         mid = 0.5 * (lo + hi)
