@@ -139,3 +139,16 @@ def test_float_maps_outside_a_stated_enclosure_withdraw_the_certificate():
     assert _contradicted({"samples": 40, "inside": 40, "failed": 0}) is None
     why = _contradicted({"samples": 40, "inside": 37, "failed": 1})
     assert why is not None and why.startswith("3 of 40 float return maps")
+
+
+def test_a_set_too_wide_to_prove_names_the_options_that_shrink_it(tmp_path, capsys):
+    """Van der Pol's S +-0.3 takes more than one step to cross its section: not
+    certified (exit 1), and the output names the options a user would change."""
+    cert = tmp_path / "wide.json"
+    code = main(["orbit", "--model", "van_der_pol", "--no-fd", "--certify-region",
+                 "--workers", "1", "--region-half", "0.3", "--certificate", str(cert)])
+    out = capsys.readouterr().out
+    assert code == 1 and "region of attraction: NOT CERTIFIED: box 0:" in out, out
+    assert "a smaller S (--region-half) or more sub-boxes (--region-boxes) may be " \
+           "provable" in out, out
+    assert json.loads(cert.read_text())["certified"] is False

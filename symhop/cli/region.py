@@ -339,6 +339,11 @@ def _print(args: argparse.Namespace, problem: Any, res: Any, samples: Any,
 
     word = "CERTIFIED" if res.certified else "NOT CERTIFIED"
     print(f"region of attraction: {word}: {res.reason}")
+    if not res.certified:
+        hybrid = getattr(problem, "kind", "") == "hybrid"
+        smaller = "--region-half" if hybrid else "--region-z, --region-tilt, --region-rate"
+        print(f"  (a smaller S ({smaller}) or more sub-boxes (--region-boxes) may be "
+              "provable; docs/region.md, Limits, says what bounds the sets)")
     print("  S = " + " x ".join(f"[{a:.10g}, {b:.10g}]" for a, b in res.region)
           + f" ({problem.coordinates}); {len(res.boxes)} boxes, {res.seconds:.0f} s; "
           f"certificate {args.certificate}")
