@@ -42,6 +42,21 @@ def test_a_guard_small_where_another_fires_is_proven_positive_on_a_far_wider_box
     assert not positive_on_level(ge, gb, box, par, above)
 
 
+def test_a_boxs_cache_answers_as_fresh_evaluations_do_with_one_evaluation_per_tape():
+    """The entry checks of one box share its tapes' values: each tape runs once per
+    place (the box, its centre), and every answer is the uncached one."""
+    gb = section("b", X, P, X[0] - X[1], F)
+    ge = section("e", X, P, X[1] - X[0] + 1e-6 * (1 + X[0] ** 2), F)
+    box, par, cache = _box(1e-3), [flint.arb(0)], {}
+    levels = [flint.arb(0), flint.arb(-1e-3).union(flint.arb(0)),
+              flint.arb(0).union(flint.arb(1e-3))]
+    for level in levels * 2:
+        assert (positive_on_level(ge, gb, box, par, level, cache)
+                == positive_on_level(ge, gb, box, par, level))
+    # of each guard: its value and gradient at the centre, its gradient on the box
+    assert {k[1] for k in cache} == {"c", "box"} and len(cache) == 6
+
+
 def test_the_rimless_wheels_back_impact_guard_is_exactly_zero_after_its_impact():
     spec = load_model("rimless_wheel")
     guards = {g.name: g for g in spec.system.guards}

@@ -200,6 +200,7 @@ def _check_events(tp: Any, cb: dict[frozenset[str], str], fired: frozenset[str],
     possible mode; returns the labels of events to take into the window (positive at the
     start in every mode where they are pending, without a reset), or raises."""
     par, more = tp.params, set()
+    cache: dict = {}  # the guards' values on bx, shared by the entry checks
     for f, m in _possible(cb, fired).items():
         for ev in tp.modes[m].events:
             pending = ev.label in labels and ev.label not in f
@@ -215,7 +216,7 @@ def _check_events(tp: Any, cb: dict[frozenset[str], str], fired: frozenset[str],
                 more.add(ev.label)
             elif f and not ev.is_section and not entered_nonnegative(
                     cb, f, ev.sec, partial(_same, tp, ev),
-                    lambda mode, b: _event(tp, mode, b).sec, bx, par, tp.memo):
+                    lambda mode, b: _event(tp, mode, b).sec, bx, par, tp.memo, cache):
                 raise CrossingError(f"mode {m!r}: {ev.name!r} is not proven >= 0 where the "
                                     "window enters the mode (the engine fires a guard "
                                     "already below zero at once)")

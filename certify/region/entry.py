@@ -39,7 +39,8 @@ __all__ = ["entered_nonnegative", "enters_nonnegative", "exact_where_fired",
 
 def entered_nonnegative(cube: Mapping[frozenset, Any], f: frozenset, after: Section,
                         same: Callable[[Any], Section | None], guard: Guard,
-                        box: Sequence[Any], par: Sequence[Any], memo: dict) -> bool:
+                        box: Sequence[Any], par: Sequence[Any], memo: dict,
+                        cache: dict | None = None) -> bool:
     """The guard ``after`` of ``cube[f]`` (a window's cube, module docstring of
     :mod:`.saltation`; ``after`` not one of the window's) is ``>= 0`` wherever a point
     enters ``cube[f]`` within the a priori box ``box``: from any ``cube[F]``, ``F < f``,
@@ -47,7 +48,8 @@ def entered_nonnegative(cube: Mapping[frozenset, Any], f: frozenset, after: Sect
     prove it whichever way ``b`` fired: on its own guard of ``cube[F]`` (``g_b = 0``),
     or by a cascade in an intermediate mode ``cube[M]`` (``g_b`` there at most 0, and
     at least its jump from ``cube[F]``); ``same(mode)`` is the guard of ``after``'s label
-    in ``mode``, or ``None``."""
+    in ``mode``, or ``None``.  ``cache``: the tapes' values on ``box`` and its centre
+    (:func:`positive_on_level`), one dict per box, shared by a caller's queries on it."""
     from flint import arb
 
     zero = arb(0)
@@ -65,7 +67,7 @@ def entered_nonnegative(cube: Mapping[frozenset, Any], f: frozenset, after: Sect
                 rise = guard_jump(memo, sec.g, later.g)
                 low = zero if rise is None else rise(list(box), par)[0][0].lower()
                 ways.append((later, low.union(zero)))
-            if all(_by_fired(memo, after, g, box, par, level) for g, level in ways):
+            if all(_by_fired(memo, after, g, box, par, level, cache) for g, level in ways):
                 break
         else:
             return False
@@ -123,32 +125,43 @@ def _own_label(memo: dict, after: Section, same: Section, fired: list[Section] |
 
 
 def _by_fired(memo: dict, after: Section, fired: Section, box: Sequence[Any],
-              par: Sequence[Any], level: Any) -> bool:
+              par: Sequence[Any], level: Any, cache: dict | None = None) -> bool:
     """``after >= 0`` where ``fired``'s guard lies in ``level`` (a ball)."""
-    if positive_on_level(after, fired, box, par, level):
+    if positive_on_level(after, fired, box, par, level, cache):
         return True
     exact = level.lower() == 0 and level.upper() == 0  # on the guard itself
     return exact and exact_where_fired(memo, after.g, [fired.g], par)
 
 
 def positive_on_level(e: Section, b: Section, box: Sequence[Any], par: Sequence[Any],
-                      level: Any) -> bool:
+                      level: Any, cache: dict | None = None) -> bool:
     """``g_e > 0`` at every point of ``box`` with ``g_b`` in ``level``.  On those points
     ``g_e = h + lam g_b`` with ``h = g_e - lam g_b`` for any number ``lam``; ``lam``
     makes ``grad h`` small at the box's centre (the projection of ``grad g_e`` on
     ``grad g_b``, in floats: any value is valid), and ``h`` is enclosed by its mean-value
     form ``h(c) + grad h(box) (box - c)``.  So a guard that is small where another
     fires (a hopper's leg just off the ground, ``z_i - z0 = u_i ~ u_eps``) is proven
-    positive on a box far wider than its own value."""
+    positive on a box far wider than its own value.  ``cache`` (one dict per ``box``)
+    keeps each tape's value on the box and on its centre for the next query."""
     from flint import arb
 
     c = [arb(x.mid()) for x in box]
-    ge, gb = e.grad(c, par)[0], b.grad(c, par)[0]
+
+    def on(tape: Tape, where: str) -> Any:
+        if cache is None:
+            return tape(c if where == "c" else list(box), par)[0]
+        hit = cache.get((id(tape), where))
+        if hit is None or hit[0] is not tape:  # the tape kept: its id is not reused
+            hit = cache[(id(tape), where)] = (tape, tape(c if where == "c" else list(box),
+                                                         par)[0])
+        return hit[1]
+
+    ge, gb = on(e.grad, "c"), on(b.grad, "c")
     num = sum(float(x.mid()) * float(y.mid()) for x, y in zip(ge, gb))
     den = sum(float(y.mid()) ** 2 for y in gb)
     lam = arb(num / den) if den > 0 else arb(0)
-    dh = [x - lam * y for x, y in zip(e.grad(list(box), par)[0], b.grad(list(box), par)[0])]
-    h = e.g(c, par)[0][0] - lam * b.g(c, par)[0][0]
+    dh = [x - lam * y for x, y in zip(on(e.grad, "box"), on(b.grad, "box"))]
+    h = on(e.g, "c")[0] - lam * on(b.g, "c")[0]
     for di, xi, ci in zip(dh, box, c):
         h = h + di * (xi - ci)
     return bool(h + lam * level > 0)

@@ -201,6 +201,7 @@ def _check_entries(tp: ContactTapes, status: dict[str, str], box: Sequence[Any])
     mode's law), wherever it enters on ``box``, from any mode, with a cascade or without
     (:func:`.saltation.entered_nonnegative`); the engine would fire it again at once."""
     legs, cube = _cube(tp, status)
+    cache: dict = {}  # the guards' values on box, shared by the entry checks
 
     def guard(mode: frozenset, leg: str) -> Section:
         return _section(tp, mode, leg)
@@ -212,7 +213,7 @@ def _check_entries(tp: ContactTapes, status: dict[str, str], box: Sequence[Any])
                 return guard(m, leg) if (leg in m) == landed else None
 
             if not entered_nonnegative(cube, f, guard(mode, leg), same, guard, box,
-                                       tp.params, tp.memo):
+                                       tp.params, tp.memo, cache):
                 what = "compressed" if status[leg] == TOUCHING else "above the ground"
                 raise CrossingError(f"leg {leg}: not proven {what} where it "
                                     f"{'touches down' if status[leg] == TOUCHING else 'lifts off'}"
