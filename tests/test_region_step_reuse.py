@@ -1,6 +1,7 @@
 """Work a passage does once instead of twice gives the same answer: a step's re-framed
 end (certify.region.flow.Advance.end) and the bisection of crossing instants
-(certify.region.crossing._bisect), which stops at adjacent doubles."""
+(certify.region.crossing._bisect), which stops at adjacent doubles, the set at an
+instant of a step (Advance.at)."""
 
 from __future__ import annotations
 
@@ -34,6 +35,28 @@ def test_a_steps_end_is_made_once_and_equals_a_fresh_one():
     for mine, theirs in ((end.error, fresh.error), (end.frame, fresh.frame)):
         assert all(_same(mine[i, j], theirs[i, j]) for i in range(mine.nrows())
                    for j in range(mine.ncols()))
+
+
+def test_a_steps_instants_are_made_once_and_handed_out_as_copies():
+    """``Advance.at`` keeps each instant's set: asked again (the same ball, even as a new
+    object) it equals a fresh step's answer, and a caller that changes its copy changes
+    nothing for the next one.  Balls with the same midpoint but another radius are
+    different instants."""
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 1)
+    field = vectorfield("vdp", x, p, ca.vertcat(x[1], p[0] * (1 - x[0] ** 2) * x[1] - x[0]))
+    adv = advance(field, start([arb(2.0, 1e-4), arb(0.0, 1e-4)]), [arb(1.0)], 0.1, 12)
+    h = float(adv.h.mid())
+    instants = [arb(0.5 * h), arb(0.25 * h).union(arb(0.5 * h)), arb(0.5 * h, 0.1 * h)]
+    first = [adv.at(s) for s in instants]
+    first[0][0][0] = arb(99)  # a caller's change to its copy
+    first[0][1][0, 0] = arb(99)
+    fresh = Advance(adv.before, adv.center_step, adv.box_step)
+    for s in instants:
+        (box, jac), (fbox, fjac) = adv.at(arb(s)), fresh.at(s)
+        assert all(_same(u, v) for u, v in zip(box, fbox))
+        assert all(_same(jac[i, j], fjac[i, j]) for i in range(2) for j in range(2))
+    assert len(adv._at_memo) == 3
+    assert not _same(adv.at(instants[0])[0][0], adv.at(instants[2])[0][0])
 
 
 def _full(before, a: float, b: float, steps: int = 60) -> tuple[float, float]:

@@ -218,16 +218,27 @@ class Advance:
     def at(self, s: Any) -> tuple[list[Any], Any]:
         """``(box, jac)``: the set and its Jacobian at ``t + s`` (``s`` in ``[0, h]``,
         a point or an interval); the box is the mean-value form intersected with the
-        direct Taylor enclosure of the box."""
-        from flint import arb_mat
+        direct Taylor enclosure of the box.  Each ``s`` is computed once per step (the
+        event tests ask for the same instants again; the key is the ball's exact
+        midpoint and radius), and every call gets its own copies."""
+        from flint import arb, arb_mat
 
-        n = self.before.n
-        pt, ja = self._w(s)
-        w = pt + ja * self.before.error
-        jac = arb_mat([[w[i, j + 1] for j in range(n)] for i in range(n)])
-        mv = _box([w[i, 0] for i in range(n)], jac, self.before.deviation)
-        ys = self.box_step.at(s)
-        return [_intersect(a, b) for a, b in zip(mv, ys[:n])], jac
+        exact = arb(s)
+        key = (exact.mid().man_exp(), exact.rad().man_exp())
+        hit = self._at_memo.get(key)
+        if hit is None:
+            n = self.before.n
+            pt, ja = self._w(s)
+            w = pt + ja * self.before.error
+            jac = arb_mat([[w[i, j + 1] for j in range(n)] for i in range(n)])
+            mv = _box([w[i, 0] for i in range(n)], jac, self.before.deviation)
+            ys = self.box_step.at(s)
+            hit = self._at_memo[key] = ([_intersect(a, b) for a, b in zip(mv, ys[:n])], jac)
+        return list(hit[0]), arb_mat(hit[1])
+
+    @cached_property
+    def _at_memo(self) -> dict[tuple[Any, Any], tuple[list[Any], Any]]:
+        return {}
 
     def end(self) -> Enclosure:
         """The set at the step's end, re-framed (computed once per step: the step is
