@@ -3,12 +3,16 @@
 A drop tile is the hopper at rest at 3.5 m with body angles ``(theta0, phi0)`` in
 ``centre +- w`` (``z`` and the rates fixed), carried by the events path's C^1 Lohner set
 (compiled steps, order 14, tol 1e-15) through its touchdowns, stance and lift-offs to
-the apex.  For each ``w`` the bench prints the widest radius of the set's box after
-every event and where a window starts, and how the passage ends.  It shows where the
+the apex.  For each ``w`` the bench prints the widest radius of the set's box and of
+its Jacobian's enclosure after every event and where a window starts, and how the
+passage ends.  It shows where the
 enclosure outgrows the set: at ``(0.3, 0.3)`` the touchdowns widen the set about 23
 times at every ``w`` (the flow's own sensitivity), and the four-leg stance then shrinks
 it at ``w = 1e-6`` but lets it run away at ``3e-6``, where the lift-offs' transversality
-is lost.  The baseline is the same tile at the smaller ``w``, in the same process.
+is lost.  The baseline is the same tile at the smaller ``w``, in the same process,
+and the float first return of each tile and of wider ones (its corners and 100 random
+starts): at ``(0.3, 0.3)`` it is linear to four digits up to ``w = 1e-3``, with one
+sequence of events, so what fails is the enclosure, not the map.
 
 Run: ``nice .venv/bin/python bench/bench_region_stance.py [--centre 0.3,0.3]
 [--widths 1e-6,3e-6]``.
@@ -28,6 +32,28 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
+def float_spread(spec: Any, centre: tuple[float, float], w: float, n: int = 100
+                 ) -> tuple[float, int]:
+    """What the enclosure is up against: the float first return of the tile's corners
+    and ``n`` random points (``return_map``, the engine), as ``(the widest half-spread
+    of the image over the coordinates / w, how many event sequences occur)``."""
+    import itertools
+
+    from certify.orbit.model import return_map
+
+    rm, rng = return_map(spec), np.random.default_rng(0)
+    points = [np.array(c) for c in itertools.product((-1.0, 1.0), repeat=2)]
+    points += [rng.uniform(-1.0, 1.0, 2) for _ in range(n)]
+    images, orders = [], set()
+    for p in points:
+        y = np.array([3.5, centre[0] + w * p[0], centre[1] + w * p[1], 0.0, 0.0])
+        mp = rm.evaluate(y, jacobian=False, guess=spec.section.value)
+        images.append(mp.y1)
+        orders.add(tuple(mp.passage.modes))
+    a = np.array(images)
+    return float(((a.max(axis=0) - a.min(axis=0)) / 2).max() / w), len(orders)
+
+
 def trace(problem: Any, w: float) -> None:
     """Carry the tile ``+- w`` through its first return, printing the set's radius."""
     from flint import arb
@@ -43,9 +69,11 @@ def trace(problem: Any, w: float) -> None:
     enc = lohner_start(xc, v0, dev)
 
     def show(what: str, s: Any) -> None:
-        print(f"    {max(float(b.rad()) for b in s.box):9.2e}  {what}")
+        jac = s.jac
+        widest = max(float(jac[i, j].rad()) for i in range(s.n) for j in range(s.n))
+        print(f"    {max(float(b.rad()) for b in s.box):9.2e}  {widest:9.2e}  {what}")
 
-    print(f"  w = {w:g}: widest radius of the set's box")
+    print(f"  w = {w:g}: widest radius of the set's box, and of its Jacobian's enclosure")
     t0, w0 = time.process_time(), time.perf_counter()
     try:
         c, _, _ = passage(tp, enc, start_mode(tp, enc.box), problem.settings,
@@ -81,6 +109,11 @@ def main() -> None:
     print(f"hopper drop tile ({th:g}, {ph:g}), events path, dp {problem.dp_method}:")
     for w in widths:
         trace(problem, w)
+    print("the float map (the engine) over the same tiles, and wider ones:")
+    for w in sorted({*widths, 1e-4, 1e-3}):
+        ratio, orders = float_spread(spec, (th, ph), w)
+        print(f"  w = {w:g}: image half-spread <= {ratio:.4g} w, {orders} event "
+              f"sequence{'s' if orders > 1 else ''} (104 starts)")
 
 
 if __name__ == "__main__":
