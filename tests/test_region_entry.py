@@ -54,7 +54,9 @@ def test_a_boxs_cache_answers_as_fresh_evaluations_do_with_one_evaluation_per_ta
         assert (positive_on_level(ge, gb, box, par, level, cache)
                 == positive_on_level(ge, gb, box, par, level))
     # of each guard: its value and gradient at the centre, its gradient on the box
-    assert {k[1] for k in cache} == {"c", "box"} and len(cache) == 6
+    assert {k[1] for k in cache if k != "box"} == {"c", "box"} and len(cache) == 7
+    with pytest.raises(ValueError, match="one box only"):  # another box's values: refused
+        positive_on_level(ge, gb, _box(1e-3), par, levels[0], cache)
 
 
 def test_the_rimless_wheels_back_impact_guard_is_exactly_zero_after_its_impact():

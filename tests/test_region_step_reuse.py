@@ -56,6 +56,8 @@ def test_a_steps_instants_are_made_once_and_handed_out_as_copies():
         assert all(_same(u, v) for u, v in zip(box, fbox))
         assert all(_same(jac[i, j], fjac[i, j]) for i in range(2) for j in range(2))
     assert len(adv._at_memo) == 3
+    nan = adv.at(arb("nan"))[0]  # no instant, no key: computed (nan balls), not kept
+    assert not any(b.is_finite() for b in nan) and len(adv._at_memo) == 3
     assert not _same(adv.at(instants[0])[0][0], adv.at(instants[2])[0][0])
 
 

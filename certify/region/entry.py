@@ -146,6 +146,8 @@ def positive_on_level(e: Section, b: Section, box: Sequence[Any], par: Sequence[
     from flint import arb
 
     c = [arb(x.mid()) for x in box]
+    if cache is not None and cache.setdefault("box", box) is not box:
+        raise ValueError("positive_on_level: a cache holds the values of one box only")
 
     def on(tape: Tape, where: str) -> Any:
         if cache is None:

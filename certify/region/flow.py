@@ -224,17 +224,24 @@ class Advance:
         from flint import arb, arb_mat
 
         exact = arb(s)
+        if not exact.is_finite():  # no exact key (man_exp); not an instant of a step
+            return self._at(s)
         key = (exact.mid().man_exp(), exact.rad().man_exp())
         hit = self._at_memo.get(key)
         if hit is None:
-            n = self.before.n
-            pt, ja = self._w(s)
-            w = pt + ja * self.before.error
-            jac = arb_mat([[w[i, j + 1] for j in range(n)] for i in range(n)])
-            mv = _box([w[i, 0] for i in range(n)], jac, self.before.deviation)
-            ys = self.box_step.at(s)
-            hit = self._at_memo[key] = ([_intersect(a, b) for a, b in zip(mv, ys[:n])], jac)
+            hit = self._at_memo[key] = self._at(s)
         return list(hit[0]), arb_mat(hit[1])
+
+    def _at(self, s: Any) -> tuple[list[Any], Any]:
+        from flint import arb_mat
+
+        n = self.before.n
+        pt, ja = self._w(s)
+        w = pt + ja * self.before.error
+        jac = arb_mat([[w[i, j + 1] for j in range(n)] for i in range(n)])
+        mv = _box([w[i, 0] for i in range(n)], jac, self.before.deviation)
+        ys = self.box_step.at(s)
+        return [_intersect(a, b) for a, b in zip(mv, ys[:n])], jac
 
     @cached_property
     def _at_memo(self) -> dict[tuple[Any, Any], tuple[list[Any], Any]]:
