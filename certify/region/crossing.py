@@ -104,18 +104,11 @@ def _bracket(adv: Advance, sec: Section, params: Sequence[Any],
     if j0 is None:
         return None
 
-    values: dict[float, Any] = {}  # g over the set at an instant, for both bisections
-
-    def g_at(s: float) -> Any:
-        if s not in values:
-            values[s] = _g(sec, adv.at(arb(s))[0], params)
-        return values[s]
-
     def crossed(s: float) -> bool:
-        return _neg(g_at(s))
+        return _neg(_g(sec, adv.at(arb(s))[0], params))
 
     def ahead(s: float) -> bool:
-        return _pos(g_at(s))
+        return _pos(_g(sec, adv.at(arb(s))[0], params))
 
     j1 = next((j for j in range(j0 + 1, pieces + 1) if crossed(grid[j])), None)
     last = pieces if j1 is None else j1
