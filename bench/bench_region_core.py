@@ -29,15 +29,25 @@ from typing import Any
 import numpy as np
 
 
-def float_spread(rm: Any, y: np.ndarray, half: np.ndarray, n: int, guess: float,
-                 star: np.ndarray) -> float:
-    """The widest ``|P(y) - y*|`` of the float map over the box's corners and ``n`` random
-    points of ``y +- half`` (a lower bound of the true image's reach)."""
+def float_images(rm: Any, y: np.ndarray, half: np.ndarray, n: int, guess: float
+                 ) -> tuple[np.ndarray, int]:
+    """The float first return (``return_map``, the engine: what a user would compute) of
+    the corners of ``y +- half`` (its sides of nonzero width) and ``n`` random points of
+    it: ``(the images, one per row; how many sequences of modes they pass)``."""
     rng = np.random.default_rng(3)
-    corners = [np.array(c) for c in itertools.product((-1.0, 1.0), repeat=y.size)]
-    points = corners + [rng.uniform(-1.0, 1.0, y.size) for _ in range(n)]
-    return max(float(np.abs(rm.evaluate(y + half * p, jacobian=False, guess=guess).y1
-                            - star).max()) for p in points)
+    wide = np.flatnonzero(half)
+    points = []
+    for c in itertools.product((-1.0, 1.0), repeat=wide.size):
+        p = np.zeros(y.size)
+        p[wide] = c
+        points.append(p)
+    points += [rng.uniform(-1.0, 1.0, y.size) for _ in range(n)]
+    images, orders = [], set()
+    for p in points:
+        mp = rm.evaluate(y + half * p, jacobian=False, guess=guess)
+        images.append(mp.y1)
+        orders.add(tuple(mp.passage.modes))
+    return np.array(images), len(orders)
 
 
 def enclosed(problem: Any, y: np.ndarray, half: np.ndarray,
@@ -104,7 +114,7 @@ def main() -> None:
     for label, half in boxes:
         centre = y + (shift if label.startswith("the same") else 0.0)
         enc, why, cpu = enclosed(problem, centre, half, y)
-        true = float_spread(rm, centre, half, a.samples, guess, y)
+        true = float(np.abs(float_images(rm, centre, half, a.samples, guess)[0] - y).max())
         print(f"  {label:27s} {enc:18s} {true:<18.2g} {cpu:.1f}"
               + (f"\n      ({why})" if why else ""), flush=True)
     print(f"  load after: {os.getloadavg()[0]:.1f}")

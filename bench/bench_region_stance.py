@@ -38,23 +38,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 def float_spread(spec: Any, centre: tuple[float, float], w: float, n: int = 100
                  ) -> tuple[float, int]:
     """What the enclosure is up against: the float first return of the tile's corners
-    and ``n`` random points (``return_map``, the engine), as ``(the widest half-spread
-    of the image over the coordinates / w, how many event sequences occur)``."""
-    import itertools
+    and ``n`` random points (:func:`bench_region_core.float_images`), as ``(the widest
+    half-spread of the image over the coordinates / w, how many event sequences
+    occur)``."""
+    from bench_region_core import float_images
 
     from certify.orbit.model import return_map
 
-    rm, rng = return_map(spec), np.random.default_rng(0)
-    points = [np.array(c) for c in itertools.product((-1.0, 1.0), repeat=2)]
-    points += [rng.uniform(-1.0, 1.0, 2) for _ in range(n)]
-    images, orders = [], set()
-    for p in points:
-        y = np.array([3.5, centre[0] + w * p[0], centre[1] + w * p[1], 0.0, 0.0])
-        mp = rm.evaluate(y, jacobian=False, guess=spec.section.value)
-        images.append(mp.y1)
-        orders.add(tuple(mp.passage.modes))
-    a = np.array(images)
-    return float(((a.max(axis=0) - a.min(axis=0)) / 2).max() / w), len(orders)
+    y = np.array([3.5, centre[0], centre[1], 0.0, 0.0])
+    half = np.array([0.0, w, w, 0.0, 0.0])
+    a, orders = float_images(return_map(spec), y, half, n, spec.section.value)
+    return float(((a.max(axis=0) - a.min(axis=0)) / 2).max() / w), orders
 
 
 class _Entered(Exception):
