@@ -62,6 +62,8 @@ class _Builder:
         self.nodes = nx + npar
         self.lines = [f"  shs_const(R({nx + j}), P[{j}], k);" for j in range(npar)]
         self.const: dict[int, float] = {}
+        #: the nodes constant in time (parameters, constants and operations on them only)
+        self.timeless: set[int] = set(range(nx, nx + npar))
 
     def new(self) -> int:
         self.nodes += 1
@@ -72,27 +74,48 @@ class _Builder:
             raise CodegenError(f"{self.name}: the constant {c!r} is not finite")
         i = self.new()
         self.const[i] = c
+        self.timeless.add(i)
         self.lines.append(f"  shs_const(R({i}), shr_pt({c.hex()}), k);")
         return i
 
+    def _emit(self, call: str, nodes: tuple[int, ...], args: tuple[int, ...]) -> None:
+        """``call`` (C with ``{k}`` for the coefficient index) computes ``nodes`` from
+        ``args``.  Nodes of time-constant arguments only are constant in time: their
+        coefficients above 0 are exactly 0, so only coefficient 0 is computed."""
+        if all(a in self.timeless for a in args):
+            self.timeless.update(nodes)
+            zero = " ".join(f"R({i})[k] = shr_zero();" for i in nodes)
+            self.lines.append(f"  if (k) {{ {zero} }} else {call.format(k='0')}")
+        else:
+            self.lines.append(f"  {call.format(k='k')}")
+
     def unary(self, fn: str, a: int) -> int:
         i = self.new()
-        self.lines.append(f"  {fn}(R({i}), R({a}), k);")
+        self._emit(f"{fn}(R({i}), R({a}), {{k}});", (i,), (a,))
         return i
 
     def binary(self, fn: str, a: int, b: int) -> int:
+        """``fn(a, b)``; a product with a time-constant factor is ``u_0 v_k`` and a
+        quotient by a time-constant divisor ``u_k / v_0`` (the Cauchy sums' other terms
+        are products with exact zeros)."""
         i = self.new()
-        self.lines.append(f"  {fn}(R({i}), R({a}), R({b}), k);")
+        if fn == "shs_mul" and (a in self.timeless) != (b in self.timeless):
+            c, v = (a, b) if a in self.timeless else (b, a)
+            self.lines.append(f"  shs_mul_timeless(R({i}), R({c}), R({v}), k);")
+        elif fn == "shs_div" and b in self.timeless and a not in self.timeless:
+            self.lines.append(f"  shs_div_timeless(R({i}), R({a}), R({b}), k);")
+        else:
+            self._emit(f"{fn}(R({i}), R({a}), R({b}), {{k}});", (i,), (a, b))
         return i
 
     def paired(self, op: int, a: int) -> int:
         i, aux = self.new(), self.new()
         if op == ca.OP_TANH:
-            self.lines.append(f"  shs_tanh(R({i}), R({aux}), R({a}), k);")
+            self._emit(f"shs_tanh(R({i}), R({aux}), R({a}), {{k}});", (i, aux), (a,))
         elif op == ca.OP_SIN:
-            self.lines.append(f"  shs_sincos(R({i}), R({aux}), R({a}), k);")
+            self._emit(f"shs_sincos(R({i}), R({aux}), R({a}), {{k}});", (i, aux), (a,))
         else:
-            self.lines.append(f"  shs_sincos(R({aux}), R({i}), R({a}), k);")
+            self._emit(f"shs_sincos(R({aux}), R({i}), R({a}), {{k}});", (i, aux), (a,))
         return i
 
     def ipow(self, a: int, n: int) -> int:

@@ -28,6 +28,11 @@ static inline void shs_mul(shr_iv *w, const shr_iv *u, const shr_iv *v, int k) {
   w[k] = acc;
 }
 
+/* w = c v with c constant in time (c_j = 0 for j > 0): w_k = c_0 v_k */
+static inline void shs_mul_timeless(shr_iv *w, const shr_iv *c, const shr_iv *v, int k) {
+  w[k] = shr_mul(c[0], v[k]);
+}
+
 /* (u^2)_k = 2 sum_{j < k/2} u_j u_{k-j} + [k even] u_{k/2}^2 */
 static inline shr_iv shs_sq_at(const shr_iv *u, int k) {
   shr_iv acc = shr_zero();
@@ -43,6 +48,11 @@ static inline void shs_div(shr_iv *w, const shr_iv *u, const shr_iv *v, int k) {
   shr_iv acc = u[k];
   for (int j = 0; j < k; j++) acc = shr_sub(acc, shr_mul(w[j], v[k - j]));
   w[k] = shr_div(acc, v[0]);
+}
+
+/* w = u / c with c constant in time: w_k = u_k / c_0 */
+static inline void shs_div_timeless(shr_iv *w, const shr_iv *u, const shr_iv *c, int k) {
+  w[k] = shr_div(u[k], c[0]);
 }
 
 static inline void shs_inv(shr_iv *w, const shr_iv *v, int k) {
