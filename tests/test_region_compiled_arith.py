@@ -175,6 +175,32 @@ def test_the_four_operations_contain_the_exact_results(lib, op):
     _check(lib, op, np.sort(RNG.uniform(-5, 5, (n, 2)), 1), np.sort(RNG.uniform(-5, 5, (n, 2)), 1))
 
 
+def test_products_are_the_tightest_outward_intervals_in_every_sign_case(lib):
+    """A product picks its two extreme endpoint products by the factors' signs: in each
+    of the nine cases (each factor >= 0, <= 0 or holding 0 inside, zero endpoints
+    included) its bounds are the nearest doubles outside the exact least and greatest
+    corner products."""
+    n = 200
+    pos = lambda: np.sort(_logu(-3, 3, (n, 2), signed=False), 1)  # noqa: E731
+    kinds = {"pos": pos(), "neg": -pos()[:, ::-1], "mixed": np.stack(
+        [-_logu(-3, 3, n, signed=False), _logu(-3, 3, n, signed=False)], 1)}
+    kinds["zero-ended"] = np.where(RNG.uniform(size=(n, 1)) < 0.5,
+                                   np.stack([np.zeros(n), pos()[:, 1]], 1),
+                                   np.stack([-pos()[:, 1], np.zeros(n)], 1))
+    for ka, a in kinds.items():
+        for kb, b in kinds.items():
+            out = lib.ops("mul", a, b)
+            for (alo, ahi), (blo, bhi), (rlo, rhi) in zip(a, b, out):
+                corners = [Fraction(x) * Fraction(y) for x in (alo, ahi) for y in (blo, bhi)]
+                lo, hi = min(corners), max(corners)
+                assert Fraction(rlo) <= lo < Fraction(math.nextafter(rlo, math.inf)), (ka, kb)
+                assert Fraction(math.nextafter(rhi, -math.inf)) < hi <= Fraction(rhi), (ka, kb)
+    # unbounded factors: the products of reals in [0, 1] and below 2 are below 2; an
+    # infinite bound times a zero one is no number, so the result is the whole line
+    assert lib.ops("mul", [[0.0, 1.0]], [[-math.inf, 2.0]]).tolist() == [[-math.inf, 2.0]]
+    assert lib.ops("mul", [[0.0, 0.0]], [[-math.inf, 2.0]]).tolist() == [[-math.inf, math.inf]]
+
+
 def test_squares_and_integer_powers_contain_the_exact_results(lib):
     n = 300
     for a in (RNG.uniform(-3, 3, n), _logu(-150, 150, n)):

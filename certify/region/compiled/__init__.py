@@ -23,7 +23,10 @@ of ``c/shr_ivl.h`` maps valid intervals to a valid interval of its result:
   ``-RU((-a) op b)`` = ``RD(a op b)`` (negation is exact), with the negated operand and
   result passed through an empty ``asm`` barrier so the compiler cannot fold the
   negations away.  Products and quotients take the min/max over the endpoint
-  combinations (the extremes of a bilinear / monotone function on a box); a divisor
+  combinations (the extremes of a bilinear / monotone function on a box; a product
+  computes only the two that the endpoints' signs make the extremes, the four where
+  both factors hold 0 inside: rounding is monotone, so the rounded extreme is the
+  extreme of the rounded products); a divisor
   interval containing 0 gives ``[-inf, inf]``; a NaN bound (``0 * inf``) widens to
   ``[-inf, inf]``.  ``sqrt``: ``RU(sqrt x)`` is one correctly rounded instruction and
   ``RD(sqrt x) >= pred(RU(sqrt x))``.  The code is compiled with
@@ -70,7 +73,10 @@ of ``c/shr_ivl.h`` maps valid intervals to a valid interval of its result:
   from the recurrences of the automatic Taylor method (products by the Cauchy sum,
   ``u/v``, ``exp``, ``log``, ``sqrt``, ``sin``/``cos`` as a pair, ``tanh`` with
   ``1 - tanh^2``), each an exact identity of power series evaluated in the interval
-  arithmetic above, so each coefficient interval contains the true coefficient.
+  arithmetic above, so each coefficient interval contains the true coefficient.  A
+  node that depends on parameters and constants only is constant in time: its
+  coefficients above 0 are exactly 0 and are set so, and a product with it (a quotient
+  by it) is ``c_0 v_k`` (``v_k / c_0``), the Cauchy sum without its zero terms.
 * **The validated step** (``c/shr_step.h``) is the Picard-Lindeloef test ``X + [0, h]
   f(B)`` strictly inside ``B`` (checked on the computed intervals) and the Lagrange
   form ``x(s) in sum_k x_k(X) s^k + x_{p+1}(B) s^{p+1}``, as in

@@ -85,12 +85,25 @@ static inline shr_iv shr_sub(shr_iv a, shr_iv b) {
 }
 static inline shr_iv shr_neg(shr_iv a) { return shr_make(-a.hi, -a.lo); }
 
+/* [a] [b]: the least and the greatest of the four endpoint products (the extremes of a
+ * bilinear function on a box), picked by the signs of the endpoints where those decide
+ * which products they are, and rounded outward (RD and RU are monotone, so the rounded
+ * extreme is the extreme of the rounded products). */
 static inline shr_iv shr_mul(shr_iv a, shr_iv b) {
   double lo, hi;
-  if (a.lo >= 0.0 && b.lo >= 0.0) {  /* the common case of two positive intervals */
-    lo = shr_mul_dn(a.lo, b.lo);
-    hi = shr_up(a.hi * b.hi);
-  } else {
+  if (a.lo >= 0.0) {
+    if (b.lo >= 0.0) { lo = shr_mul_dn(a.lo, b.lo); hi = shr_up(a.hi * b.hi); }
+    else if (b.hi <= 0.0) { lo = shr_mul_dn(a.hi, b.lo); hi = shr_up(a.lo * b.hi); }
+    else { lo = shr_mul_dn(a.hi, b.lo); hi = shr_up(a.hi * b.hi); }
+  } else if (a.hi <= 0.0) {
+    if (b.lo >= 0.0) { lo = shr_mul_dn(a.lo, b.hi); hi = shr_up(a.hi * b.lo); }
+    else if (b.hi <= 0.0) { lo = shr_mul_dn(a.hi, b.hi); hi = shr_up(a.lo * b.lo); }
+    else { lo = shr_mul_dn(a.lo, b.hi); hi = shr_up(a.lo * b.lo); }
+  } else if (b.lo >= 0.0) {  /* a.lo < 0 < a.hi */
+    lo = shr_mul_dn(a.lo, b.hi); hi = shr_up(a.hi * b.hi);
+  } else if (b.hi <= 0.0) {
+    lo = shr_mul_dn(a.hi, b.lo); hi = shr_up(a.lo * b.lo);
+  } else {  /* both contain 0 in their interiors (or a bound is NaN) */
     lo = shr_mul_dn(a.lo, b.lo);
     lo = shr_min_nan(lo, shr_mul_dn(a.lo, b.hi));
     lo = shr_min_nan(lo, shr_mul_dn(a.hi, b.lo));
