@@ -100,7 +100,7 @@ def _as_iv(x: Any, n: int, what: str) -> np.ndarray:
     if a.shape != (n, 2):
         raise ValueError(f"{what}: expected {n} intervals as an array of shape ({n}, 2), "
                          f"got shape {a.shape}")
-    if np.any(a[:, 0] > a[:, 1]) or np.any(np.isnan(a)):
+    if not (a[:, 0] <= a[:, 1]).all():  # false for a NaN bound too
         raise ValueError(f"{what}: every row must be an interval [lo, hi] with lo <= hi")
     return np.ascontiguousarray(a)
 
