@@ -97,7 +97,7 @@ class ModeTapes:
 
 
 def _value(t: Tape, box: Sequence[Any], params: Sequence[Any]) -> Any:
-    return t(list(box), params)[0][0]
+    return t(box if isinstance(box, (list, tuple)) else list(box), params)[0][0]
 
 
 def _classify_on(ev: EventTapes, box: Sequence[Any], params: Sequence[Any],

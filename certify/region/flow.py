@@ -186,9 +186,13 @@ class Advance:
     def h(self) -> Any:
         return self.center_step.h
 
-    def states(self) -> list[Any]:
+    def states(self) -> tuple[Any, ...]:
         """Every state of the set over the whole step (the a priori enclosure)."""
-        return list(self.box_step.enclosure[:self.before.n])
+        return self._states
+
+    @cached_property
+    def _states(self) -> tuple[Any, ...]:
+        return tuple(self.box_step.enclosure[:self.before.n])
 
     def _w(self, s: Any) -> Any:
         """Ball matrix enclosing ``[phi(s, p) | D phi(t + s, .)]``: ``[T_s(m) + J A e_p |

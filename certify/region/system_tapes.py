@@ -17,7 +17,7 @@ from typing import Any, Sequence
 
 import casadi as ca
 
-from .crossing import CrossingError, section
+from .crossing import CrossingError, Section, section
 from .events import EventTapes, ModeTapes
 from .flow import vectorfield
 from .tape import Tape
@@ -86,8 +86,35 @@ def system_tapes(loop: Any, backend: str = "arb") -> SystemTapes:
 
         fields = with_compiled([mt.field for mt in modes.values()])
         modes = {k: replace(mt, field=fc) for (k, mt), fc in zip(modes.items(), fields)}
+        modes, domains = _compiled_events(modes, domains)
     return SystemTapes(modes, tuple(domains), j, float(value),
                        tuple(arb(float(v)) for v in loop.params))
+
+
+def _compiled_events(modes: dict[str, ModeTapes], domains: list[Any]
+                     ) -> tuple[dict[str, ModeTapes], list[Any]]:
+    """The modes and domains with every guard, section, reset and domain tape evaluated
+    in compiled interval C (:class:`~certify.region.compiled.function.CompiledTape`, the
+    call of a ball tape; one library for all).  Each event test replays one of these on
+    a set, about 8000 times a hopper passage."""
+    from .compiled.function import compile_tapes
+
+    tapes: list[Tape] = [t for _, hs in domains for t in hs]
+    for mt in modes.values():
+        for ev in mt.events:
+            tapes += [ev.sec.g, ev.sec.grad, ev.sec.lie]
+            tapes += [t for t in (ev.reset, ev.dreset) if t is not None]
+    made = dict(zip(map(id, tapes), compile_tapes([t.function for t in tapes], numbered=True)))
+
+    def c(t: Any) -> Any:
+        return None if t is None else made[id(t)]
+
+    def event(ev: EventTapes) -> EventTapes:
+        sec = Section(c(ev.sec.g), c(ev.sec.grad), c(ev.sec.lie))
+        return replace(ev, sec=sec, reset=c(ev.reset), dreset=c(ev.dreset))
+
+    out = {k: replace(mt, events=tuple(map(event, mt.events))) for k, mt in modes.items()}
+    return out, [(m, tuple(map(c, hs))) for m, hs in domains]
 
 
 def _read_states(loop: Any, x: ca.SX, p: ca.SX, sigma: ca.SX) -> list[int]:

@@ -30,7 +30,6 @@ class CompiledTape:
         self.name = f.name()
         self.n_in = tuple(f.nnz_in(i) for i in range(f.n_in()))
         self.n_out = tuple(f.nnz_out(i) for i in range(f.n_out()))
-
     def __call__(self, *inputs: Sequence[Any], zero: Any = None) -> list[list[Any]]:
         """Balls enclosing the outputs over the input balls (``zero`` is accepted for
         the ball tape's signature; series are not evaluated here)."""
@@ -39,7 +38,8 @@ class CompiledTape:
         for i, (v, n) in enumerate(zip(inputs, self.n_in)):
             if len(v) != n:
                 raise ValueError(f"{self.name}: input {i} has {len(v)} entries, expected {n}")
-        x = intervals_of([b for v in inputs for b in v]) if sum(self.n_in) else np.zeros((0, 2))
+        x = (np.concatenate([_intervals(v) for v in inputs]) if sum(self.n_in)
+             else np.zeros((0, 2)))
         flat = balls_of(self.field.eval(x))
         out, k = [], 0
         for n in self.n_out:
@@ -52,10 +52,36 @@ class CompiledTape:
         return self.field.eval(x)
 
 
-def compile_tapes(functions: Sequence[ca.Function]) -> list[CompiledTape]:
-    """Compile SX functions (one library, cached) into :class:`CompiledTape` s."""
+#: the intervals of the last few tuple inputs (id -> (the tuple, its intervals)): a set's
+#: box is tested by every event's tapes, the model's parameters by every call
+_CONVERTED: dict[int, tuple[tuple[Any, ...], np.ndarray]] = {}
+_KEEP = 16
+
+
+def _intervals(v: Sequence[Any]) -> np.ndarray:
+    """``intervals_of(v)``; a tuple (immutable, and kept alive with its entry so its id
+    is not reused) is converted once while it stays among the last :data:`_KEEP`."""
+    if not isinstance(v, tuple):
+        return intervals_of(v)
+    hit = _CONVERTED.get(id(v))
+    if hit is not None and hit[0] is v:
+        return hit[1]
+    out = intervals_of(v)
+    out.flags.writeable = False
+    if len(_CONVERTED) >= _KEEP:
+        _CONVERTED.pop(next(iter(_CONVERTED)), None)
+    _CONVERTED[id(v)] = (v, out)
+    return out
+
+
+def compile_tapes(functions: Sequence[ca.Function], numbered: bool = False
+                  ) -> list[CompiledTape]:
+    """Compile SX functions (one library, cached) into :class:`CompiledTape` s;
+    ``numbered``: each one's C name is prefixed with its index, so functions whose names
+    clash (a user's mode and guard names) still get one each."""
     from .field import _cname
 
-    srcs = [function_source(f, _cname(f.name())) for f in functions]
+    srcs = [function_source(f, f"t{i}_{_cname(f.name())}" if numbered else _cname(f.name()))
+            for i, f in enumerate(functions)]
     lib = compile_fields(srcs)
     return [CompiledTape(CompiledField(lib, s.name), f) for s, f in zip(srcs, functions)]
