@@ -16,9 +16,9 @@
   level-gait core (events path, Jordan chart, +-1e-6), the drop tile (0.3, 0.3) +-1e-6
   (events path) and the level drop tile +-3e-4 (contact path).
 
-Run: ``.venv/bin/python bench/bench_region.py [--quick] [--passages] [--hopper-box 1e-4]
-[--drops 3e-4] [--drop-tiles 1] [--split 0] [--shrink 0.7]`` (the defaults are the report's run; the
-largest proven set is ``--drops 6e-4 --drop-tiles 2 --split 1 --shrink 8``).  Wall
+Run: ``.venv/bin/python bench/bench_region.py [--quick] [--passages [--order 14]]
+[--hopper-box 1e-4] [--drops 3e-4] [--drop-tiles 1] [--split 0] [--shrink 0.7]`` (the
+defaults are the report's run; the largest proven set is ``--drops 6e-4 --drop-tiles 2 --split 1 --shrink 8``).  Wall
 and CPU seconds (this process and its workers) are printed with the load average before
 and after: on a shared machine the wall time is noisy, the CPU time much less so.
 """
@@ -57,6 +57,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="Van der Pol with 4 boxes, no hopper")
     ap.add_argument("--passages", action="store_true",
                     help="only the per-passage times of hopper tiles, arb against compiled")
+    ap.add_argument("--order", type=int, default=14,
+                    help="Taylor order of the events-path passages (--passages)")
     ap.add_argument("--hopper-box", type=float, default=1e-4)
     ap.add_argument("--drops", type=float, default=3e-4)
     ap.add_argument("--split", type=int, default=0)
@@ -65,7 +67,7 @@ def main() -> None:
     args = ap.parse_args()
     print(f"load average at start: {os.getloadavg()[0]:.1f} (2 cores)")
     if args.passages:
-        passage_bench()
+        passage_bench(args.order)
         print(f"load average at end: {os.getloadavg()[0]:.1f} (2 cores)")
         return
     n = 4 if args.quick else 16
@@ -92,9 +94,11 @@ def _cpu() -> float:
     return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
 
 
-def _passage(label: str, make: Any, box: list[Any]) -> None:
+def _passage(label: str, make: Any, box: list[Any], repeats: int = 3) -> None:
     """Time one passage of ``box`` with each backend (``make(backend) -> (problem,
-    enclose)``); the first call per backend fills the tape and library caches."""
+    enclose)``); the first call per backend fills the tape and library caches.  The
+    compiled passage is timed ``repeats`` times and the least CPU time printed (the
+    others are the machine's noise); the arb one, 30 times slower, once."""
     from certify.region.crossing import CrossingError
 
     out = []
@@ -104,19 +108,23 @@ def _passage(label: str, make: Any, box: list[Any]) -> None:
         try:
             enclose(problem, box)  # builds the tapes (and compiles, on a cold cache)
             first = time.perf_counter() - t0
-            t0, c0 = time.perf_counter(), time.process_time()
-            res = enclose(problem, box)
+            runs = []
+            for _ in range(repeats if backend == "compiled" else 1):
+                t0, c0 = time.perf_counter(), time.process_time()
+                res = enclose(problem, box)
+                runs.append((time.process_time() - c0, time.perf_counter() - t0))
         except CrossingError as exc:
             out.append(f"{backend} failed after {time.perf_counter() - t0:.1f} s: {exc}")
             continue
-        cpu, wall = time.process_time() - c0, time.perf_counter() - t0
+        cpu, wall = min(runs)
         width = max(float(v.rad()) for v in res.image)
-        out.append(f"{backend} {cpu:.2f} s CPU ({wall:.2f} s wall; the first call "
+        best = f"least of {len(runs)} runs, " if len(runs) > 1 else ""
+        out.append(f"{backend} {cpu:.2f} s CPU ({best}{wall:.2f} s wall; the first call "
                    f"{first:.1f} s), image half-width <= {width:.2g}")
     print(f"  {label}:\n    " + "\n    ".join(out))
 
 
-def passage_bench() -> None:
+def passage_bench(order: int = 14) -> None:
     from flint import arb
 
     from certify.orbit.model import analyse_model
@@ -131,11 +139,12 @@ def passage_bench() -> None:
 
     def events(centre: Any, basis: Any) -> Any:
         def make(backend: str) -> Any:
-            st = Settings(order=14, h0=0.02, tol=1e-15, backend=backend)
+            st = Settings(order=order, h0=0.02, tol=1e-15, backend=backend)
             return HybridRegion.of(spec, centre, basis, settings=st), enclose_hybrid_box
         return make
 
-    print("one passage of a hopper tile (symhop law), each backend in this process:")
+    print(f"one passage of a hopper tile (symhop law; events path: Taylor order {order}), "
+          "each backend in this process:")
     _passage("core, events path, Jordan chart +-1e-6", events(fp.y, chart), [arb(0, 1e-6)] * 5)
     _passage("drop (0.3, 0.3) +-1e-6, events path", events((3.5, 0.3, 0.3, 0.0, 0.0),
                                                            np.eye(5)),

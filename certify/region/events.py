@@ -94,6 +94,16 @@ class ModeTapes:
     name: str
     field: Vectorfield
     events: tuple[EventTapes, ...]
+    #: one tape of every event's ``g``, in the order of ``events`` (each step tests
+    #: them all on the same sets); ``None``: each event's own tape
+    guards: Tape | None = None
+
+
+def _values(mode: ModeTapes, box: Sequence[Any], params: Sequence[Any]) -> list[Any]:
+    """``g`` of every event of ``mode`` over the states ``box``, in event order."""
+    if mode.guards is None:
+        return [_value(ev.sec.g, box, params) for ev in mode.events]
+    return mode.guards(box if isinstance(box, (list, tuple)) else list(box), params)[0]
 
 
 def _value(t: Tape, box: Sequence[Any], params: Sequence[Any]) -> Any:
@@ -101,9 +111,11 @@ def _value(t: Tape, box: Sequence[Any], params: Sequence[Any]) -> Any:
 
 
 def _classify_on(ev: EventTapes, box: Sequence[Any], params: Sequence[Any],
-                 start_nonpositive: bool) -> bool:
-    """``ev`` proven quiet over the states ``box`` (module docstring)."""
-    g = _value(ev.sec.g, box, params)
+                 start_nonpositive: bool, g: Any = None) -> bool:
+    """``ev`` proven quiet over the states ``box`` (module docstring); ``g`` its ``g``
+    over ``box`` when already evaluated."""
+    if g is None:
+        g = _value(ev.sec.g, box, params)
     if g > 0:
         return True
     lie = _value(ev.sec.lie, box, params)
@@ -115,13 +127,14 @@ def _classify_on(ev: EventTapes, box: Sequence[Any], params: Sequence[Any],
 
 
 def classify(adv: Advance, ev: EventTapes, params: Sequence[Any], positive: bool, g0: Any,
-             pieces: int = 8) -> str:
+             pieces: int = 8, g_step: Any = None) -> str:
     """:data:`QUIET`, :data:`CANDIDATE` or :data:`UNDECIDED` for ``ev`` over the step
     ``adv``; ``positive``: ``g > 0`` is known for every point at the step's start;
-    ``g0``: ``g`` over the step's starting box."""
+    ``g0``: ``g`` over the step's starting box; ``g_step``: over its a priori enclosure
+    (``None``: evaluated here)."""
     positive = positive or bool(g0 > 0)
     nonpos = bool(g0 <= 0)
-    if _classify_on(ev, adv.states(), params, nonpos):
+    if _classify_on(ev, adv.states(), params, nonpos, g_step):
         return QUIET
     if positive:
         return CANDIDATE
@@ -149,10 +162,12 @@ def to_next_event(mode: ModeTapes, enc: Enclosure, params: Sequence[Any], s: Set
         if h > min_h and _rejected(adv, s.tol):  # shorten instead of accepting the growth
             h = max(min_h, min(0.5 * h, _next_h(adv, s.tol, h)))
             continue
-        g0 = {ev.name: _value(ev.sec.g, enc.box, params) for ev in mode.events}
+        g0 = {ev.name: g for ev, g in zip(mode.events, _values(mode, enc.box, params))}
         positive |= {n for n, g in g0.items() if g > 0}
-        status = {ev.name: classify(adv, ev, params, ev.name in positive, g0[ev.name])
-                  for ev in mode.events}
+        g_step = _values(mode, adv.states(), params)
+        status = {ev.name: classify(adv, ev, params, ev.name in positive, g0[ev.name],
+                                    g_step=g)
+                  for ev, g in zip(mode.events, g_step)}
         brackets: dict[str, tuple[float, float]] = {}
         undecided = [n for n, st in status.items() if st == UNDECIDED]
         unbracketed = []

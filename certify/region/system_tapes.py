@@ -77,7 +77,10 @@ def system_tapes(loop: Any, backend: str = "arb") -> SystemTapes:
         if sec_modes is None or m in sec_modes:
             events.append(EventTapes(SECTION_EVENT, section(f"{tag}_section", x, p, sigma, f),
                                      "", is_section=True, label=SECTION_EVENT))
-        modes[m] = ModeTapes(m, vectorfield(tag, x, p, f), tuple(events))
+        every = ca.vertcat(*[ev.sec.g.function(x, p) for ev in events])
+        modes[m] = ModeTapes(m, vectorfield(tag, x, p, f), tuple(events),
+                             Tape(ca.Function(f"{tag}_guards", [x, p], [ca.densify(every)]))
+                             if events else None)
         domains.append((m, tuple(
             Tape(ca.Function(f"{tag}_dom{i}", [x, p], [loop.function(f"domain:{m}:{i}")(x, p)]))
             for i in range(ndom))))
@@ -95,11 +98,12 @@ def _compiled_events(modes: dict[str, ModeTapes], domains: list[Any]
                      ) -> tuple[dict[str, ModeTapes], list[Any]]:
     """The modes and domains with every guard, section, reset and domain tape evaluated
     in compiled interval C (:class:`~certify.region.compiled.function.CompiledTape`, the
-    call of a ball tape; one library for all).  Each event test replays one of these on
-    a set, about 8000 times a hopper passage."""
+    call of a ball tape; one library for all).  The event tests replay these on sets
+    several thousand times a hopper passage."""
     from .compiled.function import compile_tapes
 
     tapes: list[Tape] = [t for _, hs in domains for t in hs]
+    tapes += [mt.guards for mt in modes.values() if mt.guards is not None]
     for mt in modes.values():
         for ev in mt.events:
             tapes += [ev.sec.g, ev.sec.grad, ev.sec.lie]
@@ -113,7 +117,8 @@ def _compiled_events(modes: dict[str, ModeTapes], domains: list[Any]
         sec = Section(c(ev.sec.g), c(ev.sec.grad), c(ev.sec.lie))
         return replace(ev, sec=sec, reset=c(ev.reset), dreset=c(ev.dreset))
 
-    out = {k: replace(mt, events=tuple(map(event, mt.events))) for k, mt in modes.items()}
+    out = {k: replace(mt, events=tuple(map(event, mt.events)), guards=c(mt.guards))
+           for k, mt in modes.items()}
     return out, [(m, tuple(map(c, hs))) for m, hs in domains]
 
 
