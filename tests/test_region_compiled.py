@@ -269,3 +269,31 @@ def test_compiled_tapes_of_the_hoppers_guards_and_jacobian_contain_arbs_values()
                     assert all(g.contains(w) for w, g in zip(wo, go)), ta.name
     with pytest.raises(ValueError, match="expected 2 inputs"):
         compiled[0]([arb(0)] * 6)
+
+
+def test_the_compiled_loops_event_tapes_contain_arbs_values_and_one_tape_holds_every_guard():
+    """With the compiled backend every guard, section, reset and domain tape of a loop
+    is compiled, and each mode's one tape of its events' ``g`` (what a step tests) holds
+    the arb value of every event's own guard, in event order."""
+    from certify.region.compiled.function import CompiledTape
+    from certify.region.hybrid_map import hybrid_loop
+    from certify.region.system_tapes import system_tapes
+    from symhop.models import load_model
+
+    for name in ("rimless_wheel", "compass_gait"):
+        loop = hybrid_loop(load_model(name))
+        plain, fast = system_tapes(loop), system_tapes(loop, "compiled")
+        n = len(loop.state_names)
+        for m, mode in plain.modes.items():
+            cm = fast.modes[m]
+            tapes = [t for ev in cm.events for t in (ev.sec.g, ev.sec.grad, ev.sec.lie,
+                                                     ev.reset, ev.dreset) if t is not None]
+            assert all(isinstance(t, CompiledTape) for t in [*tapes, cm.guards])
+            for _ in range(5):
+                box = tuple(arb(float(v), 1e-6) for v in RNG.uniform(-0.5, 0.5, n))
+                both = cm.guards(box, fast.params)[0]
+                assert len(both) == len(mode.events)
+                for ev, cev, g in zip(mode.events, cm.events, both):
+                    want = ev.sec.g(list(box), plain.params)[0][0]
+                    assert g.contains(want) and cev.sec.g(box, fast.params)[0][0].contains(want)
+        assert all(isinstance(t, CompiledTape) for _, hs in fast.domains for t in hs)
