@@ -192,8 +192,8 @@ def _exact_sign(fe: ca.Function, fired: Sequence[ca.Function], moved: ca.Functio
     p = ca.SX.sym("p", fe.nnz_in(1))
     both = ca.Function("entry", [x, p], [fe(moved(x, p) if moved else x, p)]
                        + [fb(x, p) for fb in fired])
-    xs = [sympy.Symbol(f"x{i}") for i in range(x.numel())]
-    ps = [sympy.Symbol(f"p{i}") for i in range(p.numel())]
+    xs = [sympy.Symbol(f"x{i}", real=True) for i in range(x.numel())]
+    ps = [sympy.Symbol(f"p{i}", real=True) for i in range(p.numel())]
     try:
         e, *gs = (out[0, 0] for out in function_to_sympy(both, [xs, ps]))
     except ConversionError:
