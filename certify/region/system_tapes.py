@@ -4,8 +4,9 @@
 :class:`~certify.region.hybrid_map.HybridLoop` (each mode's closed-loop flow, its
 guards with their resets and Jacobians, its domain, the Poincare section where the mode
 counts it) as :class:`~certify.region.tape.Tape` s, and, with the compiled backend,
-makes every mode's Taylor steps in outward-rounded interval C
-(:mod:`certify.region.compiled`).  :func:`start_mode` proves which mode a set starts in.
+makes every mode's Taylor steps and evaluates every guard, section, reset and domain in
+outward-rounded interval C (:mod:`certify.region.compiled`).  :func:`start_mode` proves
+which mode a set starts in.
 """
 
 from __future__ import annotations
@@ -43,8 +44,8 @@ class SystemTapes:
 @lru_cache(maxsize=16)
 def system_tapes(loop: Any, backend: str = "arb") -> SystemTapes:
     """The tapes of ``loop`` (a :class:`~certify.region.hybrid_map.HybridLoop`), built
-    once per process; with ``backend="compiled"`` every mode's Taylor steps run in
-    compiled interval C (one library for all modes)."""
+    once per process; with ``backend="compiled"`` every mode's Taylor steps and event
+    tapes run in compiled interval C (one library for the flows, one for the rest)."""
     from flint import arb
 
     nx, npar = len(loop.state_names), len(loop.params)
