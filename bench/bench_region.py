@@ -18,9 +18,10 @@
 
 Run: ``.venv/bin/python bench/bench_region.py [--quick] [--passages [--order 14]]
 [--hopper-box 1e-4] [--drops 3e-4] [--drop-tiles 1] [--split 0] [--shrink 0.7]`` (the
-defaults are the report's run; the largest proven set is ``--drops 6e-4 --drop-tiles 2 --split 1 --shrink 8``).  Wall
-and CPU seconds (this process and its workers) are printed with the load average before
-and after: on a shared machine the wall time is noisy, the CPU time much less so.
+defaults are the report's run; the largest proven set is ``--drops 6e-4 --drop-tiles 2
+--split 1 --shrink 8``).  Wall and CPU seconds (this process and its workers) are
+printed with the load average before and after: on a shared machine the wall time is
+noisy, the CPU time much less so.
 """
 
 from __future__ import annotations
