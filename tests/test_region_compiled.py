@@ -297,3 +297,18 @@ def test_the_compiled_loops_event_tapes_contain_arbs_values_and_one_tape_holds_e
                     want = ev.sec.g(list(box), plain.params)[0][0]
                     assert g.contains(want) and cev.sec.g(box, fast.params)[0][0].contains(want)
         assert all(isinstance(t, CompiledTape) for _, hs in fast.domains for t in hs)
+
+
+def test_a_tuple_input_is_converted_once_while_recent_and_a_list_every_time():
+    from certify.region.compiled import function as cf
+
+    box = tuple(arb(0.1 * i, 1e-6) for i in range(4))
+    first = cf._intervals(box)
+    assert cf._intervals(box) is first and not first.flags.writeable
+    assert np.array_equal(first, intervals_of(box))
+    as_list = list(box)
+    assert cf._intervals(as_list) is not cf._intervals(as_list)
+    for k in range(cf._KEEP):  # pushes box out of the cache; its id stays its own
+        cf._intervals((arb(k),))
+    again = cf._intervals(box)
+    assert again is not first and np.array_equal(again, first)

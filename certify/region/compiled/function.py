@@ -9,6 +9,7 @@ as outward double intervals (:func:`~certify.region.compiled.field.intervals_of`
 
 from __future__ import annotations
 
+import threading
 from typing import Any, Sequence
 
 import casadi as ca
@@ -30,6 +31,7 @@ class CompiledTape:
         self.name = f.name()
         self.n_in = tuple(f.nnz_in(i) for i in range(f.n_in()))
         self.n_out = tuple(f.nnz_out(i) for i in range(f.n_out()))
+
     def __call__(self, *inputs: Sequence[Any], zero: Any = None) -> list[list[Any]]:
         """Balls enclosing the outputs over the input balls (``zero`` is accepted for
         the ball tape's signature; series are not evaluated here)."""
@@ -56,6 +58,7 @@ class CompiledTape:
 #: box is tested by every event's tapes, the model's parameters by every call
 _CONVERTED: dict[int, tuple[tuple[Any, ...], np.ndarray]] = {}
 _KEEP = 16
+_LOCK = threading.Lock()  # a scheduler's worker may run tasks in threads
 
 
 def _intervals(v: Sequence[Any]) -> np.ndarray:
@@ -63,14 +66,16 @@ def _intervals(v: Sequence[Any]) -> np.ndarray:
     is not reused) is converted once while it stays among the last :data:`_KEEP`."""
     if not isinstance(v, tuple):
         return intervals_of(v)
-    hit = _CONVERTED.get(id(v))
+    with _LOCK:
+        hit = _CONVERTED.get(id(v))
     if hit is not None and hit[0] is v:
         return hit[1]
     out = intervals_of(v)
     out.flags.writeable = False
-    if len(_CONVERTED) >= _KEEP:
-        _CONVERTED.pop(next(iter(_CONVERTED)), None)
-    _CONVERTED[id(v)] = (v, out)
+    with _LOCK:
+        if len(_CONVERTED) >= _KEEP:
+            _CONVERTED.pop(next(iter(_CONVERTED)))
+        _CONVERTED[id(v)] = (v, out)
     return out
 
 
