@@ -193,8 +193,8 @@ def step_bad(tp: ContactTapes, status: dict[str, str], contact: frozenset,
     from .crossing import positive_over
 
     bad = []
-    for leg in unproven_legs(tp, status, [contact], adv.states()):
-        if stays_positive(tp, leg, [contact], adv.before.box, adv.states()):
+    for leg in unproven_legs(tp, status, [contact], adv.states):
+        if stays_positive(tp, leg, [contact], adv.before.box, adv.states):
             continue
         g = tp.guard(contact, leg)[0]
         if not positive_over(adv, lambda y, g=g: value(g, y, tp.params)):

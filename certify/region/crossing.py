@@ -149,7 +149,7 @@ def _bisect(before: Callable[[float], bool], a: float, b: float, steps: int = 60
 def positive_over(adv: Advance, fn: Any, pieces: int = 16) -> bool:
     """``fn(state) > 0`` proven for the whole set over the whole step: on the a priori
     enclosure, or else on the Taylor enclosures of ``pieces`` sub-intervals."""
-    if _pos(fn(adv.states())):
+    if _pos(fn(adv.states)):
         return True
     h = float(adv.h.mid())
     return all(_pos(fn(adv.at(_interval(h * j / pieces, h * (j + 1) / pieces))[0]))

@@ -134,7 +134,7 @@ def classify(adv: Advance, ev: EventTapes, params: Sequence[Any], positive: bool
     (``None``: evaluated here)."""
     positive = positive or bool(g0 > 0)
     nonpos = bool(g0 <= 0)
-    if _classify_on(ev, adv.states(), params, nonpos, g_step):
+    if _classify_on(ev, adv.states, params, nonpos, g_step):
         return QUIET
     if positive:
         return CANDIDATE
@@ -164,7 +164,7 @@ def to_next_event(mode: ModeTapes, enc: Enclosure, params: Sequence[Any], s: Set
             continue
         g0 = {ev.name: g for ev, g in zip(mode.events, _values(mode, enc.box, params))}
         positive |= {n for n, g in g0.items() if g > 0}
-        g_step = _values(mode, adv.states(), params)
+        g_step = _values(mode, adv.states, params)
         status = {ev.name: classify(adv, ev, params, ev.name in positive, g0[ev.name],
                                     g_step=g)
                   for ev, g in zip(mode.events, g_step)}

@@ -78,8 +78,7 @@ def mat_vec(m: Any, v: Sequence[Any]) -> list[Any]:
     """``m v`` for an ``arb_mat`` and a list of balls (rigorous)."""
     from flint import arb_mat
 
-    col = arb_mat(len(v), 1, list(v))
-    out = m * col
+    out = m * arb_mat(len(v), 1, list(v))
     return [out[i, 0] for i in range(m.nrows())]
 
 
@@ -186,12 +185,9 @@ class Advance:
     def h(self) -> Any:
         return self.center_step.h
 
+    @cached_property
     def states(self) -> tuple[Any, ...]:
         """Every state of the set over the whole step (the a priori enclosure)."""
-        return self._states
-
-    @cached_property
-    def _states(self) -> tuple[Any, ...]:
         return tuple(self.box_step.enclosure[:self.before.n])
 
     def _w(self, s: Any) -> Any:
