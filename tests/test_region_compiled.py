@@ -272,8 +272,8 @@ def test_compiled_tapes_of_the_hoppers_guards_and_jacobian_contain_arbs_values()
 
 
 def test_the_compiled_loops_event_tapes_contain_arbs_values_and_one_tape_holds_every_guard():
-    """With the compiled backend every guard, section, reset and domain tape of a loop
-    is compiled, and each mode's one tape of its events' ``g`` (what a step tests) holds
+    """With the compiled backend each event's ``g`` and each domain of a loop is
+    compiled, and each mode's one tape of its events' ``g`` (what a step tests) holds
     the arb value of every event's own guard, in event order."""
     from certify.region.compiled.function import CompiledTape
     from certify.region.hybrid_map import hybrid_loop
@@ -286,9 +286,8 @@ def test_the_compiled_loops_event_tapes_contain_arbs_values_and_one_tape_holds_e
         n = len(loop.state_names)
         for m, mode in plain.modes.items():
             cm = fast.modes[m]
-            tapes = [t for ev in cm.events for t in (ev.sec.g, ev.sec.grad, ev.sec.lie,
-                                                     ev.reset, ev.dreset) if t is not None]
-            assert all(isinstance(t, CompiledTape) for t in [*tapes, cm.guards])
+            assert all(isinstance(t, CompiledTape) for t in [*(ev.sec.g for ev in cm.events),
+                                                             cm.guards])
             for _ in range(5):
                 box = tuple(arb(float(v), 1e-6) for v in RNG.uniform(-0.5, 0.5, n))
                 both = cm.guards(box, fast.params)[0]

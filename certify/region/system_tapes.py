@@ -4,9 +4,9 @@
 :class:`~certify.region.hybrid_map.HybridLoop` (each mode's closed-loop flow, its
 guards with their resets and Jacobians, its domain, the Poincare section where the mode
 counts it) as :class:`~certify.region.tape.Tape` s, and, with the compiled backend,
-makes every mode's Taylor steps and evaluates every guard, section, reset and domain in
-outward-rounded interval C (:mod:`certify.region.compiled`).  :func:`start_mode` proves
-which mode a set starts in.
+makes every mode's Taylor steps and evaluates every guard's ``g``, the section's and the
+domains in outward-rounded interval C (:mod:`certify.region.compiled`).
+:func:`start_mode` proves which mode a set starts in.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Any, Sequence
 
 import casadi as ca
 
-from .crossing import CrossingError, Section, section
+from .crossing import CrossingError, section
 from .events import EventTapes, ModeTapes
 from .flow import vectorfield
 from .tape import Tape
@@ -97,30 +97,29 @@ def system_tapes(loop: Any, backend: str = "arb") -> SystemTapes:
 
 def _compiled_events(modes: dict[str, ModeTapes], domains: list[Any]
                      ) -> tuple[dict[str, ModeTapes], list[Any]]:
-    """The modes and domains with every guard, section, reset and domain tape evaluated
-    in compiled interval C (:class:`~certify.region.compiled.function.CompiledTape`, the
-    call of a ball tape; one library for all).  The event tests replay these on sets
-    several thousand times a hopper passage."""
+    """The modes and domains with the tapes that the event tests replay on every step,
+    each event's ``g``, each mode's tape of them all and each domain, evaluated in
+    compiled interval C (:class:`~certify.region.compiled.function.CompiledTape`, the
+    call of a ball tape; one library for all): about 7000 calls of a hopper passage's
+    8200.  The Lie derivatives, gradients and resets, each holding a mode's whole flow
+    and called a few hundred times a passage, stay ball tapes: compiled they took the
+    hopper's library from 5.5 s of gcc to 20 s, for about 0.05 s a passage."""
     from .compiled.function import compile_tapes
 
     tapes: list[Tape] = [t for _, hs in domains for t in hs]
     tapes += [mt.guards for mt in modes.values() if mt.guards is not None]
-    for mt in modes.values():
-        for ev in mt.events:
-            tapes += [ev.sec.g, ev.sec.grad, ev.sec.lie]
-            tapes += [t for t in (ev.reset, ev.dreset) if t is not None]
-    made = dict(zip(map(id, tapes), compile_tapes([t.function for t in tapes], numbered=True)))
-
-    def c(t: Any) -> Any:
-        return None if t is None else made[id(t)]
+    tapes += [ev.sec.g for mt in modes.values() for ev in mt.events]
+    # a CompiledTape has the call of a Tape
+    made: dict[int, Any] = dict(zip(map(id, tapes),
+                                    compile_tapes([t.function for t in tapes], numbered=True)))
 
     def event(ev: EventTapes) -> EventTapes:
-        sec = Section(c(ev.sec.g), c(ev.sec.grad), c(ev.sec.lie))
-        return replace(ev, sec=sec, reset=c(ev.reset), dreset=c(ev.dreset))
+        return replace(ev, sec=replace(ev.sec, g=made[id(ev.sec.g)]))
 
-    out = {k: replace(mt, events=tuple(map(event, mt.events)), guards=c(mt.guards))
+    out = {k: replace(mt, events=tuple(map(event, mt.events)),
+                      guards=None if mt.guards is None else made[id(mt.guards)])
            for k, mt in modes.items()}
-    return out, [(m, tuple(map(c, hs))) for m, hs in domains]
+    return out, [(m, tuple(made[id(t)] for t in hs)) for m, hs in domains]
 
 
 def _read_states(loop: Any, x: ca.SX, p: ca.SX, sigma: ca.SX) -> list[int]:
