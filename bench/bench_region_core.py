@@ -12,10 +12,13 @@ fail at ``+- 5e-4``, because every coordinate's spread of the touchdown and lift
 times adds to the same contact windows.  Two tiles of a 5 x 5 x 5 x 5 grid of the box
 ``+- 1e-3`` (``z`` whole, the others ``+- 2e-4``) show what chaining that box into the
 core would meet: the centre tile returns inside ``+- 1e-4``, the corner tile's legs no
-longer lift off together and its lift-off is not proven.
+longer lift off together and its lift-off is not proven.  ``--corners`` adds small
+tiles centred ``9e-4`` off ``y*`` in every coordinate (four sign patterns, half-widths
+``1e-4``, ``2e-5``, ``1e-5``), each printed with whether its image is inside the core
+``y* +- 2e-4``: how small the tiles of that box must be where legs lift off apart.
 
 Run: ``nice .venv/bin/python bench/bench_region_core.py [--widths 1e-4,3e-4,1e-3]
-[--alone 1e-3] [--samples 200]``.
+[--alone 1e-3] [--samples 200] [--corners]``.
 """
 
 from __future__ import annotations
@@ -87,6 +90,8 @@ def main() -> None:
                     help="half-width of one coordinate alone (the others +- 1e-6)")
     ap.add_argument("--samples", type=int, default=200,
                     help="random points of the float map per box, beside its corners")
+    ap.add_argument("--corners", action="store_true",
+                    help="also tiles 9e-4 off y* in every coordinate (about 2 min)")
     a = ap.parse_args()
 
     from certify.orbit.model import analyse_model, return_map
@@ -111,9 +116,17 @@ def main() -> None:
     boxes.append(("tile z 1e-3, rest 2e-4", tile))
     shift = np.array([0.0, 8e-4, 8e-4, 8e-4, 8e-4])  # its grid's corner tile
     boxes.append(("the same at rest +8e-4", tile))
-    for label, half in boxes:
-        centre = y + (shift if label.startswith("the same") else 0.0)
+    centres = [y + (shift if label.startswith("the same") else 0.0) for label, _ in boxes]
+    if a.corners:
+        for signs in ((1, 1, 1, 1, 1), (1, 1, 1, 1, -1), (1, 1, 1, -1, 1), (1, 1, 1, -1, -1)):
+            for w in (1e-4, 2e-5, 1e-5):
+                pattern = "".join("+" if v > 0 else "-" for v in signs)
+                boxes.append((f"corner {pattern} at +-{w:g}", np.full(y.size, w)))
+                centres.append(y + 9e-4 * np.array(signs, dtype=float))
+    for (label, half), centre in zip(boxes, centres):
         enc, why, cpu = enclosed(problem, centre, half, y)
+        if label.startswith("corner") and not why:
+            enc += " in core" if float(enc) < 2e-4 else " not in core"
         true = float(np.abs(float_images(rm, centre, half, a.samples, guess)[0] - y).max())
         print(f"  {label:27s} {enc:18s} {true:<18.2g} {cpu:.1f}"
               + (f"\n      ({why})" if why else ""), flush=True)
