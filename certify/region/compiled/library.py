@@ -47,14 +47,11 @@ def headers() -> dict[str, str]:
 def code_digest() -> str:
     """SHA-256 (hex) of the interval code a compiled enclosure runs: the C headers, the
     code generator's source, the compiler flags, and the sources that convert balls to
-    intervals and choose which functions run compiled (a region certificate records
-    it, and verify recomputes only with the same code)."""
+    intervals and make the steps (a region certificate records it, and verify
+    recomputes only with the same code)."""
     parts = [f"{k}\0{v}" for k, v in sorted(headers().items())]
-    # the sources are read, not imported: they import this module, and the region
-    # layer above chooses which functions run compiled
-    mine, region = resources.files("certify.region.compiled"), resources.files("certify.region")
+    mine = resources.files("certify.region.compiled")  # read, not imported: they import this
     parts += [(mine / f).read_text() for f in ("codegen.py", "field.py", "flow.py", "function.py")]
-    parts.append((region / "system_tapes.py").read_text())
     parts.append(" ".join(FLAGS))
     return hashlib.sha256("\0".join(parts).encode()).hexdigest()
 
