@@ -103,11 +103,17 @@ def _values(mode: ModeTapes, box: Sequence[Any], params: Sequence[Any]) -> list[
     """``g`` of every event of ``mode`` over the states ``box``, in event order."""
     if mode.guards is None:
         return [_value(ev.sec.g, box, params) for ev in mode.events]
-    return mode.guards(box if isinstance(box, (list, tuple)) else list(box), params)[0]
+    return mode.guards(_indexable(box), params)[0]
 
 
 def _value(t: Tape, box: Sequence[Any], params: Sequence[Any]) -> Any:
-    return t(box if isinstance(box, (list, tuple)) else list(box), params)[0][0]
+    return t(_indexable(box), params)[0][0]
+
+
+def _indexable(box: Sequence[Any]) -> Sequence[Any]:
+    """``box`` itself when a list or a tuple (a tuple keeps its compiled intervals,
+    :func:`certify.region.compiled.function._intervals`), else a list of it."""
+    return box if isinstance(box, (list, tuple)) else list(box)
 
 
 def _classify_on(ev: EventTapes, box: Sequence[Any], params: Sequence[Any],
@@ -127,11 +133,11 @@ def _classify_on(ev: EventTapes, box: Sequence[Any], params: Sequence[Any],
 
 
 def classify(adv: Advance, ev: EventTapes, params: Sequence[Any], positive: bool, g0: Any,
-             pieces: int = 8, g_step: Any = None) -> str:
+             g_step: Any, pieces: int = 8) -> str:
     """:data:`QUIET`, :data:`CANDIDATE` or :data:`UNDECIDED` for ``ev`` over the step
     ``adv``; ``positive``: ``g > 0`` is known for every point at the step's start;
     ``g0``: ``g`` over the step's starting box; ``g_step``: over its a priori enclosure
-    (``None``: evaluated here)."""
+    (:attr:`~.flow.Advance.states`)."""
     positive = positive or bool(g0 > 0)
     nonpos = bool(g0 <= 0)
     if _classify_on(ev, adv.states, params, nonpos, g_step):
@@ -165,8 +171,7 @@ def to_next_event(mode: ModeTapes, enc: Enclosure, params: Sequence[Any], s: Set
         g0 = {ev.name: g for ev, g in zip(mode.events, _values(mode, enc.box, params))}
         positive |= {n for n, g in g0.items() if g > 0}
         g_step = _values(mode, adv.states, params)
-        status = {ev.name: classify(adv, ev, params, ev.name in positive, g0[ev.name],
-                                    g_step=g)
+        status = {ev.name: classify(adv, ev, params, ev.name in positive, g0[ev.name], g)
                   for ev, g in zip(mode.events, g_step)}
         brackets: dict[str, tuple[float, float]] = {}
         undecided = [n for n, st in status.items() if st == UNDECIDED]
