@@ -54,8 +54,8 @@ def float_images(rm: Any, y: np.ndarray, half: np.ndarray, n: int, guess: float
 
 
 def enclosed(problem: Any, y: np.ndarray, half: np.ndarray,
-             star: np.ndarray) -> tuple[str, str, float]:
-    """``(widest |P(y) - y*| of the enclosure or "fails", why, CPU seconds)``."""
+             star: np.ndarray) -> tuple[float, str, float]:
+    """``(widest |P(y) - y*| of the enclosure (nan where it fails), why, CPU seconds)``."""
     from flint import arb
 
     from certify.region.contact_map import enclose_contact_box
@@ -66,9 +66,9 @@ def enclosed(problem: Any, y: np.ndarray, half: np.ndarray,
         img = enclose_contact_box(problem, [arb(v, r) for v, r in zip(y, half)],
                                   derivative=False).image
     except CrossingError as exc:
-        return "fails", str(exc), time.process_time() - c0
+        return float("nan"), str(exc), time.process_time() - c0
     widest = max(float(abs(v - c).upper()) for v, c in zip(img, star))
-    return f"{widest:.2g}", "", time.process_time() - c0
+    return widest, "", time.process_time() - c0
 
 
 def _widths(text: str) -> list[float]:
@@ -124,9 +124,10 @@ def main() -> None:
                 boxes.append((f"corner {pattern} at +-{w:g}", np.full(y.size, w)))
                 centres.append(y + 9e-4 * np.array(signs, dtype=float))
     for (label, half), centre in zip(boxes, centres):
-        enc, why, cpu = enclosed(problem, centre, half, y)
+        widest, why, cpu = enclosed(problem, centre, half, y)
+        enc = "fails" if why else f"{widest:.2g}"
         if label.startswith("corner") and not why:
-            enc += " in core" if float(enc) < 2e-4 else " not in core"
+            enc += " in core" if widest < 2e-4 else " not in core"
         true = float(np.abs(float_images(rm, centre, half, a.samples, guess)[0] - y).max())
         print(f"  {label:27s} {enc:18s} {true:<18.2g} {cpu:.1f}"
               + (f"\n      ({why})" if why else ""), flush=True)
