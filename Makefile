@@ -10,6 +10,10 @@ STAMP := $(VENV)/.installed
 PIP_VERSION := 26.3.1
 UV_VERSION := 0.13.15
 LOCK := requirements.lock
+# pytest worker processes (pytest-xdist), one per core of the 2-core reference machine.
+# Measured there with an empty compile cache (a fresh machine: gcc builds every model's
+# engine once): 583 s in one process, 334 s in two; with a warm cache 324 s and 232 s.
+TEST_WORKERS ?= 2
 
 .PHONY: report test lint bench lock test-latest clean
 
@@ -31,7 +35,7 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 test: lint
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n $(TEST_WORKERS)
 
 bench: $(STAMP)
 	$(BIN)/python bench/run_all.py
@@ -55,7 +59,7 @@ test-latest:
 	.venv-latest/bin/pip freeze --exclude-editable > .venv-latest/resolved.txt
 	.venv-latest/bin/ruff check symhop certify tests bench
 	.venv-latest/bin/mypy
-	.venv-latest/bin/pytest -q
+	.venv-latest/bin/pytest -q -n $(TEST_WORKERS)
 
 clean:
 	rm -rf $(VENV) .venv-latest .venv-tools build .pytest_cache .mypy_cache .ruff_cache
