@@ -32,7 +32,11 @@ touchdowns are near-simultaneous, are not measured).  The bisection assumes a ti
 passes at ``w`` passes at every smaller ``w``.
 
 Run: ``nice .venv/bin/python bench/bench_region_far.py [--quick] [--trials 7]
-[--samples 100] [--no-offdiag] [--arb-centre 0.3,0.3]``.
+[--samples 100] [--no-offdiag] [--arb-centre 0.3,0.3] [--lift 1e-6]``.
+
+``--lift W`` runs only the C^0 first return of the tile ``(0.3, 0.3) +- W`` through the
+variational lift (``--region-dp variational``: its Lohner set is a C^2 set of the
+hopper's flow), with arb steps, and prints its image width or why it fails.
 """
 
 from __future__ import annotations
@@ -66,14 +70,14 @@ def _box(w: float) -> list[tuple[float, float]]:
     return [(0.0, 0.0), (-w, w), (-w, w), (0.0, 0.0), (0.0, 0.0)]
 
 
-def _run(prob: Any, w: float) -> Trial:
+def _run(prob: Any, w: float, derivative: bool = True) -> Trial:
     from certify.region.crossing import CrossingError
     from certify.region.hybrid_map import enclose_hybrid_box
     from certify.region.intervals import ball_of
 
     t0, c0 = time.perf_counter(), time.process_time()
     try:
-        res = enclose_hybrid_box(prob, [ball_of(a, b) for a, b in _box(w)])
+        res = enclose_hybrid_box(prob, [ball_of(a, b) for a, b in _box(w)], derivative)
     except CrossingError as e:
         return Trial(w, False, time.perf_counter() - t0, time.process_time() - c0,
                      math.nan, " ".join(str(e).split()))
@@ -168,7 +172,12 @@ def _args() -> tuple[argparse.Namespace, list[tuple[float, float]], Sequence[flo
     ap.add_argument("--no-arb", action="store_true", help="skip the arb baseline")
     ap.add_argument("--arb-centre", default="0.3,0.3",
                     help="centre 'theta,phi' of the arb baseline (a measured centre)")
+    ap.add_argument("--lift", type=float, default=0.0, metavar="W",
+                    help="only the C^0 first return of the tile (0.3, 0.3) +- W through the "
+                         "variational lift (a C^2 Lohner set), arb steps (about 30 min)")
     args = ap.parse_args()
+    if not 0 <= args.lift < 0.1:
+        ap.error("--lift W must be a half-width in (0, 0.1)")
     if not 0 < args.lo < args.hi:
         ap.error("--lo and --hi must satisfy 0 < lo < hi")
     if args.trials < 2 or args.samples < 1 or args.check < 0 or args.order < 1:
@@ -323,10 +332,29 @@ def _predict(found: dict[tuple[float, float], Trial | None],
               "bisection's bracket), so the tile counts are upper bounds for this path")
 
 
+def _lift(spec: Any, w: float, order: int) -> None:
+    """The tile ``(0.3, 0.3) +- w``'s C^0 first return through the variational lift.
+
+    Its compiled library is not built: the hopper's lift has 36 states, so its Lohner
+    set's variational system has 1332, an 11 MB C file that gcc did not finish in 20
+    minutes at -O2 (15 min at -O1).  The arb tapes are replayed instead."""
+    from dataclasses import replace
+
+    prob = replace(_problem(spec, 0.3, 0.3, "arb", order), dp_method="variational")
+    c0 = time.process_time()
+    t = _run(prob, w, derivative=False)
+    print(f"tile (0.3, 0.3) +- {w:g} through the variational lift (arb): "
+          + (f"image width {t.width:.2e}" if t.ok else f"FAILS: {t.why}")
+          + f"; CPU {time.process_time() - c0:.0f} s")
+
+
 def main() -> None:
     from symhop.models import load_model
 
     args, centres, diag, arb_c = _args()
+    if args.lift:
+        _lift(load_model("hopper", {"controller": "symhop"}), args.lift, args.order)
+        return
     print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
     print(f"drops from rest at z = {Z0} m, tile theta0, phi0 in centre +- w, rates 0; "
           f"first return (apex) only; order {args.order}, h0 0.02, tol 1e-15")
