@@ -174,7 +174,7 @@ def _args() -> tuple[argparse.Namespace, list[tuple[float, float]], Sequence[flo
                     help="centre 'theta,phi' of the arb baseline (a measured centre)")
     ap.add_argument("--lift", type=float, default=0.0, metavar="W",
                     help="only the C^0 first return of the tile (0.3, 0.3) +- W through the "
-                         "variational lift (a C^2 Lohner set), arb steps (about 30 min)")
+                         "variational lift (a C^2 Lohner set), arb steps (about 10 min)")
     args = ap.parse_args()
     if not 0 <= args.lift < 0.1:
         ap.error("--lift W must be a half-width in (0, 0.1)")
