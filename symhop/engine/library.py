@@ -11,6 +11,7 @@ from __future__ import annotations
 import hashlib
 import os
 import shutil
+import socket
 import subprocess
 import tempfile
 from pathlib import Path
@@ -36,6 +37,34 @@ def cache_dir() -> Path:
     path = Path(root)
     path.mkdir(parents=True, exist_ok=True)
     return path
+
+
+#: a build directory's name: ``.build-<host>-<pid>-<random>`` in :func:`cache_dir`
+_BUILD = ".build-"
+
+
+def build_dir() -> "tempfile.TemporaryDirectory[str]":
+    """A temporary directory in :func:`cache_dir` for one compile, named after this host
+    and process.  A process killed while it compiles leaves its directory behind
+    (sources of up to tens of MB): by SIGKILL or the kernel's out-of-memory killer, or by
+    SIGTERM in a script (the CLI turns SIGTERM into a clean exit, :mod:`symhop.interrupt`).
+    Each new build first removes the directories of this host whose process is gone."""
+    root, host = cache_dir(), socket.gethostname().replace("-", "_")
+    for old in root.glob(f"{_BUILD}{host}-*"):
+        pid = old.name.split("-")[2]
+        if pid.isdigit() and not _alive(int(pid)):
+            shutil.rmtree(old, ignore_errors=True)
+    return tempfile.TemporaryDirectory(dir=root, prefix=f"{_BUILD}{host}-{os.getpid()}-")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's live process
+        return True
+    return True
 
 
 def recipe_digest(system: HybridSystem, lay: Layout, observers: Sequence[Observer],
@@ -107,7 +136,7 @@ def compile_library(model_c: str, lib: Path | None = None) -> Path:
         lib = cache_dir() / f"engine_{digest}.so"
     if lib.exists():
         return lib
-    with tempfile.TemporaryDirectory(dir=cache_dir()) as tmp:
+    with build_dir() as tmp:
         for name, text in files.items():
             Path(tmp, name).write_text(text)
         out = Path(tmp, "lib.so")

@@ -18,7 +18,6 @@ import ctypes
 import hashlib
 import os
 import subprocess
-import tempfile
 import threading
 from importlib import resources
 from pathlib import Path
@@ -102,7 +101,7 @@ class Library:
 
 def compile_fields(sources: Sequence[FieldSource]) -> Library:
     """The library of ``sources`` (compiled on a cache miss, loaded once per process)."""
-    from symhop.engine.library import cache_dir, compiler
+    from symhop.engine.library import build_dir, cache_dir, compiler
 
     cc = compiler()
     if cc is None:
@@ -120,7 +119,7 @@ def compile_fields(sources: Sequence[FieldSource]) -> Library:
             return _LOADED[digest]
         lib = cache_dir() / f"region_{digest}.so"
         if not lib.exists():
-            with tempfile.TemporaryDirectory(dir=cache_dir()) as tmp:
+            with build_dir() as tmp:
                 for name, text in hdrs.items():
                     Path(tmp, name).write_text(text)
                 src = Path(tmp, "fields.c")

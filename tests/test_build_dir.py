@@ -1,0 +1,39 @@
+"""Compile directories in the cache: a build killed mid-compile leaves its directory, and
+the next build on the host removes it, never a live build's or another host's."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from symhop.engine.library import build_dir
+
+KILLED = """
+import os, pathlib, signal
+from symhop.engine.library import build_dir
+d = build_dir()
+pathlib.Path(d.name, "fields.c").write_text("x" * 1000)
+print(d.name, flush=True)
+os.kill(os.getpid(), signal.SIGKILL)  # as gcc's parent killed by SIGKILL or SIGTERM
+"""
+
+
+def test_a_killed_builds_directory_is_removed_by_the_next_build(tmp_path, monkeypatch):
+    monkeypatch.setenv("SYMHOP_CACHE", str(tmp_path))
+    run = subprocess.run([sys.executable, "-c", KILLED], capture_output=True, text=True)
+    assert run.returncode == -9, run.stderr
+    left = Path(run.stdout.split()[0])
+    assert left.parent == tmp_path
+    assert (left / "fields.c").exists()  # what SIGKILL leaves behind
+    other_host = tmp_path / ".build-elsewhere-1-abc"
+    other_host.mkdir()
+    live = build_dir()  # this process: alive
+    try:
+        with build_dir() as fresh:
+            assert not left.exists()
+            assert other_host.exists() and Path(live.name).exists()
+            assert fresh != live.name
+    finally:
+        live.cleanup()
+    assert sorted(p.name for p in tmp_path.iterdir()) == [other_host.name]
