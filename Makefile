@@ -11,8 +11,8 @@ PIP_VERSION := 26.3.1
 UV_VERSION := 0.13.15
 LOCK := requirements.lock
 # pytest worker processes (pytest-xdist), one per core of the 2-core reference machine.
-# Measured there with an empty compile cache (a fresh machine: gcc builds every model's
-# engine once): 583 s in one process, 334 s in two; with a warm cache 324 s and 232 s.
+# Measured there, a fresh clone's `make test` with an empty compile cache (gcc builds
+# every model's engine once): 583 s in one process, 384 s in two; warm, 324 s and 221 s.
 TEST_WORKERS ?= 2
 
 .PHONY: report test lint bench lock test-latest clean
