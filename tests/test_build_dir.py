@@ -1,10 +1,13 @@
 """Compile directories in the cache: a build killed mid-compile leaves its directory, and
-the next build on the host removes it, never a live build's or another host's."""
+a later build on the host removes it once it is an hour old, never a live build's or
+another host's."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 from symhop.engine.library import build_dir
@@ -26,6 +29,9 @@ def test_a_killed_builds_directory_is_removed_by_the_next_build(tmp_path, monkey
     left = Path(run.stdout.split()[0])
     assert left.parent == tmp_path
     assert (left / "fields.c").exists()  # what SIGKILL leaves behind
+    with build_dir():  # not yet: under an hour old
+        assert left.exists()
+    os.utime(left, (time.time() - 7200,) * 2)
     other_host = tmp_path / ".build-elsewhere-1-abc"
     other_host.mkdir()
     live = build_dir()  # this process: alive

@@ -14,6 +14,7 @@ import shutil
 import socket
 import subprocess
 import tempfile
+import time
 from pathlib import Path
 from typing import Sequence
 
@@ -48,13 +49,22 @@ def build_dir() -> "tempfile.TemporaryDirectory[str]":
     and process.  A process killed while it compiles leaves its directory behind
     (sources of up to tens of MB): by SIGKILL or the kernel's out-of-memory killer, or by
     SIGTERM in a script (the CLI turns SIGTERM into a clean exit, :mod:`symhop.interrupt`).
-    Each new build first removes the directories of this host whose process is gone."""
+    Each new build first removes the directories of this host whose process is gone
+    and that are over an hour old (a process of the same host name in another PID
+    namespace, such as a container sharing the cache, is not seen by :func:`_alive`)."""
     root, host = cache_dir(), socket.gethostname().replace("-", "_")
     for old in root.glob(f"{_BUILD}{host}-*"):
         pid = old.name.split("-")[2]
-        if pid.isdigit() and not _alive(int(pid)):
+        if pid.isdigit() and not _alive(int(pid)) and _age(old) > 3600:
             shutil.rmtree(old, ignore_errors=True)
     return tempfile.TemporaryDirectory(dir=root, prefix=f"{_BUILD}{host}-{os.getpid()}-")
+
+
+def _age(path: Path) -> float:
+    try:
+        return time.time() - path.stat().st_mtime
+    except OSError:  # removed meanwhile
+        return 0.0
 
 
 def _alive(pid: int) -> bool:
