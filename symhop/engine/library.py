@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import shutil
 import socket
 import subprocess
@@ -52,10 +53,12 @@ def build_dir() -> "tempfile.TemporaryDirectory[str]":
     Each new build first removes the directories of this host whose process is gone
     and that are over an hour old (a process of the same host name in another PID
     namespace, such as a container sharing the cache, is not seen by :func:`_alive`)."""
-    root, host = cache_dir(), socket.gethostname().replace("-", "_")
+    root = cache_dir()
+    # the host name as a file name and a literal glob: letters, digits, '_' and '.'
+    host = re.sub(r"[^A-Za-z0-9_.]", "_", socket.gethostname())
     for old in root.glob(f"{_BUILD}{host}-*"):
         pid = old.name.split("-")[2]
-        if pid.isdigit() and not _alive(int(pid)) and _age(old) > 3600:
+        if re.fullmatch(r"[0-9]{1,9}", pid) and not _alive(int(pid)) and _age(old) > 3600:
             shutil.rmtree(old, ignore_errors=True)
     return tempfile.TemporaryDirectory(dir=root, prefix=f"{_BUILD}{host}-{os.getpid()}-")
 
