@@ -172,11 +172,11 @@ def _args() -> tuple[argparse.Namespace, list[tuple[float, float]], Sequence[flo
     ap.add_argument("--no-arb", action="store_true", help="skip the arb baseline")
     ap.add_argument("--arb-centre", default="0.3,0.3",
                     help="centre 'theta,phi' of the arb baseline (a measured centre)")
-    ap.add_argument("--lift", type=float, default=0.0, metavar="W",
+    ap.add_argument("--lift", type=float, default=None, metavar="W",
                     help="only the C^0 first return of the tile (0.3, 0.3) +- W through the "
                          "variational lift (a C^2 Lohner set), arb steps (about 10 min)")
     args = ap.parse_args()
-    if not 0 <= args.lift < 0.1:
+    if args.lift is not None and not 0 < args.lift < 0.1:
         ap.error("--lift W must be a half-width in (0, 0.1)")
     if not 0 < args.lo < args.hi:
         ap.error("--lo and --hi must satisfy 0 < lo < hi")
@@ -352,7 +352,7 @@ def main() -> None:
     from symhop.models import load_model
 
     args, centres, diag, arb_c = _args()
-    if args.lift:
+    if args.lift is not None:
         _lift(load_model("hopper", {"controller": "symhop"}), args.lift, args.order)
         return
     print(f"load average at start: {os.getloadavg()[0]:.2f} (2 cores)")
