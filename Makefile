@@ -10,7 +10,8 @@ STAMP := $(VENV)/.installed
 PIP_VERSION := 26.3.1
 UV_VERSION := 0.13.15
 LOCK := requirements.lock
-# pytest worker processes (pytest-xdist), one per core of the 2-core reference machine.
+# pytest worker processes (pytest-xdist), one per core of the 2-core reference machine;
+# 0 runs the tests in pytest's own process.
 # Measured there, a fresh clone's `make test` with an empty compile cache (gcc builds
 # every model's engine once): 583 s in one process, 384 s in two; warm, 324 s and 221 s.
 TEST_WORKERS ?= 2
