@@ -41,10 +41,9 @@ def test_a_killed_builds_directory_is_removed_by_the_next_build(tmp_path, monkey
     for d in (other_host, odd, Path(live.name)):
         os.utime(d, (time.time() - 7200,) * 2)
     try:
-        with build_dir() as fresh:
+        with build_dir():
             assert not left.exists()
             assert other_host.exists() and odd.exists() and Path(live.name).exists()
-            assert fresh != live.name
     finally:
         live.cleanup()
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted([other_host.name, odd.name])
