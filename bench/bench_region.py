@@ -97,9 +97,9 @@ def _cpu() -> float:
 
 def _passage(label: str, make: Any, box: list[Any], repeats: int = 3) -> None:
     """Time one passage of ``box`` with each backend (``make(backend) -> (problem,
-    enclose)``); the first call per backend fills the tape and library caches.  The
-    compiled passage is timed ``repeats`` times and the least CPU time printed (the
-    others are the machine's noise); the arb one, 30 times slower, once."""
+    enclose)``); the first call per backend fills the tape and library caches.  Each
+    backend's passage is timed ``repeats`` times and its least CPU time printed (the
+    others are the machine's noise), the same rule for both."""
     from certify.region.crossing import CrossingError
 
     out = []
@@ -110,7 +110,7 @@ def _passage(label: str, make: Any, box: list[Any], repeats: int = 3) -> None:
             enclose(problem, box)  # builds the tapes (and compiles, on a cold cache)
             first = time.perf_counter() - t0
             runs = []
-            for _ in range(repeats if backend == "compiled" else 1):
+            for _ in range(repeats):
                 t0, c0 = time.perf_counter(), time.process_time()
                 res = enclose(problem, box)
                 runs.append((time.process_time() - c0, time.perf_counter() - t0))
@@ -119,9 +119,8 @@ def _passage(label: str, make: Any, box: list[Any], repeats: int = 3) -> None:
             continue
         cpu, wall = min(runs)
         width = max(float(v.rad()) for v in res.image)
-        best = f"least of {len(runs)} runs, " if len(runs) > 1 else ""
-        out.append(f"{backend} {cpu:.2f} s CPU ({best}{wall:.2f} s wall; the first call "
-                   f"{first:.1f} s), image half-width <= {width:.2g}")
+        out.append(f"{backend} {cpu:.2f} s CPU (least of {len(runs)} runs, {wall:.2f} s wall; "
+                   f"the first call {first:.1f} s), image half-width <= {width:.2g}")
     print(f"  {label}:\n    " + "\n    ".join(out))
 
 
