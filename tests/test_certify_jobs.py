@@ -129,7 +129,12 @@ def test_ctrl_c_kills_the_workers_mid_solve() -> None:
         print(len(pids), clean(), all(not Path(f"/proc/{p}").exists() for p in pids))
         print(*sorted(p.exitcode for p in procs))  # killed in their claim, not waited for
         """)
-    assert got == ["interrupted", "2", "True", "True", "-9", "-9"]
+    assert got[:4] == ["interrupted", "2", "True", "True"]
+    # each worker ended by a signal inside its claim: our SIGKILL, or, for the second,
+    # the SIGTERM that the pool's manager thread sends the others once it sees the first
+    # one dead (concurrent.futures' broken-pool handling) if it runs between the kills
+    codes = got[4:]
+    assert len(codes) == 2 and set(codes) <= {"-9", "-15"} and "-9" in codes, got
 
 
 def test_workers_leave_ctrl_c_to_their_parent() -> None:
